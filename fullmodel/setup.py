@@ -16,9 +16,12 @@
   at zero); a ``packed_bed`` scene releases the spheres on a lattice in still fluid and lets
   them settle with buoyancy (thesis §4.3.1: floating ice rises against the top, sinking solids
   fall to the bottom), in a DEM box extended away from the side they settle on so the lattice
-  fits. They settle without friction, into the densest random packing: with the scene's friction
-  (0.3) a settled bed of the thesis's 231 ice spheres is too loose for its 100 mm channel. The
-  settled packing is saved and reused (`packing_key`).
+  fits, with the friction ``dem.settle_friction`` (the contacts' own when not given; the ice scenes
+  set 0, ASSUMED: with the scene's 0.3 a settled bed of the thesis's 231 ice spheres is too loose
+  for its 100 mm channel). The settled packing is saved and reused (`packing_key`). A layered bed (several [[bed.layers]], the
+  wax bed of §5.2-5.3) is poured layer by layer in the scene's cylinder with the scene's contacts
+  (friction included) and compacted for ``bed.packing_time_s`` (thesis: 70 s), as S1-S3 are built
+  (`dem.packing.pour_and_settle`), then saved and reused the same way.
 - DEM: the scene's contacts and step, walls on all six faces of the box (the bed is held in the
   test section; the thesis's geometry keeps the particles inside it).
 
@@ -50,7 +53,7 @@ from toolkit.errors import ConfigError, ModelNotAvailableError
 from toolkit.plan import FLUID_SUBSTANCE, MELT_SUBSTANCE, melting_law
 
 from .dem import Engine, Particles
-from .dem.packing import load_packing, save_packing, settle
+from .dem.packing import load_packing, pour_and_settle, save_packing, settle
 from .dem.walls import Cylinder, Plane
 from .fluids import (FluidPhase, FluidSolver, FlowState, LiquidOutlet, PhaseInlet, PhasePair, SolverSettings,
                      gas_liquid_drag, gas_liquid_heat)
@@ -103,6 +106,7 @@ class FullSetup:
     n_sub: int
     cell_size_m: tuple[float, float, float]
     packing_info: dict
+    layer_of_pid: np.ndarray | None = None   # bed layer of each particle (by pid) of a layered bed
 
 
 def box_of(scene) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
@@ -275,8 +279,9 @@ def settled_packing(scene, phase: FluidPhase, lo, hi, seed: int = 0, cache: Path
         p.add(x_all[start:start + count], d, rho, k, n_p=n_p, T_K=T0)
         start += count
     p.rho_fluid_kg_m3[:] = rho_f
-    frictionless = replace(scene, contacts=tuple(replace(c, friction=0.0) for c in scene.contacts))
-    engine = Engine.from_scene(frictionless, p, walls=dem_walls(scene, ext_lo, ext_hi), gravity_m_s2=_gravity(scene))
+    mu = scene.dem.settle_friction
+    settling = scene if mu is None else replace(scene, contacts=tuple(replace(c, friction=mu) for c in scene.contacts))
+    engine = Engine.from_scene(settling, p, walls=dem_walls(scene, ext_lo, ext_hi), gravity_m_s2=_gravity(scene))
     g_eff = scene.physics.gravity_m_s2 * abs(1.0 - rho_f / float(np.min(p.rho)))
     drop = float(ext_hi[2] - ext_lo[2])
     t = settle(engine, min_time_s=math.sqrt(2.0 * drop / max(g_eff, 1e-12)), max_time_s=60.0)
@@ -301,8 +306,44 @@ def settled_packing(scene, phase: FluidPhase, lo, hi, seed: int = 0, cache: Path
     return p, {**meta, "path": str(path) if path else "", "reused": False}
 
 
+def layered_packing(scene, lo, hi, seed: int = 0, cache: Path | None = PACKING_CACHE,
+                    log=None) -> tuple[Particles, dict, np.ndarray]:
+    """Pour a layered bed ([[bed.layers]], thesis §5.3) layer by layer and compact it for
+    ``bed.packing_time_s`` (`dem.packing.pour_and_settle`), or load the one poured before for
+    the same scene and seed. Returns the particles, the packing's metadata and the bed layer of
+    each particle (indexed by pid)."""
+    key = packing_key(scene, seed) + f"-layered-{scene.bed.packing_time_s:g}"
+    path = None if cache is None else Path(cache) / f"packing_{key}.npz"
+    if path is not None and path.exists():
+        p, meta, extra = load_packing(path)
+        return p, {**meta, "path": str(path), "reused": True}, extra["layer_of_pid"]
+    engine, layer_of_pid = pour_and_settle(scene, seed=seed, log=log, compact_until_s=scene.bed.packing_time_s)
+    p = engine.p
+    inside = np.all((p.x >= np.asarray(lo)) & (p.x <= np.asarray(hi)), axis=1)
+    top_m = float(np.max(p.x[:, 2] + p.radius_m))
+    if not inside.all() or top_m > hi[2]:
+        raise ConfigError(f"the poured bed reaches z = {top_m:.4f} m ({np.count_nonzero(~inside)} of {len(p)} centres "
+                          f"outside the fluid box); geometry.size_m height = {hi[2] - lo[2]:g} m: make the column "
+                          f"taller than {top_m:.3f} m")
+    p.v[:] = 0.0
+    p.omega[:] = 0.0
+    meta = {"key": key, "seed": seed, "settle_time_s": engine.time_s, "dem_steps": engine.step_count,
+            "floating": False, "top_m": top_m, "bottom_m": float(np.min(p.x[:, 2] - p.radius_m)), "layered": True}
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".tmp.npz")
+        save_packing(tmp, p, meta, layer_of_pid=layer_of_pid)
+        os.replace(tmp, path)
+    return p, {**meta, "path": str(path) if path else "", "reused": False}, layer_of_pid
+
+
 def _gravity(scene):
     return (0.0, 0.0, -scene.physics.gravity_m_s2)
+
+
+def is_layered(scene) -> bool:
+    """A packed bed built layer by layer: a [bed] with more than one [[bed.layers]] (thesis §5.3)."""
+    return getattr(scene, "bed", None) is not None and len(scene.bed.layers) > 1
 
 
 def needs_liquid_phase(scene) -> bool:
@@ -364,7 +405,7 @@ def three_fluid_solver(scene, grid: Grid, inlet: str) -> FluidSolver:
     pairs = (PhasePair(GAS, LIQUID, momentum_K=gas_liquid_drag(GAS, LIQUID, law="gidaspow"),
                        heat_H=gas_liquid_heat(GAS, LIQUID)),)
     gas_in = PhaseInlet(velocity_m_s=scene.fluid.velocity_m_s, alpha=1.0, T_K=scene.fluid.T_K)
-    settings = SolverSettings(gravity_m_s2=_gravity(scene))
+    settings = SolverSettings(gravity_m_s2=_gravity(scene), tol=scene.numerics.fluid_tol)
     return FluidSolver(grid, settings, pairs=pairs, inlets={"gas": {inlet: gas_in}},
                        outlets=(LiquidOutlet("liquid", liquid_outlet_cells(scene, grid)),),
                        particle_drag={"liquid": "gidaspow"})
@@ -375,10 +416,6 @@ def check_built(scene, three_fluids: bool):
     if three_fluids and scene.physics.liquid_solid_heat:
         raise ModelNotAvailableError("physics.liquid_solid_heat = true: liquid-solid heat exchange is not in this "
                                      "version of the full model (the thesis leaves it out, §3.2 assumption ii)")
-    if scene.scene.kind == "packed_bed" and getattr(scene, "bed", None) is not None and len(scene.bed.layers) > 1:
-        raise ModelNotAvailableError(
-            f"scene {scene.scene.name!r}: settling a layered bed ({len(scene.bed.layers)} [[bed.layers]], thesis "
-            "Table 5.3) is not in this version of the full model; it settles one random mixture")
 
 
 def build_setup(scene, packing_cache: Path | None = PACKING_CACHE, seed: int = 0, log=None) -> FullSetup:
@@ -399,12 +436,16 @@ def build_setup(scene, packing_cache: Path | None = PACKING_CACHE, seed: int = 0
     n_sub = sub_steps(dt_fluid, dt_dem)
     lo = np.asarray(grid.origin_m, float)
     hi = lo + np.asarray(grid.lengths_m, float)
+    layer_of_pid = None
     if scene.scene.kind == "single_particle":
         particles, engine, info = fixed_particles(scene, lo, hi), None, {"fixed": True}
     elif scene.scene.kind == "packed_bed":
         if scene.dem is None or not scene.contacts:
             raise ConfigError("a packed bed in the full model needs [dem] dt_s and [[contacts]]")
-        particles, info = settled_packing(scene, phase, lo, hi, seed=seed, cache=packing_cache, log=log)
+        if is_layered(scene):
+            particles, info, layer_of_pid = layered_packing(scene, lo, hi, seed=seed, cache=packing_cache, log=log)
+        else:
+            particles, info = settled_packing(scene, phase, lo, hi, seed=seed, cache=packing_cache, log=log)
         particles.rho_fluid_kg_m3[:] = phase.rho_kg_m3
         engine = Engine.from_scene(scene, particles, walls=dem_walls(scene, lo, hi), gravity_m_s2=_gravity(scene))
     else:
@@ -416,8 +457,9 @@ def build_setup(scene, packing_cache: Path | None = PACKING_CACHE, seed: int = 0
     else:
         state = FlowState.at_rest(grid, [phase], [1.0], scene.fluid.T_K)
         clear = PhaseInlet(velocity_m_s=scene.fluid.velocity_m_s, alpha=1.0, T_K=scene.fluid.T_K)
-        solver = FluidSolver(grid, SolverSettings(), inlets={phase.name: {inlet: clear}})
+        solver = FluidSolver(grid, SolverSettings(tol=scene.numerics.fluid_tol), inlets={phase.name: {inlet: clear}})
     return FullSetup(scene=scene, grid=grid, phase=phase, liquid=liquid, solver=solver, state=state,
                      particles=particles, engine=engine, laws=solid_laws(scene, liquid or phase),
                      dt_fluid_s=dt_fluid, dt_dem_s=dt_dem,
-                     n_sub=n_sub, cell_size_m=tuple(float(v) for v in grid.h), packing_info=info)
+                     n_sub=n_sub, cell_size_m=tuple(float(v) for v in grid.h), packing_info=info,
+                     layer_of_pid=layer_of_pid)

@@ -2,6 +2,7 @@
 
 from pathlib import Path
 
+import numba
 import numpy as np
 import pytest
 
@@ -109,10 +110,36 @@ def test_liquid_outlet_is_the_bottom_cell_layer_below_3_cm():
     assert setup.liquid_outlet_cells(scene4, g)[:, :, 1].any() and not setup.liquid_outlet_cells(scene4, g)[:, :, 2].any()
 
 
-@pytest.mark.parametrize("override, match", [
-    ([], "layered bed.*not in this version"),
-    (["physics.liquid_solid_heat=true"], "liquid-solid heat.*not in this version"),
-])
-def test_what_is_not_built_is_refused_by_name(override, match):
-    with pytest.raises(ModelNotAvailableError, match=match):
-        setup.build_setup(load_scene(CASES / "wax_bed.toml", override), packing_cache=None)
+def test_liquid_solid_heat_is_refused_by_name():
+    with pytest.raises(ModelNotAvailableError, match="liquid-solid heat.*not in this version"):
+        setup.build_setup(load_scene(CASES / "wax_bed_full.toml", ["physics.liquid_solid_heat=true"]),
+                          packing_cache=None)
+
+
+def _small_wax_bed(extra=()):
+    # The wax-bed scene's parcels and layers in a 0.1 m column (a ninth of the counts), poured and
+    # compacted for 1 s only: a layered bed the full model starts from, built in seconds.
+    return load_scene(CASES / "wax_bed_full.toml",
+                      ["bed.diameter_m=0.1", "geometry.size_m=[0.1,0.8]", "solids.glass.count=230",
+                       "solids.wax.count=104", "bed.packing_time_s=1.0", *extra])
+
+
+def test_layered_bed_is_poured_in_order_and_reused_from_the_cache(tmp_path):
+    numba.set_num_threads(1)
+    first = setup.build_setup(_small_wax_bed(), packing_cache=tmp_path)
+    p = first.particles
+    assert len(p) == 334 and not first.packing_info["reused"]
+    layer = first.layer_of_pid[p.pid]
+    z = [p.x[layer == k, 2].mean() for k in range(3)]
+    assert z[0] < z[1] < z[2]                                  # glass below the wax below the glass
+    assert np.array_equal(np.unique(p.cls[layer == 1]), [1])   # the middle layer is the wax class
+    assert first.packing_info["top_m"] < 0.8
+    again = setup.build_setup(_small_wax_bed(), packing_cache=tmp_path)
+    assert again.packing_info["reused"]
+    assert np.array_equal(again.particles.x, p.x) and np.array_equal(again.layer_of_pid, first.layer_of_pid)
+
+
+def test_layered_bed_taller_than_the_column_is_refused(tmp_path):
+    numba.set_num_threads(1)
+    with pytest.raises(ConfigError, match="make the column taller"):
+        setup.build_setup(_small_wax_bed(["geometry.size_m=[0.1,0.4]"]), packing_cache=tmp_path)

@@ -95,6 +95,11 @@ class Physics:
     liquid_phase: str = param("auto", help="track the melt as its own phase: auto = when melt and fluid differ",
                               choices=("auto", "on", "off"))
     liquid_solid_heat: bool = param(False, help="heat exchange liquid-solid (off in the thesis, §3.2 assumption ii)")
+    particle_heat: str = param("auto", help="full model: particle-fluid heat 'explicit' (the fluid takes the heat the "
+                               "melting laws computed on the old fluid; stable while dt sum G / (alpha rho cp V) < 1, "
+                               "water) or 'implicit' in the fluid's energy equation, the particles then melting on the "
+                               "new fluid (needed in a gas); auto = implicit with three fluids",
+                               choices=("auto", "explicit", "implicit"))
     fluid_coupling: str = param("prescribed", help="single particles: 'prescribed' fluid state, or 'local_cell': "
                                 "the particle cools a well-mixed cell of grid.cell_size_m^2 cross-section (§5.3)",
                                 choices=("prescribed", "local_cell"))
@@ -107,6 +112,9 @@ class Numerics:
     t_end_s: float = param(help="simulated time [s]", **POS)
     dt_s: float = param(0.01, help="reduced-model (particle, bed) step or CFD step [s]", **POS)
     output_interval_s: float = param(1.0, help="time between output rows [s]", **POS)
+    fluid_tol: float = param(1e-9, help="full model: relative momentum residual at which a fluid step has converged "
+                             "(how a looser one changes a run: benchmarks/results/fluid_tol_study.csv)",
+                             bounds=(1e-14, 1e-2))
     resolved_cells: int = param(40, help="radial elements of the resolved particle", bounds=(4, 100000))
     resolved_dt_s: float = param(0.25, help="time step of the resolved particle [s] (implicit; 0.25 s gives "
                                  "~0.2 % on the ice sphere, benchmarks/bench_particle.py)", **POS)
@@ -128,6 +136,8 @@ class DEM:
     tangential: str = param("coulomb", help="tangential law: thesis Coulomb (Eq. 26) or spring with history",
                             choices=("coulomb", "history"))
     rotation: bool = param(False, help="integrate rotation (the thesis does not, §3.2.2)")
+    settle_friction: float | None = param(None, help="full model: Coulomb friction while a random bed settles "
+                                          "before the run (none = the contacts' own)", bounds=(0.0, 2.0))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -161,6 +171,8 @@ class Bed:
     liquid_outlet_height_m: float = param(0.0, help="liquid removed below this height [m] (thesis: 0.03 m)",
                                           bounds=(0.0, None))
     pressure_probe_height_m: float | None = param(None, help="height of the pressure probe [m]", bounds=(0.0, None))
+    packing_time_s: float = param(70.0, help="simulated time a layered bed is poured and compacted for before the "
+                                  "full model's run [s] (thesis §5.3: 70 s)", **POS)
 
 
 @dataclass(frozen=True, kw_only=True)
