@@ -16,6 +16,17 @@ One fluid step of length dt (explicit in the particle-to-fluid exchange):
    melting laws computed (not through the solver's implicit H_pf), so the accounts balance to
    round-off; the closure is checked every step.
 
+Particle-fluid heat (``physics.particle_heat``). 'explicit', the order above: stable while the fluid
+in a cell holds far more heat than the particles exchange with it in a step, dt sum G / (alpha rho
+c_p V) < 1 (water: about 0.01 in the ice beds); a step beyond it stops naming the cell. In air it is
+up to 19.5 in the wax bed at the thesis's 0.1 s (a step below 5 ms would be needed), and the exchange
+oscillates and grows (1.5 kW, 49 kW, -234 kW, 1.2 MW, -5.5 MW, 24 MW in the first six steps). 'implicit' (the default
+with three fluids): drag and conductances G from the old fluid, the DEM sub-steps, then the fluid step
+with the exchange G (T_p - T_f) implicit at the new fluid temperature (particle temperatures frozen,
+the solver's H_pf), then the melting laws on that new temperature; the difference between the heat
+the laws took and G (T_f - T_p) dt, and the step's melt, enter the fluid at the next step (the
+'pending' store of the ledger), so the fluid and particle accounts still balance to round-off.
+
 Three fluids (gas + the melt as its own liquid phase, `setup`): the heat the particles take
 leaves the gas; the melt's mass, momentum and energy and the hand-over go into the liquid; the
 gas-particle drag is pairwise Gidaspow on the gas fraction, the liquid-particle drag the solver's
@@ -68,6 +79,14 @@ def drag_law(scene, three_fluids: bool = False) -> str:
     return "gidaspow" if three_fluids else "morsi_alexander"
 
 
+def heat_coupling(scene, three_fluids: bool = False) -> str:
+    """Particle-fluid heat: 'auto' is implicit with three fluids (a gas's heat capacity per cell is
+    too small for the explicit exchange, module docstring), explicit with one (water)."""
+    if scene.physics.particle_heat != "auto":
+        return scene.physics.particle_heat
+    return "implicit" if three_fluids else "explicit"
+
+
 class Progress:
     """One updating line on stderr: simulated time, steps, dt, ETA."""
 
@@ -107,7 +126,10 @@ class FullRun:
         self.s = build_setup(scene, packing_cache=packing_cache, log=log)
         s = self.s
         self.three = s.liquid is not None
-        self.columns = COLUMNS + LIQUID_COLUMNS if self.three else COLUMNS
+        self.probe_z_m = scene.bed.pressure_probe_height_m if getattr(scene, "bed", None) is not None else None
+        self.columns = (COLUMNS + (LIQUID_COLUMNS if self.three else [])
+                        + ([f"solid_mass_{c.name}_kg" for c in scene.solids] if len(scene.solids) > 1 else [])
+                        + (["p_probe_Pa"] if self.probe_z_m is not None else []))
         self.kernel = make_kernel(s.grid, scene.grid.kernel, gaussian_factor=scene.grid.gaussian_factor,
                                   particle_diameter_m=max(derived.parcel_diameter_m(c) for c in scene.solids))
         self.exchange = ParticleExchange(drag=drag_law(scene, self.three), nusselt=scene.physics.nusselt,
@@ -117,6 +139,10 @@ class FullRun:
         self.liquid_sources = CellSources(s.grid) if self.three else None
         self.melt_state = MeltState.for_particles(s.particles, s.laws)
         self.handover = HandOver()
+        self.implicit_heat = heat_coupling(scene, self.three) == "implicit"
+        # implicit heat: this step's melt (to the melt's phase) and the heat the particles took beyond what
+        # the fluid's implicit exchange gave them (to the gas) enter the fluid at the next step
+        self.pending_melt, self.pending_heat = HandOver(), HandOver()
         self.mode = scene.physics.removal_handover
         self.noniso_mode = melting.NONISOTHERMAL_MODES[scene.physics.nonisothermal_mode]
         p = self.particles
@@ -161,17 +187,28 @@ class FullRun:
                     "particles": {"mass_kg": float(p.mass_kg.sum()),
                                   "energy_J": float((particle_energy_J(p, self.melt_state, laws) - latent).sum())},
                     "latent": {"mass_kg": 0.0, "energy_J": float(latent.sum())},
-                    "handed_over": {"mass_kg": m_h, "energy_J": e_h}}
+                    "handed_over": {"mass_kg": m_h, "energy_J": e_h}, "pending": self.pending_totals()}
         m_f, e_f = fluid_inventory(self.s.grid, self.s.state)
         return {"fluid": {"mass_kg": m_f, "energy_J": e_f},
                 "particles": {"mass_kg": float(p.mass_kg.sum()),
                               "energy_J": float(particle_energy_J(p, self.melt_state, self.s.laws).sum())},
-                "handed_over": {"mass_kg": m_h, "energy_J": e_h}}
+                "handed_over": {"mass_kg": m_h, "energy_J": e_h}, "pending": self.pending_totals()}
+
+    def queues(self) -> dict:
+        """The hand-over and the pending melt and heat, by checkpoint name."""
+        return {"handover": self.handover, "pending_melt": self.pending_melt, "pending_heat": self.pending_heat}
+
+    def pending_totals(self) -> dict:
+        """Melt and heat queued for the next fluid step (implicit heat; zero otherwise)."""
+        (m1, e1), (m2, e2) = self.pending_melt.totals(), self.pending_heat.totals()
+        return {"mass_kg": m1 + m2, "energy_J": e1 + e2}
 
     # ---------------------------------------------------------------------- step
 
     def step(self):
         """One fluid step (module docstring)."""
+        if self.implicit_heat:
+            return self._step_implicit_heat()
         s, p, dt = self.s, self.particles, self.s.dt_fluid_s
         clock = time.perf_counter()
         n = len(p)
@@ -182,6 +219,7 @@ class FullRun:
             h = G / (np.pi * p.d_m ** 2 * p.n_p)
             T_f = fa.T_K
             u_f = fa.u_m_s
+            self._check_explicit_heat(p.x, G)
         else:
             c = h = T_f = np.zeros(0)
             u_f = np.zeros((0, 3))
@@ -237,6 +275,96 @@ class FullRun:
             self._unconverged(report)
         t5 = time.perf_counter()
         self.timers["fluid"] += t5 - t4
+        self._book(report, float(ms.heat_J.sum()), float(ms.melt_mass_kg.sum()) + float(m_h.sum()), dt, n)
+
+    def _check_explicit_heat(self, x_m, G_W_K):
+        """Stop, naming the cell, where the explicit exchange would take more than the fluid holds:
+        dt sum G / (alpha rho c_p V) >= 1 (module docstring)."""
+        s = self.s
+        f, ph = s.state.fields[0], s.state.phases[0]
+        capacity = f.alpha * ph.rho_kg_m3 * ph.cp_J_kgK * s.grid.cell_volume_m3
+        ratio = s.dt_fluid_s * self.kernel.deposit(x_m, G_W_K) / np.where(capacity > 0, capacity, np.inf)
+        if ratio.max() >= 1.0:
+            cell = tuple(int(i) for i in np.unravel_index(int(np.argmax(ratio)), ratio.shape))
+            raise ConfigError(f"physics.particle_heat = 'explicit': in cell {cell} the particles exchange "
+                              f"dt sum G / (alpha rho cp V) = {ratio[cell]:.3g} of the {ph.name}'s heat capacity per "
+                              f"step, allowed < 1 (the exchange would oscillate); use physics.particle_heat = "
+                              f"'implicit' or a fluid step below {s.dt_fluid_s / ratio[cell]:.3g} s")
+
+    def _step_implicit_heat(self):
+        """One fluid step with the particle-fluid heat implicit in the fluid (module docstring):
+        drag and conductances G on the old fluid, the DEM sub-steps, the fluid step with the exchange
+        G (T_p - T_f) at the new fluid temperature (the particles' temperatures frozen), then the
+        melting laws on that new temperature. What the laws' heat q differs from the G (T_f - T_p) dt
+        the fluid gave (the particle temperature moving within the step) and the step's melt are
+        queued (`pending`) and enter the fluid at the next step, so every joule is booked once."""
+        s, p, dt = self.s, self.particles, self.s.dt_fluid_s
+        clock = time.perf_counter()
+        if len(p):
+            fa = fluid_at_particles(self.kernel, p.x, s.state)
+            p.drag_coef_kg_s[:] = self.exchange.drag_coefficient_kg_s(p, fa)
+            p.u_fluid_m_s[:] = fa.u_m_s
+        t1 = time.perf_counter()
+        self.timers["coupling"] += t1 - clock
+        if s.engine is not None:
+            s.engine.run(s.n_sub)
+            p = self.particles
+        t2 = time.perf_counter()
+        self.timers["dem"] += t2 - t1
+        n = len(p)
+        G = self.exchange.heat_conductance_W_K(p, fluid_at_particles(self.kernel, p.x, s.state)) if n else np.zeros(0)
+        src, melt_src = self.sources, (self.liquid_sources if self.three else self.sources)
+        src.reset()
+        if self.three:
+            melt_src.reset()
+        released_kg = 0.0
+        for queue, target in ((self.pending_melt, melt_src), (self.pending_heat, src), (None, melt_src)):
+            x_q, v_q, m_q, e_q = (queue.release(dt, "instant") if queue is not None
+                                  else self.handover.release(dt, self.mode))
+            if len(m_q):
+                target.add(self.kernel, x_q, mass_kg=m_q, momentum_kg_m_s=m_q[:, None] * v_q, enthalpy_J=e_q)
+                released_kg += float(m_q.sum())
+        coupling = build_coupling(self.kernel, p, p.drag_coef_kg_s, G, src, dt)
+        self.alpha_s = coupling.alpha_s
+        couplings = [coupling]
+        if self.three:
+            couplings.append(self.liquid_coupling(coupling, melt_src, p, dt))
+        t3 = time.perf_counter()
+        self.timers["coupling"] += t3 - t2
+        report = s.solver.step(s.state, couplings, dt)
+        if not report.converged:
+            self._unconverged(report)
+        t4 = time.perf_counter()
+        self.timers["fluid"] += t4 - t3
+        if n:
+            T_f = self.kernel.sample(p.x, s.state.temperature_K(0))
+            given_J = G * (T_f - p.T_K) * dt               # what the implicit exchange took from the fluid
+            h = G / (np.pi * p.d_m ** 2 * p.n_p)
+            ms = melt_fluid_step(p, self.melt_state, s.laws, h, T_f, s.n_sub, s.dt_dem_s, self.noniso_mode,
+                                 self.scene.physics.removal_beta, self.handover)
+            owed = ms.heat_J - given_J
+            zero = np.zeros(n)
+            self.pending_heat.add(p.x, p.v, zero, -owed, zero, zero)
+            melted = ms.melt_mass_kg > 0
+            self.pending_melt.add(p.x[melted], p.v[melted], ms.melt_mass_kg[melted], ms.melt_energy_J[melted],
+                                  zero[melted], zero[melted])
+            if ms.removed.any():
+                if math.isnan(self.events["first_removal_s"]):
+                    self.events["first_removal_s"] = s.state.time_s
+                if s.engine is not None:
+                    s.engine.remove(ms.removed)
+                else:
+                    p.permute(np.flatnonzero(~ms.removed))
+            heat_J = float(ms.heat_J.sum())
+        else:
+            heat_J = 0.0
+        self.timers["melt"] += time.perf_counter() - t4
+        self._book(report, heat_J, released_kg, dt, n)
+
+    def _book(self, report, heat_J: float, melt_kg: float, dt: float, n_before: int):
+        """The ledger after a step: stores and the flows through the boundary; the step's heat taken by
+        the particles and the melt mass that entered the fluid, as rates."""
+        t5 = time.perf_counter()
         if self.three:
             removed = {"mass_kg": -report.removed_mass_kg, "energy_J": -report.removed_energy_J}
             flows = {"inflow": {"mass_kg": report.mass_in_kg, "energy_J": report.energy_in_J},
@@ -251,11 +379,10 @@ class FullRun:
         self.ledger.record(self.stores(), flows)
         for q in self.max_closure:
             self.max_closure[q] = max(self.max_closure[q], self.ledger.closure(q)["relative_error"])
-        self.last = {"heat_rate_W": float(ms.heat_J.sum()) / dt,
-                     "melt_rate_kg_s": (float(ms.melt_mass_kg.sum()) + float(m_h.sum())) / dt,
+        self.last = {"heat_rate_W": heat_J / dt, "melt_rate_kg_s": melt_kg / dt,
                      "outer_iterations": report.outer_iterations}
-        if n and not len(self.particles) and math.isnan(self.events["all_melted_s"]):
-            self.events["all_melted_s"] = s.state.time_s
+        if n_before and not len(self.particles) and math.isnan(self.events["all_melted_s"]):
+            self.events["all_melted_s"] = self.s.state.time_s
         self.timers["coupling"] += time.perf_counter() - t5
 
     def liquid_coupling(self, gas_coupling, melt_src: CellSources, p, dt: float):
@@ -298,10 +425,28 @@ class FullRun:
                self.timers["fluid"], self.timers["dem"], self.timers["coupling"], self.timers["melt"]]
         if self.three:
             row += [stores["liquid"]["mass_kg"], self.removed["mass_kg"], self.removed["energy_J"]]
+        if len(self.scene.solids) > 1:
+            row += list(np.bincount(p.cls, weights=p.mass_kg, minlength=len(self.scene.solids)).astype(float))
+        if self.probe_z_m is not None:
+            row.append(plane_mean_pressure_Pa(g, st.p_Pa, g.origin_m[2] + self.probe_z_m))
         return row
 
     def finished(self) -> bool:
         return not len(self.particles) and not len(self.handover.mass_kg)
+
+
+def plane_mean_pressure_Pa(grid, p_Pa: np.ndarray, z_m: float) -> float:
+    """Pressure averaged over the fluid cells of the horizontal plane at height ``z_m`` [Pa], linear
+    between the two cell layers whose centres bracket it (the thesis's surface average at a probe
+    height, §5.2.1: y = 0.05 m)."""
+    z_c = grid.origin_m[2] + (np.arange(grid.shape[2]) + 0.5) * grid.h[2]
+    if not z_c[0] <= z_m <= z_c[-1]:
+        raise ConfigError(f"bed.pressure_probe_height_m: z = {z_m:g} m lies outside the cell centres "
+                          f"{z_c[0]:g}..{z_c[-1]:g} m of the grid")
+    k = min(int(np.searchsorted(z_c, z_m, side="right")) - 1, grid.shape[2] - 2)
+    w = (z_m - z_c[k]) / grid.h[2]
+    means = [float(p_Pa[:, :, j][grid.fluid[:, :, j]].mean()) for j in (k, k + 1)]
+    return (1.0 - w) * means[0] + w * means[1]
 
 
 def _metrics(rows: list[list[float]], run: FullRun) -> dict:
@@ -316,7 +461,7 @@ def _metrics(rows: list[list[float]], run: FullRun) -> dict:
 
 
 def run_scene(scene, out_dir, restart_from=None, progress=True, stop_when_melted=True,
-              packing_cache=PACKING_CACHE, log=None) -> dict:
+              packing_cache=PACKING_CACHE, log=None, on_output=None) -> dict:
     """Run a scene with the full model and write its results folder; returns the summary dict.
 
     Parameters
@@ -333,6 +478,9 @@ def run_scene(scene, out_dir, restart_from=None, progress=True, stop_when_melted
         End once no solid is left and nothing is pending hand-over.
     packing_cache : path or None
         Folder of settled packings reused between runs (None: always settle anew).
+    on_output : callable, optional
+        Called as ``on_output(run)`` with the `FullRun` at the start and after every output row
+        (a case's own probes and maps; `validation.cases_wax_layer`).
     """
     wall0 = time.perf_counter()
     out_dir = Path(out_dir)
@@ -353,6 +501,8 @@ def run_scene(scene, out_dir, restart_from=None, progress=True, stop_when_melted
         rows.append(run.row())
         if frames is not None:
             frames.write(0.0, run.s.state, run.particles, run.alpha_s)
+        if on_output is not None:
+            on_output(run)
     bar = Progress(progress, scene.numerics.t_end_s, dt)
     chk_time = run.s.state.time_s
     try:
@@ -374,6 +524,8 @@ def run_scene(scene, out_dir, restart_from=None, progress=True, stop_when_melted
                     frames.write(run.s.state.time_s, run.s.state, run.particles, run.alpha_s)
                 _save(run, out_dir, rows, frames, wall_before + time.perf_counter() - wall0)
                 output.write_timeseries(out_dir, run.columns, rows)
+                if on_output is not None:
+                    on_output(run)
                 chk_time = run.s.state.time_s
                 run.timers["output"] += time.perf_counter() - t_out
             bar.update(run.s.state.time_s, step, len(run.particles))
@@ -403,7 +555,7 @@ def _save(run: FullRun, out_dir: Path, rows, frames, wall_s: float):
             "last": run.last, "liquid_removed": run.removed, "fluid_frames": frames.entries if frames else [],
             "particle_frames": frames.particles.frames if frames else []}
     output.save_checkpoint(out_dir, state=run.s.state, particles=run.particles, engine=run.s.engine,
-                           melt_state=run.melt_state, handover=run.handover, ledger=run.ledger, meta=meta,
+                           melt_state=run.melt_state, queues=run.queues(), ledger=run.ledger, meta=meta,
                            rows=rows, columns=run.columns)
 
 
@@ -419,8 +571,10 @@ def _restore(run: FullRun, arrays: dict, info: dict) -> float:
     for k, v in arrays.items():
         if k.startswith("melt_"):
             setattr(run.melt_state, k[len("melt_"):], v)
-        elif k.startswith("handover_"):
-            setattr(run.handover, k[len("handover_"):], v)
+        else:
+            for name, queue in run.queues().items():
+                if k.startswith(name + "_"):
+                    setattr(queue, k[len(name) + 1:], v)
     output.restore_ledger(run.ledger, info)
     run.events, run.max_closure, run.timers, run.last = (info["events"], info["max_closure"], info["timers"],
                                                          info["last"])

@@ -4,7 +4,7 @@
 - ``fields/fluid.pvd`` with one ``fluid_NNNNN.vtr`` per output (cell fields of `vtk_fields`
   plus the solid fraction the particles leave), ``particles/particles.pvd`` with ``.vtu`` frames;
 - ``checkpoint.npz``: every array the run continues from (fluid fields of every phase, particle arrays, the DEM
-  engine's lists, histories and forces, melting state, pending hand-overs, the ledger and the
+  engine's lists, histories and forces, melting state, pending hand-overs, melt and heat, the ledger and the
   time-series rows so far), written atomically at every output so a diverging run keeps the
   last good one. A restart from it reproduces the uninterrupted run bit for bit.
 """
@@ -74,9 +74,10 @@ def _engine_arrays(engine) -> tuple[dict, dict]:
     return arrays, scalars
 
 
-def save_checkpoint(out_dir: Path, *, state, particles, engine, melt_state, handover, ledger, meta: dict,
+def save_checkpoint(out_dir: Path, *, state, particles, engine, melt_state, queues: dict, ledger, meta: dict,
                     rows: list[list[float]], columns: list[str]) -> Path:
-    """Write ``checkpoint.npz`` atomically (see the module docstring)."""
+    """Write ``checkpoint.npz`` atomically (see the module docstring); ``queues``: name -> a
+    `melt.HandOver` (the hand-over and the pending melt and heat), stored as ``NAME_ARRAY``."""
     data = {"fluid_p": state.p_Pa}
     for q, f in enumerate(state.fields):
         pre = _phase_prefix(q)
@@ -90,7 +91,8 @@ def save_checkpoint(out_dir: Path, *, state, particles, engine, melt_state, hand
         arrays, engine_scalars = _engine_arrays(engine)
         data.update({f"engine_{k}": v for k, v in arrays.items()})
     data.update({f"melt_{k}": v for k, v in melt_state.arrays().items()})
-    data.update({f"handover_{k}": v for k, v in handover.arrays().items()})
+    for name, queue in queues.items():
+        data.update({f"{name}_{k}": v for k, v in queue.arrays().items()})
     data["rows"] = np.asarray(rows, float).reshape(len(rows), len(columns))
     info = {"format": CHECKPOINT_FORMAT, "time_s": state.time_s, "step": state.step,
             "next_pid": particles._next_pid, "engine_scalars": engine_scalars, "columns": columns,

@@ -69,6 +69,7 @@ def test_run_writes_the_results_folder_and_restarts(tmp_path, capsys):
 
 
 def test_run_of_a_model_not_yet_built_says_so(tmp_path, capsys):
-    # The wax bed needs the melt as its own liquid phase in the full model (issue 7), not built yet.
-    assert main(["run", str(CASES / "wax_bed.toml"), "--model", "full", "--out", str(tmp_path / "x")]) == 2
+    # Liquid-solid heat exchange (off in the thesis, §3.2 assumption ii) is not in the full model yet.
+    assert main(["run", str(CASES / "wax_bed_full.toml"), "--set", "physics.liquid_solid_heat=true",
+                 "--out", str(tmp_path / "x")]) == 2
     assert "not in this version" in capsys.readouterr().err

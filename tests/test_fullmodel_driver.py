@@ -117,3 +117,18 @@ def test_cli_runs_and_restarts_the_full_model(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["sim_time_s"] == pytest.approx(1.5) and summary["restarted"]
     assert pd.read_csv(out / "timeseries.csv")["t_s"].tolist() == pytest.approx([0.0, 0.5, 1.0, 1.5])
+
+
+def test_plane_mean_pressure_is_exact_for_a_linear_field_and_refuses_outside_the_cells():
+    """The wax bed's probe (thesis §5.2.1: surface average at y = 0.05 m): on the 0.3 m cylinder of
+    30 mm cells a field p = 700 - 1000 z [Pa] is averaged over the masked plane to 700 - 50 = 650 Pa
+    exactly (linear between the centres at 45 and 75 mm); a probe below the first centre is refused."""
+    from fullmodel.setup import build_grid
+
+    grid = build_grid(load_scene(CASES / "wax_bed_full.toml"))
+    z = grid.origin_m[2] + (np.arange(grid.shape[2]) + 0.5) * grid.h[2]
+    p = np.broadcast_to(700.0 - 1000.0 * z, grid.shape).copy()
+    p[~grid.fluid] = 1e9                                    # outside the cylinder: never averaged
+    assert driver.plane_mean_pressure_Pa(grid, p, 0.05) == pytest.approx(650.0, rel=1e-13)
+    with pytest.raises(ConfigError, match="pressure_probe_height_m"):
+        driver.plane_mean_pressure_Pa(grid, p, 0.01)

@@ -25,12 +25,13 @@ def parcel(dt_s=1.0, *more):
     return load_scene(CASES / "wax_parcel.toml", BOX + [f"numerics.dt_s={dt_s}", *more])
 
 
-def test_without_melt_three_fluids_give_the_one_fluid_result():
+@pytest.mark.parametrize("heat", ["explicit", "implicit"])
+def test_without_melt_three_fluids_give_the_one_fluid_result(heat):
     """A glass (inert) sphere heated by the air: with the liquid phase switched on it holds no liquid, and
-    the gas, the sphere and the ledger follow the one-fluid run (same Gidaspow drag); the three-fluid
-    pressure carries the gas's hydrostatic part rho_g g (H - z) (gravity in its momentum), the one-fluid
-    pressure does not."""
-    common = ["solids.wax.material=glass", "physics.drag=gidaspow"]
+    the gas, the sphere and the ledger follow the one-fluid run (same Gidaspow drag, same particle heat
+    coupling); the three-fluid pressure carries the gas's hydrostatic part rho_g g (H - z) (gravity in its
+    momentum), the one-fluid pressure does not."""
+    common = ["solids.wax.material=glass", "physics.drag=gidaspow", f"physics.particle_heat={heat}"]
     one = driver.FullRun(parcel(0.5, *common, "physics.liquid_phase=off"), packing_cache=None)
     three = driver.FullRun(parcel(0.5, *common, "physics.liquid_phase=on"), packing_cache=None)
     assert not one.three and three.three and three.s.state.phases[1].name == "liquid"
@@ -40,13 +41,14 @@ def test_without_melt_three_fluids_give_the_one_fluid_result():
     a, b = one.s.state, three.s.state
     assert np.all(b.fields[1].alpha == 0.0)
     np.testing.assert_allclose(b.fields[0].alpha, a.fields[0].alpha, rtol=0, atol=1e-15)
-    # both solves iterate to the solver's relative tol = 1e-9, not bit for bit (repeated runs of the same
-    # step differ by up to 2e-9 m/s in the velocity): temperatures to 1e-10, velocities to 1e-8 m/s
+    # a run repeats bit for bit, but the two systems differ in their algebra (the three-fluid one carries the
+    # hydrostatic pressure and a second phase) and each iterates to the solver's relative tol = 1e-9:
+    # temperatures to 1e-10, velocities (about 0.6 m/s) to 1e-10 m/s (measured difference 2.9e-11 m/s)
     np.testing.assert_allclose(b.temperature_K(0), a.temperature_K(0), rtol=1e-10)
     np.testing.assert_allclose(three.particles.T_K, one.particles.T_K, rtol=1e-10)
     assert three.particles.T_K[0] > 318.15
     for ax in range(3):
-        np.testing.assert_allclose(b.fields[0].vel_m_s[ax], a.fields[0].vel_m_s[ax], rtol=0, atol=1e-8)
+        np.testing.assert_allclose(b.fields[0].vel_m_s[ax], a.fields[0].vel_m_s[ax], rtol=0, atol=1e-10)
     g = three.s.grid
     z = (np.arange(g.shape[2]) + 0.5) * g.h[2]
     hydro = b.phases[0].rho_kg_m3 * G * (g.lengths_m[2] - z)
@@ -81,7 +83,7 @@ def test_melting_case_ledger_closes_with_liquid_removed(melting):
     flows closes to 1e-6 relative in every step (the solver's unconverged primary continuity is the
     rest); the melt reaches the outlet cells, and its removal is booked."""
     run, stores, _, _ = melting
-    assert set(stores[-1]) == {"gas", "liquid", "particles", "latent", "handed_over"}
+    assert set(stores[-1]) == {"gas", "liquid", "particles", "latent", "handed_over", "pending"}
     for q in ("mass_kg", "energy_J"):
         assert run.max_closure[q] < 1e-6
     flows = run.ledger.flows
@@ -94,11 +96,14 @@ def test_melting_case_ledger_closes_with_liquid_removed(melting):
 
 
 def test_the_melt_goes_into_the_liquid_not_the_gas(melting):
-    """Mass: the solid lost = liquid held + liquid removed + pending hand-over (to round-off); the gas
-    changes only by what its patches let in and out (the solver's primary continuity defect aside)."""
+    """Mass: the solid lost = liquid held + liquid removed + pending hand-over + the melt of the last step,
+    queued for the next (implicit particle heat, to round-off); the gas changes only by what its patches
+    let in and out (the solver's primary continuity defect aside)."""
     run, stores, gas_flow, m0 = melting
     lost = m0 - run.particles.mass_kg.sum()
-    liquid = stores[-1]["liquid"]["mass_kg"] + run.removed["mass_kg"] + stores[-1]["handed_over"]["mass_kg"]
+    liquid = (stores[-1]["liquid"]["mass_kg"] + run.removed["mass_kg"] + stores[-1]["handed_over"]["mass_kg"]
+              + stores[-1]["pending"]["mass_kg"])
+    assert stores[-1]["pending"]["mass_kg"] > 0           # this step's melt waits for the next fluid step
     assert lost > 0.015 * m0  # 2.0 % of the parcel melted in the 3 s
     assert liquid == pytest.approx(lost, rel=1e-9)
     d_gas = stores[-1]["gas"]["mass_kg"] - stores[0]["gas"]["mass_kg"]

@@ -35,7 +35,7 @@ COST_S_PER_STEP = {"lumped": 9.5e-8, "resolved": 1.4e-4}
 BED1D_S_PER_CELL_SECOND = 0.50 / (120 * 1500.0)
 
 #: Models this version can run (the rest are planned and reported as not available).
-AVAILABLE_MODELS = frozenset({"lumped", "resolved", "bed1d"})
+AVAILABLE_MODELS = frozenset({"lumped", "resolved", "bed1d", "gasifier1d", "full"})
 
 
 @dataclass
