@@ -149,10 +149,13 @@ def bed1d_reference() -> dict:
     from reduced.bed1d import run as bed1d_run
 
     res = bed1d_run.run_scene(load_scene(BED1D_SCENE))
-    return {k: float(v) for k, v in res.metrics.items() if isinstance(v, (int, float))}
+    out = {k: float(v) for k, v in res.metrics.items() if isinstance(v, (int, float))}
+    ts = res.timeseries
+    out["series"] = {k: ts[k] for k in ("t_s", "solid_wax_kg", "liquid_in_bed_kg", "liquid_out_kg", "p_probe_Pa")}
+    return out
 
 
-def plot(maps: Maps, history: dict, grid, out_dir: Path):
+def plot(maps: Maps, history: dict, grid, out_dir: Path, bed1d: dict | None = None):
     """The maps (rows: alpha_l top, alpha_l side, w_gas top, w_gas side; columns: times) and the history."""
     import matplotlib
     matplotlib.use("Agg")
@@ -190,8 +193,14 @@ def plot(maps: Maps, history: dict, grid, out_dir: Path):
     a.plot(t, history["solid_wax_kg"], label="solid wax")
     a.plot(t, history["liquid_kg"], label="liquid held")
     a.plot(t, history["liquid_removed_kg"], label="liquid removed (y < 0.03 m)")
-    a.set_xlabel("t [s]"), a.set_ylabel("mass [kg]"), a.legend(fontsize=8)
-    b.plot(t, history["p_probe_Pa"] / 100.0)
+    b.plot(t, history["p_probe_Pa"] / 100.0, label="full model")
+    if bed1d is not None:
+        ser = bed1d["series"]
+        a.plot(ser["t_s"], ser["solid_wax_kg"], "C0--", label="solid wax, 1D bed")
+        a.plot(ser["t_s"], ser["liquid_in_bed_kg"], "C1--", label="liquid held, 1D bed")
+        b.plot(ser["t_s"], ser["p_probe_Pa"] / 100.0, "k--", label="1D bed (void 0.325)")
+        a.set_xlim(0, max(t[-1], 1.0)), b.set_xlim(0, max(t[-1], 1.0))
+    a.set_xlabel("t [s]"), a.set_ylabel("mass [kg]"), a.legend(fontsize=7)
     b.axhline(refdata.stated("wax_bed_base_pressure_mbar").value, ls=":", c="k", label="thesis: about 7 mbar")
     b.set_xlabel("t [s]"), b.set_ylabel("pressure at y = 0.05 m [mbar]"), b.legend(fontsize=8)
     fig.tight_layout()
@@ -248,16 +257,21 @@ def main(argv=None):
         summary = driver.run_scene(scene, out / "run", restart_from=out / "run" if args.restart else None,
                                    stop_when_melted=False, log=print, on_output=maps)
     history = wax_history(out / "run")
+    bed1d = None if args.no_bed1d else bed1d_reference()
     from fullmodel.setup import build_grid
-    plot(maps, history, build_grid(scene), out)
+    plot(maps, history, build_grid(scene), out, bed1d)
     result = {k: v for k, v in history.items() if not isinstance(v, np.ndarray)}
     result.update({"thesis": thesis_figures(), "wall_time_s": summary["wall_time_s"], "timers_s": summary["timers_s"],
                    "unconverged_fluid_steps": summary["unconverged_fluid_steps"],
                    "ledger_max_relative_error": summary["ledger"]["max_relative_error"],
                    "grid": summary["grid"], "maps_taken_s": sorted(maps.taken), "overrides": args.set,
                    "simulated_s": summary["sim_time_s"], "partial_run": summary.get("partial", False)})
-    if not args.no_bed1d:
-        result["bed1d"] = bed1d_reference()
+    if bed1d is not None:
+        ser = bed1d.pop("series")
+        at = history["t_s"]
+        result["bed1d"] = {**bed1d, "solid_wax_kg_at_full_model_times": np.interp(at, ser["t_s"], ser["solid_wax_kg"]).tolist(),
+                           "t_s": at.tolist()}
+        result["solid_wax_kg"] = history["solid_wax_kg"].tolist()
     (out / "wax_layer.json").write_text(json.dumps(result, indent=1, default=float))
     print(json.dumps(result, indent=1, default=float))
     return result
