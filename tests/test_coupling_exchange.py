@@ -162,3 +162,18 @@ def test_gidaspow_uses_the_solid_fraction_not_one_minus_the_gas():
     c = ParticleExchange(drag="gidaspow").drag_coefficient_kg_s(p, fa)[0]
     V = math.pi * 0.011**3 / 6.0
     assert c == pytest.approx(float(gidaspow_K(0.4, 0.5, 0.97, 2.1e-5, 0.011, 0.6)) * V / 0.4, rel=1e-12)
+
+
+@pytest.mark.parametrize("name", list(NUSSELT_ID) + ["constant"])
+def test_vectorised_particle_h_equals_the_numba_one(name):
+    from toolkit.convection import particle_h_W_m2K
+
+    rng = np.random.default_rng(3)
+    d = np.concatenate([[0.0], rng.uniform(1e-3, 0.05, 30)])       # a vanished particle gets h = 0
+    slip = rng.uniform(0.0, 1.0, d.size)
+    Gr = rng.uniform(0.0, 1e5, d.size)
+    nu_id = NU_CONSTANT if name == "constant" else NUSSELT_ID[name]
+    want = [particle_h_W_m2K_nb(di, si, 998.0, 1e-3, 0.6, 7.0, nu_id, 3.5, 1.2, gi) for di, si, gi in zip(d, slip, Gr)]
+    got = particle_h_W_m2K(d, slip, 998.0, 1e-3, 0.6, 7.0, name, nu_constant=3.5, nu_factor=1.2, Gr=Gr)
+    np.testing.assert_allclose(got, want, rtol=1e-13)
+    assert got[0] == 0.0 and np.all(got[1:] > 0)

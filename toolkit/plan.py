@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from . import contact, correlations, derived
+from . import contact, convection, derived
 from .groups import lumped_biot_sphere, stefan
 
 #: Lumped-capacitance criterion Bi = h R/(3 k) < 0.1 (e.g. Incropera & DeWitt §5.2).
@@ -95,15 +95,16 @@ def melting_law(scene, solid_class) -> str:
 
 
 def heat_transfer_coefficient_W_m2K(scene, solid_class) -> tuple[float, float, float, float]:
-    """(h, Nu, Re, Pr) of a solid class at its initial diameter in the scene's fluid."""
+    """(h, Nu, Re, Pr) of a solid class at its initial diameter in the scene's fluid; h is the models' own
+    (`toolkit.convection`, with ``physics.nusselt_factor``), Nu = h d / k_f."""
     fl = derived.fluid_state(scene)
     d = solid_class.diameter_m
     Re, Pr = derived.particle_reynolds_prandtl(fl, d, scene.fluid.velocity_m_s)
-    if scene.physics.nusselt == "constant":
-        Nu = scene.physics.nusselt_constant
-    else:
-        Nu = float(correlations.NUSSELT[scene.physics.nusselt](Re, Pr))
-    return Nu * fl.conductivity_W_mK / d, Nu, Re, Pr
+    ph = scene.physics
+    h = float(convection.particle_h_W_m2K(d, scene.fluid.velocity_m_s, fl.density_kg_m3, fl.viscosity_Pa_s,
+                                          fl.conductivity_W_mK, Pr, ph.nusselt, ph.nusselt_constant,
+                                          ph.nusselt_factor))
+    return h, h * d / fl.conductivity_W_mK, Re, Pr
 
 
 def make_plan(scene) -> Plan:
