@@ -15,7 +15,7 @@ against the thesis; the ice-bed mass histories of §4.3.
 
 Usage::
 
-    PYTHONPATH=. /work/venv/bin/python benchmarks/bench_bed1d.py
+    PYTHONPATH=. python benchmarks/bench_bed1d.py
 
 writes benchmarks/results/bed1d_speed_accuracy.csv and .png, bed1d_thesis_comparison.csv and
 bed1d_ice_bed_mass.csv, and prints the tables.

@@ -16,7 +16,7 @@ at mu |F_n| (toolkit.contact.tangential_spring_force_nb), LIGGGHTS caps the
 spring force and adds the dashpot only while sticking; LIGGGHTS draws the sizes
 by mass fraction (about 2074 / 937), we place exactly 2074 and 937.
 
-Run: ``PYTHONPATH=. /work/venv/bin/python benchmarks/bench_dem_liggghts.py [--repeat N]``.
+Run: ``PYTHONPATH=. python benchmarks/bench_dem_liggghts.py [--repeat N]``.
 The last line printed is one JSON object with the raw figures and the ratios.
 """
 

@@ -20,7 +20,7 @@ the largest ledger closure errors and the fluid time of each run.
 
 Usage::
 
-    PYTHONPATH=. /work/venv/bin/python benchmarks/bench_fluid_step.py [--t-end 60] [--every 10] [--repeats 2]
+    PYTHONPATH=. python benchmarks/bench_fluid_step.py [--t-end 60] [--every 10] [--repeats 2]
                                                                       [--tol T] [--tol-study] [--old-rev REV]
 
 prints one JSON line (and, with --tol-study, writes benchmarks/results/fluid_tol_study.csv).
@@ -210,7 +210,7 @@ def main(argv=None) -> dict:
         out = {"case": "ice_bed_floating", "t_end_s": args.t_end, "every": args.every, "old_rev": args.old_rev,
                "new_tol": args.tol or recorded[0][0].settings.tol, "old_tol": old_module.SolverSettings().tol,
                **compare_steps(recorded, old_module, args.repeats, args.tol, old_module.SolverSettings().tol),
-               "command": "PYTHONPATH=. /work/venv/bin/python benchmarks/bench_fluid_step.py "
+               "command": "PYTHONPATH=. python benchmarks/bench_fluid_step.py "
                           f"--t-end {args.t_end:g} --every {args.every} --repeats {args.repeats}"
                           + (f" --tol {args.tol:g}" if args.tol else "") + f" --old-rev {args.old_rev}"
                           + (" --tol-study" if args.tol_study else "")}

@@ -13,7 +13,7 @@ the finest (EL 18.1 mm, the mesh that went unstable in the thesis, §4.3.2): pac
 
 Usage::
 
-    PYTHONPATH=. /work/venv/bin/python benchmarks/bench_fullmodel.py [--threads N] [--t-end 60] [--meshes]
+    PYTHONPATH=. python benchmarks/bench_fullmodel.py [--threads N] [--t-end 60] [--meshes]
 
 writes benchmarks/results/fullmodel_bench.json (and fullmodel_meshes.csv / .png) and prints it.
 """
@@ -105,7 +105,7 @@ def main(argv=None) -> dict:
            "ledger_max_relative_error": summary["ledger"]["max_relative_error"],
            "threads": args.threads, "machine": f"{platform.processor() or platform.machine()}, "
                                                f"{numba.config.NUMBA_NUM_THREADS} cores visible to numba",
-           "command": "PYTHONPATH=. /work/venv/bin/python benchmarks/bench_fullmodel.py "
+           "command": "PYTHONPATH=. python benchmarks/bench_fullmodel.py "
                       f"--threads {args.threads} --t-end {args.t_end:g}"}
     RESULTS.mkdir(exist_ok=True)
     if args.meshes:
