@@ -181,10 +181,8 @@ def plot(maps: Maps, history: dict, grid, out_dir: Path, bed1d: dict | None = No
                 extent = [lo[0], hi[0], lo[2], hi[2]] if side else [lo[0], hi[0], lo[1], hi[1]]
                 im = ax.imshow(d.T, origin="lower", extent=extent, cmap=cmap, vmin=vmin, vmax=vmax,
                                aspect="equal")
-                ax.set_title(f"{t:g} s", fontsize=8)
+                ax.set_title(f"{title}\n{t:g} s" if c == 0 else f"{t:g} s", fontsize=7, loc="left")
                 ax.tick_params(labelsize=6)
-                if c == 0:
-                    ax.set_ylabel(title, fontsize=7)
             fig.colorbar(im, ax=axes[r, :].tolist(), shrink=0.8)
         fig.savefig(out_dir / "wax_layer_maps.png", dpi=110)
         plt.close(fig)
