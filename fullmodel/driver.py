@@ -157,6 +157,9 @@ class FullRun:
         self.max_closure = {"mass_kg": 0.0, "energy_J": 0.0}
         self.events = {"first_removal_s": math.nan, "all_melted_s": math.nan}
         self.unconverged = {"steps": 0, "first_t_s": math.nan, "worst_residual": 0.0}
+        # what the fluid scheme itself created (unconverged primary continuity, alpha clipping, the alpha floor's
+        # energy): the ledger's closure error is this sum, to round-off (tests/test_fullmodel_three_fluid.py)
+        self.defects = {"mass_kg": 0.0, "energy_J": 0.0}
 
     def _unconverged(self, report):
         """Count a fluid step that ended at max_outer; warn on the first (summary.json reports them all)."""
@@ -377,6 +380,8 @@ class FullRun:
             flows = {"inflow": {"mass_kg": report.mass_in_kg, "energy_J": report.energy_in_J},
                      "outflow": {"mass_kg": -report.mass_out_kg, "energy_J": -report.energy_out_J}}
         self.ledger.record(self.stores(), flows)
+        self.defects["mass_kg"] += report.mass_defect_kg
+        self.defects["energy_J"] += report.energy_defect_J
         for q in self.max_closure:
             self.max_closure[q] = max(self.max_closure[q], self.ledger.closure(q)["relative_error"])
         self.last = {"heat_rate_W": heat_J / dt, "melt_rate_kg_s": melt_kg / dt,
@@ -543,7 +548,7 @@ def run_scene(scene, out_dir, restart_from=None, progress=True, stop_when_melted
              "dem_substeps": run.s.n_sub, "packing": run.s.packing_info, "drag": drag_law(scene, run.three),
              "fluid_phases": [ph.name for ph in run.s.state.phases],
              "removal_handover": run.mode, "restarted": restart_from is not None,
-             "unconverged_fluid_steps": run.unconverged}
+             "unconverged_fluid_steps": run.unconverged, "fluid_scheme_defects": run.defects}
     output.write_summary(out_dir, scene, wall, run.s.state.time_s, ledger, _metrics(rows, run),
                          {**extra, "plan": make_plan(scene).text()})
     return output.results.read_summary(out_dir)
@@ -551,7 +556,7 @@ def run_scene(scene, out_dir, restart_from=None, progress=True, stop_when_melted
 
 def _save(run: FullRun, out_dir: Path, rows, frames, wall_s: float):
     meta = {"wall_time_s": wall_s, "events": run.events, "max_closure": run.max_closure, "timers": run.timers,
-            "unconverged": run.unconverged,
+            "unconverged": run.unconverged, "defects": run.defects,
             "last": run.last, "liquid_removed": run.removed, "fluid_frames": frames.entries if frames else [],
             "particle_frames": frames.particles.frames if frames else []}
     output.save_checkpoint(out_dir, state=run.s.state, particles=run.particles, engine=run.s.engine,
@@ -581,4 +586,5 @@ def _restore(run: FullRun, arrays: dict, info: dict) -> float:
     run.events = {k: math.nan if v is None else v for k, v in run.events.items()}
     run.removed = dict(info.get("liquid_removed", run.removed))
     run.unconverged = {k: math.nan if v is None else v for k, v in info.get("unconverged", run.unconverged).items()}
+    run.defects = dict(info.get("defects", run.defects))
     return float(info["wall_time_s"])

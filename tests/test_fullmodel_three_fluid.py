@@ -132,3 +132,17 @@ def test_three_fluid_restart_reproduces_the_run(tmp_path):
         if k != "rows":
             assert np.array_equal(a[k], b[k]), k
     assert full["ledger"]["max_relative_error"]["mass_kg"] < 1e-6
+
+
+def test_mass_closure_error_is_the_fluid_schemes_own_defect():
+    """At a loose fluid tolerance (1e-6) the mass ledger no longer closes to round-off: what is missing is
+    exactly the solver's reported defect (the unconverged part of the primary's continuity), summed by the
+    driver into summary.json; at 1e-9 both are round-off."""
+    for tol, floor in ((1e-6, 1e-12), (1e-9, 0.0)):
+        run = driver.FullRun(parcel(1.0, "solids.wax.T_initial_K=321", f"numerics.fluid_tol={tol}"),
+                             packing_cache=None)
+        for _ in range(4):
+            run.step()
+        error = run.ledger.closure("mass_kg")["error"]
+        assert abs(error) >= floor
+        assert error == pytest.approx(run.defects["mass_kg"], rel=1e-6, abs=1e-15)

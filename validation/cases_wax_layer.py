@@ -141,6 +141,7 @@ def run_so_far(run_dir: Path) -> dict:
     _, info = output.load_checkpoint(run_dir)
     return {"wall_time_s": info["wall_time_s"], "timers_s": info["timers"], "unconverged_fluid_steps":
             info["unconverged"], "ledger": {"max_relative_error": info["max_closure"]}, "grid": {},
+            "fluid_scheme_defects": info.get("defects"),
             "sim_time_s": info["time_s"], "partial": True}
 
 
@@ -261,6 +262,7 @@ def main(argv=None):
     result = {k: v for k, v in history.items() if not isinstance(v, np.ndarray)}
     result.update({"thesis": thesis_figures(), "wall_time_s": summary["wall_time_s"], "timers_s": summary["timers_s"],
                    "unconverged_fluid_steps": summary["unconverged_fluid_steps"],
+                   "fluid_scheme_defects": summary.get("fluid_scheme_defects"),
                    "ledger_max_relative_error": summary["ledger"]["max_relative_error"],
                    "grid": summary["grid"], "maps_taken_s": sorted(maps.taken), "overrides": args.set,
                    "simulated_s": summary["sim_time_s"], "partial_run": summary.get("partial", False)})
