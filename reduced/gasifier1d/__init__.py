@@ -9,7 +9,7 @@ cell), :mod:`.cell` (a cell's gas coupled implicitly with its cohorts),
 :mod:`.liquid` (molten slag percolating to the tap), :mod:`.conduction`
 (radiation and conduction through the solid bed between cells), :mod:`.ledger`
 (element and energy balances with accumulation), :mod:`.transient` (the time
-step), :mod:`.model` (steady state by pseudo-transient continuation),
+step), :mod:`.model` (steady state: the transient marched until nothing accumulates),
 :mod:`.run` (scene entry point and results folder).
 """
 

@@ -8,18 +8,50 @@ into the shaft from the main tuyeres up. So the bed surface is a result, and
 the burden always meets the main-tuyere gas at the bottom. A cohort leaves
 the column only through its particle law (burnt out, or removed to the melt
 at beta >= 0.95); a layer whose cohorts are all gone is dropped.
+
+Spreading over the cells (:meth:`Column.spread`): a layer spans a bulk-volume
+interval that in general overlaps two (or more) cells. It is cut into pieces,
+one per cell it overlaps, each with the layer's particle state and the
+layer's count times the overlapping share of its bulk volume; each piece
+steps against its own cell's gas. After the step the pieces stay apart where
+they lie in different cells (they become layers of their own, with the feed
+time of the layer they came from), and the pieces of one feed layer that lie
+in the same cell are merged (:func:`merge_pieces_nb`: count-weighted
+component masses and the pieces' total enthalpy, so the merge conserves every
+element and the energy exactly). So a feed layer is at most one layer per
+cell it overlaps, and nothing is mixed across a cell face (a fixed bed keeps
+its front). Assigning each layer whole to the cell of its centre instead
+made the cells' solids jump as layers crossed a face: the state of the shaft
+never settled (the step's accumulation swung by 0.1-0.8 of the throughput);
+the spread makes the step a continuous function of the state. Pieces that
+straddle the solidus (some melting, some not) are not merged: the melting
+ones form a layer of their own, below.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
 
 from toolkit import particle_laws as pl
 from toolkit.errors import SolverDivergedError
+from toolkit import melting
 from reduced.gasifier1d.cohorts import particle_diameter_m_nb, particle_volume_m3_nb
 
 CLASSES = ("msw", "coal", "slag")
+
+
+class Spread(NamedTuple):
+    """Pieces of the layers in the cells, ordered by layer (bottom first) and so by cell."""
+
+    layer: np.ndarray
+    """(P,) layer of each piece."""
+    cell: np.ndarray
+    """(P,) cell of each piece (non-decreasing)."""
+    weight: np.ndarray
+    """(P,) share of the layer's bulk volume in that cell (summing to 1 over a layer's pieces)."""
 
 
 def feed_states(params):
@@ -105,41 +137,78 @@ class Column:
         return np.column_stack([_volumes_nb(self.classes[c], np.ascontiguousarray(self.states[c]),
                                             np.ascontiguousarray(self.counts[:, c])) for c in range(3)])
 
-    def sauter_diameter_m(self, cell_of, n_cells):
+    def sauter_diameter_m(self, spread, n_cells):
         """(n_cells,) Sauter mean diameter sum N d^3 / sum N d^2 of the particles of each cell [m] (0 where
         the cell holds none)."""
         if self.n_layers == 0:
             return np.zeros(n_cells)
         mom = sum(_diameter_moments_nb(self.classes[c], np.ascontiguousarray(self.states[c]),
                                        np.ascontiguousarray(self.counts[:, c])) for c in range(3))
-        d2 = np.bincount(cell_of, weights=mom[:, 0], minlength=n_cells)
-        d3 = np.bincount(cell_of, weights=mom[:, 1], minlength=n_cells)
+        d2 = np.bincount(spread.cell, weights=mom[spread.layer, 0] * spread.weight, minlength=n_cells)
+        d3 = np.bincount(spread.cell, weights=mom[spread.layer, 1] * spread.weight, minlength=n_cells)
         return np.divide(d3, d2, out=np.zeros(n_cells), where=d2 > 0.0)
 
-    def heat_capacities_J_K(self, data, cell_of, n_cells):
+    def heat_capacities_J_K(self, data, spread, n_cells):
         """(n_cells,) heat capacity sum N m c_p of each cell's solids [J/K] and their mean temperature [K] (c_p
         weighted; 0 where the cell holds none)."""
         if self.n_layers == 0:
             return np.zeros(n_cells), np.zeros(n_cells)
         cap = sum(_heat_capacities_nb(data, np.ascontiguousarray(self.states[c]),
                                       np.ascontiguousarray(self.counts[:, c])) for c in range(3))
-        C = np.bincount(cell_of, weights=cap[:, 0], minlength=n_cells)
-        CT = np.bincount(cell_of, weights=cap[:, 1], minlength=n_cells)
+        C = np.bincount(spread.cell, weights=cap[spread.layer, 0] * spread.weight, minlength=n_cells)
+        CT = np.bincount(spread.cell, weights=cap[spread.layer, 1] * spread.weight, minlength=n_cells)
         return C, np.divide(CT, C, out=np.zeros(n_cells), where=C > 0.0)
 
-    def place(self, grid, voidage):
-        """Cell of each layer (by its centre), the solid volume in each cell [m3] and the bulk volume of the
-        column [m3]; raise on overflow."""
+    def spread(self, grid, voidage):
+        """The pieces of the layers in the cells (:class:`Spread`, module docstring), the solid volume in each
+        cell [m3] and the bulk volume of the column [m3]; raise on overflow."""
         vol = self.solid_volumes_m3().sum(axis=1)
         bulk = vol / (1.0 - voidage)
-        centre = np.cumsum(bulk) - 0.5 * bulk
-        cum = np.cumsum(grid.volume_m3)
-        cell = np.searchsorted(cum, centre, side="right")
-        if cell.size and cell[-1] >= grid.n:
-            raise SolverDivergedError(f"gasifier1d: the bed overflows the shaft (bulk volume {bulk.sum():.3g} m3 > "
+        top = np.cumsum(bulk)
+        bottom = top - bulk
+        cum = np.concatenate([[0.0], np.cumsum(grid.volume_m3)])
+        if top.size and top[-1] > cum[-1]:
+            raise SolverDivergedError(f"gasifier1d: the bed overflows the shaft (bulk volume {top[-1]:.3g} m3 > "
                                       f"{cum[-1]:.3g} m3): the solids accumulate faster than they are consumed")
-        solid = np.bincount(cell, weights=vol, minlength=grid.n)
-        return cell, solid, float(bulk.sum())
+        first = np.minimum(np.searchsorted(cum, bottom, side="right") - 1, grid.n - 1)
+        last = np.maximum(np.searchsorted(cum, top, side="left") - 1, first)
+        per_layer = last - first + 1
+        starts = np.concatenate([[0], np.cumsum(per_layer)])
+        layer = np.repeat(np.arange(bulk.size), per_layer)
+        cell = first[layer] + np.arange(layer.size) - starts[layer]
+        overlap = np.minimum(top[layer], cum[cell + 1]) - np.maximum(bottom[layer], cum[cell])
+        weight = np.where(bulk[layer] > 0.0, np.maximum(overlap, 0.0) / np.where(bulk > 0.0, bulk, 1.0)[layer],
+                          (cell == first[layer]).astype(float))
+        weight /= np.bincount(layer, weights=weight, minlength=bulk.size)[layer]
+        solid = np.bincount(cell, weights=vol[layer] * weight, minlength=grid.n)
+        return Spread(layer, cell, weight), solid, float(top[-1]) if top.size else 0.0
+
+    def merge(self, data, spread, new_states, piece_counts, removed):
+        """The layers after the step: the pieces of one feed layer in one cell merged (:func:`merge_pieces_nb`),
+        one layer per feed layer and cell it overlapped; where those pieces straddle the solidus (some
+        melting, some not), the melting ones form a layer of their own below."""
+        P = spread.layer.size
+        origin = self.fed_t_s[spread.layer]
+        new_group = np.ones(P, dtype=bool)
+        new_group[1:] = (origin[1:] != origin[:-1]) | (spread.cell[1:] != spread.cell[:-1])
+        starts = np.concatenate([np.flatnonzero(new_group), [P]])
+        G = starts.size - 1
+        states, melt_states = [], []
+        counts, melt_counts = np.zeros((G, 3)), np.zeros((G, 3))
+        for c in range(3):
+            out, out_m = np.zeros((G, pl.N_STATE)), np.zeros((G, pl.N_STATE))
+            merge_pieces_nb(data, self.classes[c], new_states[c], piece_counts[c], removed[c], starts, out,
+                            counts[:, c], out_m, melt_counts[:, c])
+            states.append(out)
+            melt_states.append(out_m)
+        fed = origin[starts[:-1]]
+        split = np.flatnonzero(melt_counts.sum(axis=1) > 0.0)
+        if split.size:
+            order = np.argsort(np.concatenate([np.arange(G), split - 0.5]), kind="stable")
+            states = [np.concatenate([s, m[split]])[order] for s, m in zip(states, melt_states)]
+            counts = np.concatenate([counts, melt_counts[split]])[order]
+            fed = np.concatenate([fed, fed[split]])[order]
+        self.states, self.counts, self.fed_t_s = states, counts, fed
 
     def masses_kg(self):
         """(3, 4) component masses held by each class [kg]."""
@@ -148,3 +217,74 @@ class Column:
     def enthalpy_J(self, data):
         return float(sum(_enthalpy_nb(data, self.classes[c], np.ascontiguousarray(self.states[c]),
                                       np.ascontiguousarray(self.counts[:, c])) for c in range(3)))
+
+
+@nb.njit(cache=True)
+def _merge_group_nb(data, cls, states, counts, select, out):
+    """Merge the pieces ``select`` (surviving, one melting stage) into one particle state ``out``; returns
+    their total count. Masses: count-weighted mean; enthalpy: the pieces' total (account included), exact."""
+    N = 0.0
+    for p in select:
+        N += counts[p]
+    if select.size == 1:
+        out[:] = states[select[0]]
+        return N
+    out[:] = 0.0
+    H = 0.0
+    for p in select:
+        w = counts[p] / N
+        out[:4] += w * states[p, :4]
+        out[5] += w * states[p, 5]
+        H += w * pl.particle_state_enthalpy_J_nb(data, cls, states[p])
+    m = out[0] + out[1] + out[2] + out[3]
+    if states[select[0], 7] > 0.0:
+        # melting stage: H = sum m_c h_c(T_s) + m c_p0 (T - T_s) + account; the mass-weighted c_p0 makes T - T_s
+        # the (m c_p0)-weighted mean of the pieces' (in [T_s, T_l] as each is)
+        mcp = 0.0
+        for p in select:
+            w = counts[p] / N
+            out[7] += w * states[p, 7]
+            out[8] += w * states[p, 8]
+            mcp += w * (states[p, 0] + states[p, 1] + states[p, 2] + states[p, 3]) * states[p, 9]
+        out[9] = mcp / m
+        out[6] = melting.sphere_diameter_m(out[8], out[7])
+        H_s = pl.melting_stage_enthalpy_J_nb(data, out[:4], cls.T_solidus_K, out[9], cls.T_solidus_K)
+        out[4] = cls.T_solidus_K + (H - out[5] - H_s) / mcp
+        out[5] = H - pl.melting_stage_enthalpy_J_nb(data, out[:4], out[4], out[9], cls.T_solidus_K)
+        return N
+    T = 0.0
+    for p in select:
+        T += counts[p] / N * states[p, 4]
+    target = H - out[5]
+    for _ in range(50):   # Newton on the sensible enthalpy (c_p > 0)
+        dT = (target - pl.particle_enthalpy_J_nb(data, out[:4], T)) / (m * pl.particle_cp_J_kgK_nb(data, out[:4], T))
+        T += dT
+        if abs(dT) < 1e-10 * T:
+            break
+    out[4] = T
+    out[5] = H - pl.particle_enthalpy_J_nb(data, out[:4], T)   # the Newton round-off stays in the account
+    return N
+
+
+@nb.njit(cache=True)
+def merge_pieces_nb(data, cls, states, counts, removed, starts, out, out_counts, out_melt, out_melt_counts):
+    """Merge the pieces of one class group by group after their step (group j: pieces starts[j]:starts[j + 1],
+    one feed layer in one cell): the surviving pieces (count > 0, not removed) before the solidus into
+    ``out[j]``, those past it into ``out_melt[j]`` where the group has both (else into ``out[j]``); the
+    counts are the pieces' summed counts."""
+    for j in range(starts.size - 1):
+        pre = []
+        past = []
+        for p in range(starts[j], starts[j + 1]):
+            if counts[p] > 0.0 and not removed[p]:
+                if states[p, 7] > 0.0:
+                    past.append(p)
+                else:
+                    pre.append(p)
+        if len(pre) and len(past):
+            out_counts[j] = _merge_group_nb(data, cls, states, counts, np.array(pre), out[j])
+            out_melt_counts[j] = _merge_group_nb(data, cls, states, counts, np.array(past), out_melt[j])
+        elif len(pre):
+            out_counts[j] = _merge_group_nb(data, cls, states, counts, np.array(pre), out[j])
+        elif len(past):
+            out_counts[j] = _merge_group_nb(data, cls, states, counts, np.array(past), out[j])

@@ -99,8 +99,8 @@ def set_HP(g, h_J_kg, F, p, cell):
     return g.T
 
 
-_CHECKPOINTS = np.concatenate([[0.0], np.geomspace(1e-6, 1.0, 25)])
-"""Fractions of the residence time at which a batch that exhausted a reactant is redone."""
+LIMITER_RESOLUTION = 1e-4
+"""A reactant's exhaustion is located (bisection) to this fraction of the residence time."""
 
 
 @lru_cache(maxsize=1)
@@ -125,42 +125,61 @@ def _batch(g, Y, h_J_kg, p, t_s):
 
 
 def _limited_batch(g, Y0, h_J_kg, p, tau_s, cell):
-    """The batch redone on ``_CHECKPOINTS`` with an exhausted-reactant limiter.
+    """The batch redone with an exhausted-reactant limiter.
 
     Two Table 6.2 rates do not vanish with one of their reactants (steam
     cracking of C6H6 is zero order in H2O; total C6H6 oxidation has order
-    -0.1 in C6H6), so a plain integration can drive H2O or C6H6 negative.
-    When a species goes negative the interval is redone from its start with
-    the reactions that consume it switched off (the role of the min-reactant
-    eddy-dissipation limit the thesis couples to these rates, §6.3).
+    -0.1 in C6H6), and fractional orders reach zero in finite time, so a plain
+    integration can drive a species negative. Each time the rest of the
+    interval drives a species negative, the time it runs out is found by
+    bisection to ``LIMITER_RESOLUTION`` of the residence time, the batch is
+    advanced to it and the reactions that consume that species are switched
+    off for the rest (the role of the min-reactant eddy-dissipation limit the
+    thesis couples to these rates, §6.3). So the reactions stop where the
+    reactant runs out, and the result depends continuously on the inflow.
+    (Fixed checkpoints, used before, redid a whole checkpoint interval with
+    the reactions off: depending on which interval the exhaustion fell in, a
+    large share of the O2 stayed unburnt, and a cell's exit gas jumped by
+    ~500 K between steps; the shaft then never settled.)
     """
     consumes = _reactant_matrix()
     on = np.ones(g.n_reactions, dtype=bool)
     Y = Y0.copy()
+    t = 0.0
+
+    def attempt(Y_start, duration):
+        for j in range(g.n_reactions):
+            g.set_multiplier(1.0 if on[j] else 0.0, j)
+        try:
+            Yb = _batch(g, Y_start, h_J_kg, p, duration)
+            return Yb, Yb < -NEGATIVE_ROUNDOFF
+        except ct.CanteraError:
+            return None, Y_start < 1e-3 * Y_start.max()
+
     try:
-        for a, b in zip(_CHECKPOINTS[:-1], _CHECKPOINTS[1:]):
-            for _attempt in range(g.n_reactions + 1):
-                for j in range(g.n_reactions):
-                    g.set_multiplier(1.0 if on[j] else 0.0, j)
-                try:
-                    Yb = _batch(g, Y, h_J_kg, p, (b - a) * tau_s)
-                    bad = Yb < -NEGATIVE_ROUNDOFF
-                except ct.CanteraError:
-                    Yb, bad = None, Y < 1e-3 * Y.max()
-                if Yb is not None and not bad.any():
-                    Y = Yb
-                    break
-                stop = on & consumes[bad].any(axis=0)
-                if not stop.any():
-                    what = "the integration failed" if Yb is None else \
-                        f"{SPECIES[int(np.argmin(Yb))]} mass fraction {Yb.min():.3g}"
-                    raise SolverDivergedError(f"gasifier1d: homogeneous kinetics failed in cell {cell} ({what} "
-                                              "with its consuming reactions off)")
-                on &= ~stop
+        while True:
+            Yb, bad = attempt(Y, tau_s - t)
+            if Yb is not None and not bad.any():
+                return Yb
+            lo, hi, Y_lo = 0.0, tau_s - t, Y
+            while hi - lo > LIMITER_RESOLUTION * tau_s:
+                mid = 0.5 * (lo + hi)
+                Ym, bad_m = attempt(Y, mid)
+                if Ym is not None and not bad_m.any():
+                    lo, Y_lo = mid, Ym
+                else:
+                    hi, bad = mid, bad_m
+            stop = on & consumes[bad].any(axis=0)
+            if not stop.any():
+                what = "the integration failed" if Yb is None else \
+                    f"{SPECIES[int(np.argmin(Yb))]} mass fraction {Yb.min():.3g}"
+                raise SolverDivergedError(f"gasifier1d: homogeneous kinetics failed in cell {cell} ({what} "
+                                          "with its consuming reactions off)")
+            on &= ~stop
+            Y, t = Y_lo, t + lo
     finally:
         for j in range(g.n_reactions):
             g.set_multiplier(1.0, j)
-    return Y
 
 
 def react(F, h_J_kg, p, tau_s, cell):

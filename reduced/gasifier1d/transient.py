@@ -3,7 +3,8 @@
 One step of length dt:
 
 1. a layer of fresh cohorts is fed at the top of the column (:mod:`.column`);
-2. the layers are placed in the cells (bulk volume filled from the main tuyeres);
+2. the layers are placed in the cells (bulk volume filled from the main tuyeres), each spread over the
+   cells it overlaps (:meth:`.column.Column.spread`);
 3. the melt the cohorts handed over in the previous step joins the liquid
    held up in the bed, which percolates down and is tapped (:mod:`.liquid`),
    exchanging heat with the gas of the previous step; that heat is taken from
@@ -12,8 +13,10 @@ One step of length dt:
 4. the bed conduction between cells is solved implicitly on the solids'
    temperatures at the start of the step (:mod:`.conduction`), its heat
    handed to each cell's cohorts;
-5. the gas marches up the cells; each cell is solved with its cohorts
-   implicitly (:mod:`.cell`), which advances the cohorts by dt;
+5. the gas marches up the cells; each cell is solved with its cohorts (the
+   layers' pieces in it) implicitly (:mod:`.cell`), which advances them by dt;
+   the pieces of one feed layer in one cell are merged (conservatively), those
+   in different cells become layers of their own;
 6. the ledger (:mod:`.ledger`) books in, out and the change of inventory.
 
 The gas is quasi-steady (its residence time, about a second, is far below
@@ -88,7 +91,7 @@ class Shaft:
         self.liquid = None
         self.ledger = Ledger(self)
         self.removals = []
-        """(t_s, class, T_K, age_s, z_m) of each cohort handed to the melt."""
+        """(t_s, class, T_K, age_s, z_m, count) of each cohort piece handed to the melt."""
         self.conduction_W = np.zeros(n)
         """(n,) bed-conduction heat each cell's solids received in the last step [W] (sums to 0)."""
 
@@ -134,14 +137,14 @@ class Shaft:
         self._feed()
         feed = self.ledger.feed_of_last_layer() if self.feed_rate_1_s.sum() > 0.0 else None
         col = self.column
-        cell_of, solid, bulk = col.place(grid, p.bed_voidage)
+        spread, solid, bulk = col.spread(grid, p.bed_voidage)
         alpha_s = solid / grid.volume_m3
         if np.any(alpha_s > 0.95):
             i = int(np.argmax(alpha_s))
             raise SolverDivergedError(f"gasifier1d: gas volume fraction {1.0 - alpha_s[i]:.3g} in cell {i} below "
                                       "0.05 (a layer is larger than its cell: reduce dt_s)")
         src, props = self.sources, self.gas.props
-        d_sauter = col.sauter_diameter_m(cell_of, grid.n)
+        d_sauter = col.sauter_diameter_m(spread, grid.n)
         self.liquid = self.percolation.step(self.holdup, dt, src.melt_ash_kg_s, src.melt_char_kg_s,
                                             src.melt_enthalpy_W, alpha_s, d_sauter,
                                             props[:, 0], props[:, 1], props[:, 4], src.hA_W_K, self.gas.T_K)
@@ -150,7 +153,7 @@ class Shaft:
         n = grid.n
         cond_K_s = np.zeros(n)
         if p.bed_conduction:
-            C, T_solid = col.heat_capacities_J_K(self.data, cell_of, n)
+            C, T_solid = col.heat_capacities_J_K(self.data, spread, n)
             G = face_conductances_W_K(p, grid, T_solid, d_sauter, C > 0.0)
             self.conduction_W = bed_conduction_W(C, T_solid, G, dt)
             np.divide(self.conduction_W, C, out=cond_K_s, where=C > 0.0)
@@ -159,19 +162,20 @@ class Shaft:
         Fo, Ho, wall = np.empty((n, 8)), np.empty(n), np.empty(n)
         ma, mc, mH, hA = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
         props, diff = np.empty((n, 5)), np.empty((n, 3))
-        new_states = [s.copy() for s in col.states]
-        removed = [np.zeros(col.n_layers, dtype=bool) for _ in CLASSES]
-        counts = [np.ascontiguousarray(col.counts[:, c]) for c in range(3)]
-        order = np.argsort(cell_of, kind="stable")
-        bounds = np.searchsorted(cell_of[order], np.arange(n + 1))
+        # the pieces of the layers (column.Spread): states, counts and their step's results, per class
+        piece_states = [np.ascontiguousarray(s[spread.layer]) for s in col.states]
+        piece_counts = [np.ascontiguousarray(col.counts[spread.layer, c] * spread.weight) for c in range(3)]
+        new_states = [s.copy() for s in piece_states]
+        removed = [np.zeros(spread.layer.size, dtype=bool) for _ in CLASSES]
+        bounds = np.searchsorted(spread.cell, np.arange(n + 1))
         F = np.zeros(8)
         H = 0.0
         g = gasmod.solution()
         for i in range(n):
             F = F + self.inj_F[i]
             H = H + self.inj_H[i] - self.liquid.heat_from_gas_W[i]
-            layers = order[bounds[i]:bounds[i + 1]]
-            cohorts = [(col.states[c], counts[c], layers[counts[c][layers] > 0.0]) for c in range(3)]
+            pieces = np.arange(bounds[i], bounds[i + 1])
+            cohorts = [(piece_states[c], piece_counts[c], pieces[piece_counts[c][pieces] > 0.0]) for c in range(3)]
             r = self.solver.solve(i, F, H, self.gas.T_K[i], self.gas.X[i], cohorts, dt, new_states, removed,
                                   eps_gas[i], cond_K_s[i])
             T[i], X[i] = r.T_K, r.X
@@ -181,12 +185,11 @@ class Shaft:
             ma[i], mc[i], mH[i], hA[i] = r.melt_ash_kg_s, r.melt_char_kg_s, r.melt_enthalpy_W, r.hA_W_K
             props[i], diff[i] = r.gas_props[:5], r.gas_props[5]
         for c in range(3):
-            gone = removed[c] & (col.counts[:, c] > 0.0)
-            for j in np.flatnonzero(gone):
-                self.removals.append((self.t_s + dt, c, float(new_states[c][j, 4]), self.t_s + dt - col.fed_t_s[j],
-                                      float(grid.z_m[cell_of[j]])))
-            col.states[c] = new_states[c]
-            col.counts[gone, c] = 0.0
+            for k in np.flatnonzero(removed[c] & (piece_counts[c] > 0.0)):
+                j = spread.layer[k]
+                self.removals.append((self.t_s + dt, c, float(new_states[c][k, 4]), self.t_s + dt - col.fed_t_s[j],
+                                      float(grid.z_m[spread.cell[k]]), float(piece_counts[c][k])))
+        col.merge(self.data, spread, new_states, piece_counts, removed)
         col.drop_empty()
         self.gas = GasState(T, X, T_out, X_out, Fo, Ho, wall, props, diff)
         self.sources = CellSources(ma, mc, mH, hA, solid)
