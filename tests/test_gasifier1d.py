@@ -96,11 +96,13 @@ def reacting():
 
 
 def test_whole_gasifier_closes_elements_and_energy_every_step(reacting):
-    """C, H, O, N and energy: in = out + accumulated, per step and over the run, far below 1e-6."""
+    """C, H, O, N, energy and the inert ash: in = out + accumulated, per step (and over the run for the
+    elements and energy), far below 1e-6."""
     sh, rows, *_ = reacting
     for row in rows:
         assert np.max(row["element_closure"]) < 1e-10
         assert row["energy_closure"] < 1e-10
+        assert row["ash_closure"] < 1e-10
     el, en = sh.ledger.run_closure()
     assert max(el.values()) < 1e-10 and en < 1e-10
 

@@ -9,7 +9,11 @@ enthalpy of the tapped slag above 298.15 K. The absolute enthalpies carry the
 formation terms, which are large and cancel; dividing by their sum would hide
 an error of the heat terms, so the scale is the heat the gasifier moves.
 
-Steady residual: |accumulated| / (flow in) for the elements and
+Ash: the inert mass the element ledger cannot see (slag, the ash of MSW),
+booked beside it: fed = tapped + accumulated (column, melt handed over,
+hold-up).
+
+Steady residual: |accumulated| / (flow in) for the elements and the ash and
 |accumulated| / (heat scale) for energy, per step: zero at a steady state, so
 an unconverged state fails :func:`steady_residual` < tol.
 """
@@ -38,16 +42,17 @@ class Ledger:
                            energy_in=0.0, energy_out=0.0, energy_acc=0.0, heat_scale=0.0)
 
     def inventory(self):
-        """Elements [kmol] and enthalpy [J] held: column + melt handed over + liquid hold-up."""
+        """Elements [kmol], enthalpy [J] and ash [kg] held: column + melt handed over + liquid hold-up."""
         s = self.shaft
         dt = s.params.dt_s
         src = s.sources
-        el = pl.component_elements_kmol(s.column.masses_kg().sum(axis=0))
+        solids = s.column.masses_kg().sum(axis=0)
+        el = pl.component_elements_kmol(solids)
         hold = s.holdup
-        el = el + _melt_elements(src.melt_ash_kg_s.sum() * dt + hold.ash_kg.sum(),
-                                 src.melt_char_kg_s.sum() * dt + hold.char_kg.sum())
+        melt_ash = src.melt_ash_kg_s.sum() * dt + hold.ash_kg.sum()
+        el = el + _melt_elements(melt_ash, src.melt_char_kg_s.sum() * dt + hold.char_kg.sum())
         H = s.column.enthalpy_J(s.data) + src.melt_enthalpy_W.sum() * dt + hold.enthalpy_J.sum()
-        return el, H
+        return el, H, float(solids[pl.ASH] + melt_ash)
 
     def feed_of_last_layer(self):
         s = self.shaft
@@ -55,13 +60,13 @@ class Ledger:
         masses = sum(col.counts[-1, c] * col.states[c][-1, :4] for c in range(3))
         H = sum(col.counts[-1, c] * pl.particle_state_enthalpy_J_nb(s.data, s.classes[c], col.states[c][-1])
                 for c in range(3))
-        return pl.component_elements_kmol(masses), float(H)
+        return pl.component_elements_kmol(masses), float(H), float(masses[pl.ASH])
 
     def book(self, inv_before, feed):
         s = self.shaft
         dt = s.params.dt_s
         g = gasmod.solution()
-        el_feed, H_feed = feed if feed is not None else (np.zeros(4), 0.0)
+        el_feed, H_feed, ash_in = feed if feed is not None else (np.zeros(4), 0.0, 0.0)
         el_in = el_feed + pl.species_elements_kmol(s.inj_F.sum(axis=0)) * dt
         H_in = H_feed + float(s.inj_H.sum()) * dt
         F_out, H_out_gas = s.gas.mass_flow_kg_s[-1], float(s.gas.enthalpy_flow_W[-1])
@@ -69,8 +74,10 @@ class Ledger:
         el_out = (pl.species_elements_kmol(F_out) + _melt_elements(liq.tap_ash_kg_s, liq.tap_char_kg_s)) * dt
         wall = float(s.gas.wall_loss_W.sum())
         H_out = (H_out_gas + liq.tap_enthalpy_W + wall) * dt
-        el_after, H_after = self.inventory()
-        el_acc, H_acc = el_after - inv_before[0], H_after - inv_before[1]
+        el_after, H_after, ash_after = self.inventory()
+        el_acc, H_acc, ash_acc = el_after - inv_before[0], H_after - inv_before[1], ash_after - inv_before[2]
+        ash_out = liq.tap_ash_kg_s * dt
+        ash_scale = ash_in if ash_in > 0.0 else max(ash_out, 1.0)
         g.TPY = T_REF_K, s.params.pressure_Pa, np.maximum(F_out, 0.0)
         gas_sensible = H_out_gas - F_out.sum() * g.enthalpy_mass
         h_ref = pl.component_enthalpy_J_kg(T_REF_K, s.data)
@@ -83,6 +90,8 @@ class Ledger:
             energy_closure=abs(H_in - H_out - H_acc) / scale,
             element_accumulation=np.abs(el_acc) / el_scale,
             energy_accumulation=abs(H_acc) / scale,
+            ash_closure=abs(ash_in - ash_out - ash_acc) / ash_scale,
+            ash_accumulation=abs(ash_acc) / ash_scale,
             heat_scale_W=scale / dt,
             energy_in_W=H_in / dt, energy_out_W=H_out / dt, energy_acc_W=H_acc / dt,
             elements_in_kmol_s=el_in / dt, elements_out_kmol_s=el_out / dt, elements_acc_kmol_s=el_acc / dt,
@@ -110,9 +119,9 @@ class Ledger:
 
 
 def steady_residual(row) -> float:
-    """Largest relative accumulation of the step (elements and energy): 0 at a steady state."""
+    """Largest relative accumulation of the step (elements, energy and ash): 0 at a steady state."""
     acc = np.asarray(row["element_accumulation"])
-    return float(max(np.max(acc[np.isfinite(acc)]), row["energy_accumulation"]))
+    return float(max(np.max(acc[np.isfinite(acc)]), row["energy_accumulation"], row["ash_accumulation"]))
 
 
 def window_accumulation(rows, t_from_s: float) -> dict:

@@ -175,10 +175,12 @@ class Percolation:
                 continue
             base = (A[i] * self.h_a + C[i] * self.h_c) / m + self.p.slag_latent_J_kg   # h at T_s [J/kg]
             UA = self.p.liquid_wetted_fraction * hA_W_K[i]
-            # H' (1 + dt r) = H0 + dt UA (T_g - T_s - (H'/m - base) / c_l)
-            H[i] = (H0 + dt * UA * (T_gas_K[i] - self.T_s + base / self.cp_l)) / (shrink + dt * UA / (m * self.cp_l))
+            # H' (1 + dt r) = H0 + dt UA (T_g - T_s - (H'/m - base) / c_l), written without 1/m (a trace hold-up,
+            # m ~ 1e-300 kg, overflowed 1/m and left q = UA (T_g - T') unbalanced); q from the same balance
+            mc = m * self.cp_l
+            H[i] = mc * (H0 + dt * UA * (T_gas_K[i] - self.T_s + base / self.cp_l)) / (mc * shrink + dt * UA)
             T[i] = self.T_s + (H[i] / m - base) / self.cp_l
-            q[i] = UA * (T_gas_K[i] - T[i])
+            q[i] = (H[i] * shrink - H0) / dt
             fa, fc, fH = r * A[i], r * C[i], r * H[i]
             flow[i] = fa + fc
         tap_T = T[0] if flow[0] > 0.0 else math.nan

@@ -1,14 +1,19 @@
-"""Steady state of the shaft by pseudo-transient continuation: step the transient until nothing accumulates.
+"""Steady state of the shaft: march the transient in physical time until nothing accumulates.
 
 At a steady state with a constant step the column repeats itself exactly
 from step to step (a layer of age a has the same state and place as the
 layer of age a one step before), so the step's accumulation of every element
-and of enthalpy is zero. The steady residual is the largest relative
-accumulation of a step (:func:`reduced.gasifier1d.ledger.steady_residual`);
-the run is steady when it stays below ``steady_tol`` for ``settle_steps``
-consecutive steps. This is physical time (the transient of the start-up),
-not a relaxation of the equations, so a state that never settles is reported
-as such (or stops with the error that names the term and the cell).
+and of enthalpy is zero. The steady residual of a step is its largest
+relative accumulation (:func:`reduced.gasifier1d.ledger.steady_residual`:
+C, H, O, N over what flowed in, energy over the heat the gasifier moves);
+the shaft is steady when the residual stays below ``steady_tol`` (1e-3 by
+default) for ``SETTLE_STEPS`` consecutive steps. With the layers spread over
+the cells they overlap (:mod:`.column`) and the kinetics limiter continuous
+in the inflow (:mod:`.gas`), the residual decays smoothly; what takes the
+time is the slowest inventory, the coke (coal) bed, which relaxes from the
+ASSUMED start-up bed over several thousand seconds. This is physical time,
+not a relaxation of the equations, so a state that never settles is
+reported as such (or stops with the error that names the term and the cell).
 """
 
 from __future__ import annotations
@@ -23,7 +28,8 @@ from reduced.gasifier1d.ledger import steady_residual
 from reduced.gasifier1d.params import GasifierParams
 from reduced.gasifier1d.transient import Shaft
 
-SETTLE_STEPS = 5
+SETTLE_STEPS = 10
+"""Consecutive steps below the tolerance that make a steady state (200 s at the default dt of 20 s)."""
 
 
 class SteadyState(NamedTuple):
@@ -31,36 +37,45 @@ class SteadyState(NamedTuple):
     converged: bool
     steps: int
     residual: float
-    """Last steady residual (relative accumulation of the step)."""
+    """Largest steady residual over the last ``SETTLE_STEPS`` steps."""
     history: np.ndarray
     """(steps, 3): t_s, steady residual, max |T_gas - T_gas previous step| [K]."""
     wall_time_s: float
 
+    @property
+    def t_steady_s(self) -> float:
+        """Simulated time at which the criterion was met (nan if it was not)."""
+        return float(self.history[-1, 0]) if self.converged else float("nan")
 
-def run_to_steady(shaft: Shaft, t_max_s: float, tol: float, strict: bool = False) -> SteadyState:
-    """Step ``shaft`` until steady (see module docstring) or ``t_max_s`` of simulated time."""
+
+def run_to_steady(shaft: Shaft, t_max_s: float, tol: float, strict: bool = False, on_step=None) -> SteadyState:
+    """Step ``shaft`` until steady (module docstring) or ``t_max_s`` of simulated time; ``on_step(shaft, row)``
+    is called after every step (e.g. :meth:`reduced.gasifier1d.run.Series.record`)."""
     t0 = time.perf_counter()
     hist = []
     below = 0
     T_prev = shaft.gas.T_K.copy()
-    res = np.inf
-    while shaft.t_s < t_max_s:
+    while shaft.t_s < t_max_s - 1e-9 * t_max_s:
         row = shaft.step()
+        if on_step is not None:
+            on_step(shaft, row)
         res = steady_residual(row)
-        dT = float(np.max(np.abs(shaft.gas.T_K - T_prev)))
+        hist.append((shaft.t_s, res, float(np.max(np.abs(shaft.gas.T_K - T_prev)))))
         T_prev = shaft.gas.T_K.copy()
-        hist.append((shaft.t_s, res, dT))
         below = below + 1 if res < tol else 0
         if below >= SETTLE_STEPS:
             break
+    history = np.array(hist).reshape(-1, 3)
     converged = below >= SETTLE_STEPS
+    last = float(history[-SETTLE_STEPS:, 1].max()) if len(hist) else float("inf")
     if strict and not converged:
         raise SolverDivergedError(f"gasifier1d: no steady state within {t_max_s:.0f} s: relative accumulation "
-                                  f"{res:.3g} per step (tolerance {tol:.1g})")
-    return SteadyState(shaft, converged, len(hist), res, np.array(hist), time.perf_counter() - t0)
+                                  f"up to {last:.3g} per step over the last {SETTLE_STEPS} steps (tolerance "
+                                  f"{tol:.1g})")
+    return SteadyState(shaft, converged, len(hist), last, history, time.perf_counter() - t0)
 
 
-def solve_steady(params: GasifierParams, strict: bool = False) -> SteadyState:
-    """Steady state from the ASSUMED start-up bed of ``params`` (pseudo-transient continuation)."""
-    return run_to_steady(Shaft(params), params.steady_t_max_s, params.steady_tol, strict)
-
+def solve_steady(params: GasifierParams, strict: bool = False, on_step=None) -> SteadyState:
+    """Steady state from the ASSUMED start-up bed of ``params`` (criterion and limit: ``params.steady_tol``,
+    ``params.steady_t_max_s``)."""
+    return run_to_steady(Shaft(params), params.steady_t_max_s, params.steady_tol, strict, on_step)

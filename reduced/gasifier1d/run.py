@@ -3,9 +3,9 @@
 :func:`run_params` steps a shaft from the ASSUMED start-up bed to ``t_end_s``
 and records per step the slag tap, the gas profile, the exit gas, the bed
 surface and hold-ups (:class:`Series`); :func:`window_metrics` averages them
-over the last ``window_s`` (mean and standard deviation: the model settles
-into a fluctuating, statistically stationary state, not a fixed point, see
-:mod:`reduced.gasifier1d.model`). :func:`recycling_protocol` is §6.3: the
+over the last ``window_s`` (mean and standard deviation). :func:`run_steady`
+marches to the steady state (:mod:`reduced.gasifier1d.model`) and takes the
+metrics over its last settled steps. :func:`recycling_protocol` is §6.3: the
 start-up with recycling to 5000 s, then 600 s with and 600 s without
 recycling from the same state. :func:`write_results` writes ``summary.json``,
 ``timeseries.csv`` (per step) and ``profiles.csv`` (long format t_s, z_m,
@@ -30,6 +30,7 @@ from reduced.gasifier1d import gas as gasmod
 from reduced.gasifier1d.column import CLASSES
 from reduced.gasifier1d.grid import height_of_bulk_volume_m
 from reduced.gasifier1d.ledger import steady_residual, window_accumulation
+from reduced.gasifier1d.model import SETTLE_STEPS, SteadyState, run_to_steady
 from reduced.gasifier1d.params import GasifierParams, params_from_scene
 from reduced.gasifier1d.transient import Shaft, branch
 
@@ -100,7 +101,8 @@ def window_metrics(series: Series, window_s: float) -> dict:
 
 def particle_life(sh: Shaft) -> dict:
     """The MSW cohorts of the column by age (at a stationary state: one particle's life, thesis Fig. 6.2) and
-    the removals: columns t_s (age), T_K, masses, law, z_m; removal temperatures and ages."""
+    the removals: columns t_s (age), T_K, masses, law, z_m; removal temperatures, ages, heights and particle
+    counts (a layer spread over two cells is removed piece by piece)."""
     col, grid = sh.column, sh.grid
     c = CLASSES.index("msw")
     alive = col.counts[:, c] > 0.0
@@ -110,10 +112,17 @@ def particle_life(sh: Shaft) -> dict:
     centre = np.cumsum(vol) - 0.5 * vol
     z = height_of_bulk_volume_m(grid, centre)[alive][::-1]
     law = np.array([pl.select_law_nb(s) for s in st], dtype=float)
-    rem = np.array([r for r in sh.removals if r[1] == c]).reshape(-1, 5)
+    rem = np.array([r for r in sh.removals if r[1] == c]).reshape(-1, 6)
     return dict(t_s=age, T_K=st[:, 4], m_water_kg=st[:, 0], m_volatile_kg=st[:, 1], m_char_kg=st[:, 2],
                 m_ash_kg=st[:, 3], law=law, z_m=z, removal_t_s=rem[:, 0], removal_T_K=rem[:, 2],
-                removal_age_s=rem[:, 3], removal_z_m=rem[:, 4])
+                removal_age_s=rem[:, 3], removal_z_m=rem[:, 4], removal_count=rem[:, 5])
+
+
+def _weighted_mean_std(values, weights):
+    if not values.size:
+        return math.nan, math.nan
+    mean = float(np.average(values, weights=weights))
+    return mean, float(np.sqrt(np.average((values - mean) ** 2, weights=weights)))
 
 
 class Result(NamedTuple):
@@ -125,25 +134,44 @@ class Result(NamedTuple):
     wall_time_s: float
 
 
-def run_params(params: GasifierParams, t_end_s: float, window_s: float = 600.0, scene=None) -> Result:
-    """Run from the start-up bed to ``t_end_s``; metrics over the last ``window_s``."""
-    t0 = time.perf_counter()
-    sh = Shaft(params)
-    series = run_shaft(sh, t_end_s)
+def _result(sh: Shaft, series: Series, window_s: float, scene, t0: float, warnings: list) -> Result:
     m = window_metrics(series, window_s)
     el, en = sh.ledger.run_closure()
     m["element_closure"], m["energy_closure"] = el, en
     m["window_accumulation"] = window_accumulation(sh.ledger.rows, sh.t_s - window_s)
     life = particle_life(sh)
     sel = life["removal_t_s"] > sh.t_s - window_s
-    m["msw_removal_T_K"] = (float(np.mean(life["removal_T_K"][sel])), float(np.std(life["removal_T_K"][sel]))) \
-        if sel.any() else (math.nan, math.nan)
-    warnings = []
-    res = m["steady_residual"][0]
-    if res > params.steady_tol:
-        warnings.append(f"not steady: mean relative accumulation per step {res:.3g} over the last {window_s:.0f} s "
-                        f"(fluctuating state; metrics are window means and standard deviations)")
+    m["msw_removal_T_K"] = _weighted_mean_std(life["removal_T_K"][sel], life["removal_count"][sel])
     return Result(scene, sh, series, m, warnings, time.perf_counter() - t0)
+
+
+def run_params(params: GasifierParams, t_end_s: float, window_s: float = 600.0, scene=None) -> Result:
+    """Run from the start-up bed to ``t_end_s``; metrics over the last ``window_s``."""
+    t0 = time.perf_counter()
+    sh = Shaft(params)
+    series = run_shaft(sh, t_end_s)
+    a = series.arrays()
+    res = float(np.max(a["steady_residual"][a["t_s"] > a["t_s"][-1] - window_s]))
+    warnings = []
+    if res > params.steady_tol:
+        warnings.append(f"not steady: relative accumulation up to {res:.3g} per step over the last "
+                        f"{window_s:.0f} s (metrics are window means and standard deviations)")
+    return _result(sh, series, window_s, scene, t0, warnings)
+
+
+def run_steady(params: GasifierParams, shaft: Shaft | None = None, scene=None) -> tuple[Result, SteadyState]:
+    """March ``shaft`` (default: a new one from the start-up bed) to the steady state (``params.steady_tol``,
+    at most ``params.steady_t_max_s``); metrics over the last ``SETTLE_STEPS`` steps."""
+    t0 = time.perf_counter()
+    sh = shaft if shaft is not None else Shaft(params)
+    series = Series()
+    st = run_to_steady(sh, params.steady_t_max_s, params.steady_tol, on_step=series.record)
+    warnings = [] if st.converged else [f"no steady state by {sh.t_s:.0f} s: relative accumulation up to "
+                                        f"{st.residual:.3g} per step (tolerance {params.steady_tol:.1g})"]
+    r = _result(sh, series, SETTLE_STEPS * params.dt_s * (1.0 - 1e-9), scene, t0, warnings)
+    r.metrics.update(steady_converged=st.converged, steady_t_s=st.t_steady_s, steady_steps=st.steps,
+                     steady_wall_s=st.wall_time_s)
+    return r, st
 
 
 def run_scene(scene, **overrides) -> Result:
@@ -221,5 +249,5 @@ def write_results(result: Result, out_dir) -> Path:
     return out
 
 
-__all__ = ["Series", "Result", "run_shaft", "run_params", "run_scene", "recycling_protocol", "window_metrics",
+__all__ = ["Series", "Result", "run_shaft", "run_params", "run_steady", "run_scene", "recycling_protocol", "window_metrics",
            "particle_life", "write_results", "LAW_NAMES"]
