@@ -4,18 +4,17 @@
 2. Start-up with recycling from the ASSUMED coke bed to 5000 s (the thesis's initiation period).
 3. 600 s with and 600 s without recycling from that state (issue 9 target: under 1 minute each).
 4. A long run with recycling to 24000 s (past the thesis's 5600 s): wall time and the per-step cost.
-5. Steady state: the model has no fixed point to converge to (it settles into a fluctuating state, see
-   reduced.gasifier1d.model), so the "steady state in under 5 s" target is reported as not met; the
-   wall time to 24000 s is the cost of the statistically stationary state used for the metrics.
+5. Steady state (reduced.gasifier1d.model): the start-up marched until the relative accumulation per step
+   stays below 1e-3 for 10 steps; its wall time against the issue's target of 5 s.
 
 Usage::
 
-    PYTHONPATH=. /work/venv/bin/python benchmarks/bench_gasifier1d.py [grid]
+    PYTHONPATH=. NUMBA_NUM_THREADS=1 /work/venv/bin/python benchmarks/bench_gasifier1d.py [grid]
 
 writes benchmarks/results/gasifier1d_timing.csv and prints it; ``grid`` instead runs the grid study: 40, 80
-and 160 cells, without and with the bed conduction (reduced.gasifier1d.conduction), and at 40 cells its two
-ASSUMED parameters changed one at a time; start-up with recycling to 5600 s, means +- std over 5000-5600 s, into
-benchmarks/results/gasifier1d_grid.csv (two processes).
+and 160 cells, without and with the bed conduction (reduced.gasifier1d.conduction); start-up with recycling to
+5600 s, means +- std over 5000-5600 s (the thesis's window), and with the conduction each run then continued to
+its steady state; into benchmarks/results/gasifier1d_grid.csv (one process, one run at a time).
 """
 
 from __future__ import annotations
@@ -25,12 +24,12 @@ import os
 import platform
 import sys
 import time
-from multiprocessing import Pool
 from pathlib import Path
 
 import numpy as np
 
-from reduced.gasifier1d.run import run_shaft, window_metrics
+from reduced.gasifier1d.model import SETTLE_STEPS, solve_steady
+from reduced.gasifier1d.run import run_shaft, run_steady, window_metrics
 from reduced.gasifier1d.transient import Shaft, branch
 from validation.cases_gasifier import LONG_T_END_S, base_params
 
@@ -56,6 +55,11 @@ def main() -> None:
     timed("with recycling, 5000-5600 s", r, 5600.0)
     timed("without recycling, 5000-5600 s", nr, 5600.0)
     timed(f"with recycling, 5600-{LONG_T_END_S:.0f} s", r, LONG_T_END_S)
+    st = solve_steady(params)
+    rows.append(dict(run=f"steady state from the start-up (reached at {st.t_steady_s:.0f} s; target: < 5 s wall)",
+                     simulated_s=st.shaft.t_s, steps=st.steps, wall_s=round(st.wall_time_s, 3),
+                     ms_per_step=round(1e3 * st.wall_time_s / max(st.steps, 1), 2),
+                     layers_at_end=st.shaft.column.n_layers))
     RESULTS.mkdir(parents=True, exist_ok=True)
     path = RESULTS / "gasifier1d_timing.csv"
     with open(path, "w", newline="") as fh:
@@ -66,46 +70,58 @@ def main() -> None:
     print(path.read_text())
 
 
-def _grid_case(case):
-    n_cells, conduction, change = case
-    sh = Shaft(base_params(n_cells=n_cells, bed_conduction=conduction, **change))
-    t0 = time.perf_counter()
-    series = run_shaft(sh, 5600.0)
-    wall = time.perf_counter() - t0
-    m = window_metrics(series, 600.0)
+def _zone_views(grid, profiles):
+    """Grid-independent views of the combustion zone from gas profiles (rows: steps): gas over the lowest 0.1 m
+    of the bed (volume mean), the hottest gas and its height; means over the rows."""
+    low = grid.z_hi_m <= grid.z_lo_m[0] + 0.1 + 1e-9
+    w = grid.volume_m3 * low
+    return (round(float(np.mean(profiles @ w / w.sum())), 1), round(float(np.mean(profiles.max(axis=1))), 1),
+            round(float(np.mean(grid.z_m[profiles.argmax(axis=1)])), 3))
+
+
+def _grid_row(sh, series, window_s, n_cells, conduction, state, wall):
+    m = window_metrics(series, window_s)
     el, en = sh.ledger.run_closure()
-    acc = series.arrays()["steady_residual"][-30:]
-    # grid-independent views of the combustion zone: gas over the lowest 0.1 m of the bed (volume mean) and the
-    # hottest gas in the shaft with its height, window means
-    profiles = np.array(series.profiles_T[-30:])
-    low = sh.grid.z_hi_m <= sh.grid.z_lo_m[0] + 0.1 + 1e-9
-    w = sh.grid.volume_m3 * low
-    return dict(n_cells=n_cells, bed_conduction=conduction, change=" ".join(f"{k}={v}" for k, v in change.items()),
-                gas_T_lowest_10cm_K=round(float(np.mean(profiles @ w / w.sum())), 1),
-                gas_T_peak_K=round(float(np.mean(profiles.max(axis=1))), 1),
-                z_peak_m=round(float(np.mean(sh.grid.z_m[profiles.argmax(axis=1)])), 3),
+    a = series.arrays()
+    acc = a["steady_residual"][a["t_s"] > a["t_s"][-1] - window_s]
+    k = acc.size
+    low, peak, z_peak = _zone_views(sh.grid, np.array(series.profiles_T[-k:]))
+    return dict(n_cells=n_cells, bed_conduction=conduction, state=state,
+                gas_T_lowest_10cm_K=low, gas_T_peak_K=peak, z_peak_m=z_peak,
                 tap_T_K=round(m["slag_tap_T_K"][0], 1), tap_T_std_K=round(m["slag_tap_T_K"][1], 1),
                 gas_T_bottom_K=round(m["gas_T_bottom_K"][0], 1), gas_T_bottom_std_K=round(m["gas_T_bottom_K"][1], 1),
                 gas_T_bed_surface_K=round(m["gas_T_bed_surface_K"][0], 1),
-                gas_T_freeboard_K=round(m["gas_T_freeboard_K"][0], 1),
-                tap_kg_h=round(m["slag_tap_kg_h"][0], 2), bed_surface_m=round(m["bed_surface_m"][0], 3),
+                gas_T_freeboard_K=round(m["gas_T_freeboard_K"][0], 1), gas_T_exit_K=round(m["gas_T_exit_K"][0], 1),
+                tap_kg_h=round(m["slag_tap_kg_h"][0], 2), holdup_liquid_kg=round(m["holdup_liquid_kg"][0], 2),
+                holdup_coal_kg=round(m["holdup_coal_kg"][0], 2), bed_surface_m=round(m["bed_surface_m"][0], 3),
                 step_accumulation_median=float(f"{np.median(acc):.3g}"),
                 step_accumulation_max=float(f"{np.max(acc):.3g}"),
                 closure_max=float(f"{max(max(el.values()), en):.2g}"), wall_s=round(wall, 1))
 
 
 def grid_study() -> None:
-    cases = [(n, c, {}) for n in (40, 80, 160) for c in (False, True)]
-    cases += [(40, True, {name: v}) for name, values in (("bed_particle_conductivity_W_mK", (0.25, 4.0)),
-                                                          ("bed_emissivity", (0.7, 1.0))) for v in values]
-    with Pool(2) as pool:
-        rows = sorted(pool.map(_grid_case, sorted(cases, key=lambda c: -c[0])), key=lambda r: (r["change"] != "",
-                                                                                            r["n_cells"]))
+    rows = []
+    for conduction in (True, False):
+        for n_cells in (40, 80, 160):
+            params = base_params(n_cells=n_cells, bed_conduction=conduction, steady_t_max_s=40000.0)
+            sh = Shaft(params)
+            t0 = time.perf_counter()
+            series = run_shaft(sh, 5600.0)
+            rows.append(_grid_row(sh, series, 600.0, n_cells, conduction, "5000-5600 s", time.perf_counter() - t0))
+            print(rows[-1], flush=True)
+            if conduction:
+                r, st = run_steady(params, shaft=sh)
+                state = f"steady at {st.t_steady_s:.0f} s" if st.converged else f"not steady by {sh.t_s:.0f} s"
+                rows.append(_grid_row(sh, r.series, SETTLE_STEPS * params.dt_s * (1.0 - 1e-9), n_cells, conduction,
+                                      state, st.wall_time_s))
+                print(rows[-1], flush=True)
     RESULTS.mkdir(parents=True, exist_ok=True)
     path = RESULTS / "gasifier1d_grid.csv"
     with open(path, "w", newline="") as fh:
-        fh.write(f"# {platform.processor() or platform.machine()}, dt 20 s, means over 5000-5600 s; "
-                 "step_accumulation: steady residual of the last 30 steps (0 at a steady state)\n")
+        fh.write(f"# {platform.processor() or platform.machine()}, dt 20 s; state: means over 5000-5600 s, or over "
+                 f"the {SETTLE_STEPS} steps that made the steady state (continued from 5600 s; wall_s: that "
+                 "continuation); step_accumulation: steady residual per step over those steps (0 at a steady "
+                 "state)\n")
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)

@@ -1,18 +1,20 @@
 """1D slagging shaft gasifier (thesis ch. 6): the with/without-recycling protocol, a long run, and the
 sensitivity to every assumed parameter.
 
-All three cases are in the ``full`` suite (the protocol, with both branches continued to 8600 s, takes
-about 80 s on one core). Run one directly with::
+All three cases are in the ``full`` suite. Run one directly with::
 
     PYTHONPATH=. /work/venv/bin/python -m validation.cases_gasifier {recycling,long,sensitivity} [OUT_DIR]
 
-which prints its checks. The model settles into a fluctuating state, not a fixed point (see
-:mod:`reduced.gasifier1d.model`), so every figure is a window mean with its standard deviation.
+which prints its checks. The thesis's protocol (5000 s start-up, 600 s with and without recycling) is a
+transient: its figures are window means with their standard deviations. The steady states (the start-up
+marched until the relative accumulation per step stays below 1e-3, :mod:`reduced.gasifier1d.model`) are
+reported beside them and make the sensitivity table.
 """
 
 from __future__ import annotations
 
 import csv
+import math
 import sys
 import time
 from pathlib import Path
@@ -20,9 +22,12 @@ from pathlib import Path
 import numpy as np
 
 from reduced.gasifier1d import run as g1d
+from reduced.gasifier1d.model import SETTLE_STEPS
 from reduced.gasifier1d.params import GasifierParams, params_from_scene
+from reduced.gasifier1d.transient import branch
 from toolkit import particle_laws as pl
 from toolkit import refdata
+from toolkit.errors import CdmeltError
 from toolkit.gasmix import SPECIES
 from toolkit.scene import load_scene
 
@@ -144,12 +149,42 @@ def gasifier_recycling(out: Path) -> CaseResult:
         res.checks.append(reported(f"R - NR at {LATE_T_END_S - 600:.0f}-{LATE_T_END_S:.0f} s: {key}", MODEL,
                                    late["R"][key][0] - late["NR"][key][0], "thesis §6.4: R about 60 K hotter",
                                    reference=d60.value if key.startswith("gas_T") else None))
+    # the steady states: R from the start-up, NR continued from the R steady state (recycling stopped)
+    steady_R, st_R = g1d.run_steady(params)
+    steady_NR, st_NR = g1d.run_steady(params.replace(slag_recycle_kg_h=0.0),
+                                      shaft=branch(steady_R.shaft, slag_recycle_kg_h=0.0))
+    steady = {"R": steady_R.metrics, "NR": steady_NR.metrics}
+    for tag, r, st in (("R", steady_R, st_R), ("NR", steady_NR, st_NR)):
+        res.ledger[f"{MODEL} {tag} steady"] = _ledger_checks(res, f"{tag} steady", r.shaft)
+        res.checks.append(reported(f"{tag} steady: reached (relative accumulation < {params.steady_tol:g} per step "
+                                   f"for {SETTLE_STEPS} steps) at t [s]", MODEL, st.t_steady_s,
+                                   f"march of {st.steps} steps, {st.wall_time_s:.1f} s wall; issue 9 target: "
+                                   "steady state in under 5 s (wall)"))
+        for key, what, ref in (("slag_tap_T_K", "slag tap temperature [K]", obs.value),
+                               ("slag_tap_kg_h", "slag tapping rate [kg/h]", None),
+                               ("holdup_liquid_kg", "liquid slag hold-up [kg]", None),
+                               ("gas_T_bottom_K", "gas at the main tuyeres [K]", 1800.0),
+                               ("gas_T_bed_surface_K", "gas at the bed surface (zone 2) [K]", 900.0),
+                               ("gas_T_freeboard_K", "freeboard mean gas (zone 3) [K]", 1100.0),
+                               ("gas_T_exit_K", "exit gas [K]", None),
+                               ("bed_surface_m", "bed surface height [m]", 1.0)):
+            res.checks.append(reported(f"{tag} steady: {what}", MODEL, r.metrics[key][0],
+                                       "steady state (references as for the transient above)", reference=ref))
+        for sp in SPECIES:
+            res.checks.append(reported(f"{tag} steady: exit mole fraction {sp}", MODEL, r.metrics[f"X_exit_{sp}"][0],
+                                       "thesis Fig. 6.6 (not digitised)"))
+    for key in ("slag_tap_T_K", "slag_tap_kg_h", "holdup_liquid_kg", "gas_T_bottom_K", "gas_T_bed_surface_K",
+                "gas_T_freeboard_K", "gas_T_exit_K"):
+        res.checks.append(reported(f"R - NR steady: {key}", MODEL, steady["R"][key][0] - steady["NR"][key][0],
+                                   f"thesis §6.4: R about {d60.value:.0f} K hotter (gas, bed and freeboard)",
+                                   reference=d60.value if key.startswith("gas_T") else None))
     life = g1d.particle_life(runs["R"][0])
     sel = (life["removal_t_s"] > 5000.0) & (life["removal_t_s"] <= 5600.0)
     s1517 = refdata.stated("msw_sample_removal_temperature_K")
     if sel.any():
         res.checks.append(reported("R: MSW removal temperature [K] (mean over 5000-5600 s)", MODEL,
-                                   float(np.mean(life["removal_T_K"][sel])), f"thesis §6.4: {s1517.value:.0f} K",
+                                   float(np.average(life["removal_T_K"][sel], weights=life["removal_count"][sel])),
+                                   f"thesis §6.4: {s1517.value:.0f} K",
                                    reference=s1517.value))
     drying = life["law"] == pl.LAW_VAPORIZATION
     s373 = refdata.stated("msw_vaporization_temperature_K")
@@ -172,13 +207,9 @@ def gasifier_recycling(out: Path) -> CaseResult:
     ax1.set_xlabel("t [s]"), ax1.set_ylabel("T [K]"), ax1.legend(fontsize=7)
     ax2.set_xlabel("T [K]"), ax2.set_ylabel("z [m]"), ax2.legend(fontsize=7)
     res.plots.append(save(fig, out, "gasifier_recycling.png"))
-    res.notes.append("Grid dependence (benchmarks/results/gasifier1d_grid.csv, 5000-5600 s): with the bed "
-                     "conduction the gas over the lowest 0.1 m of the bed is 1729 / 1760 / 1736 K at 40 / 80 / 160 "
-                     "cells (without it 1800 / 1781 / 889 K: the blast quenched a fine bottom cell); the tap "
-                     "temperature is 1606 / 1635 / 1669 K with it (1633 / 1659 / 1554 K without), not "
-                     "grid-converged (reduced.gasifier1d.grid).")
-    res.notes.append("Assumptions are not tuned to any reference. The model fluctuates (cohorts cross steep "
-                     "cell gradients near the tuyeres); numbers are window means.")
+    res.notes.append("Grid dependence: benchmarks/results/gasifier1d_grid.csv and .md (reduced.gasifier1d.grid).")
+    res.notes.append("Assumptions are not tuned to any reference. At 5000-5600 s the start-up is not over (the "
+                     "coke bed still burns down); the steady states follow the thesis's protocol.")
     return res
 
 
@@ -224,26 +255,36 @@ def gasifier_long_run(out: Path) -> CaseResult:
       scenes=("gasifier.toml",), models=(MODEL,))
 def gasifier_sensitivity(out: Path) -> CaseResult:
     res = CaseResult("gasifier_sensitivity", "Slagging gasifier: sensitivity to each assumed parameter")
-    res.setup = (f"each run from the start-up to {LONG_T_END_S:.0f} s, means over the last {LONG_WINDOW_S:.0f} s; "
-                 "one parameter changed at a time from the scene's values")
-    rows = []
+    res.setup = ("each run from the start-up to its steady state (relative accumulation per step < steady_tol "
+                 f"for {SETTLE_STEPS} steps, at most steady_t_max_s), metrics over those last steps; one "
+                 "parameter changed at a time from the scene's values")
     t0 = time.perf_counter()
-    for name, values in (("base", (None,)),) + SENSITIVITY:
-        for v in values:
-            change = {} if v is None else {name: v}
-            r = g1d.run_params(base_params(**change), LONG_T_END_S, LONG_WINDOW_S)
-            row = {"parameter": name, "value": "" if v is None else v}
-            for q in SENSITIVITY_QUANTITIES:
-                row[q], row[q + "_std"] = r.metrics[q]
-            rows.append(row)
-            res.checks.append(reported(f"{name} = {v}: slag tap T [K]", MODEL, row["slag_tap_T_K"],
-                                       "sensitivity (no reference)"))
-    res.wall_s[MODEL] = time.perf_counter() - t0
     out.mkdir(parents=True, exist_ok=True)
+    fields = ["parameter", "value", "steady", "t_steady_s", "residual", "wall_s"]
+    fields += [f for q in SENSITIVITY_QUANTITIES for f in (q, q + "_std")] + ["diagnostic"]
     with open(out / "gasifier_sensitivity.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w = csv.DictWriter(fh, fieldnames=fields)
         w.writeheader()
-        w.writerows(rows)
+        for name, values in (("base", (None,)),) + SENSITIVITY:
+            for v in values:
+                change = {} if v is None else {name: v}
+                row = {"parameter": name, "value": "" if v is None else v, "diagnostic": ""}
+                t_run = time.perf_counter()
+                try:
+                    r, st = g1d.run_steady(base_params(**change))
+                except CdmeltError as exc:      # a run that stops names the term and the cell: a result too
+                    row.update(steady=False, wall_s=round(time.perf_counter() - t_run, 1), diagnostic=str(exc))
+                    res.checks.append(reported(f"{name} = {v}: stopped", MODEL, math.nan, str(exc)))
+                else:
+                    row.update(steady=st.converged, t_steady_s=st.t_steady_s if st.converged else r.shaft.t_s,
+                               residual=float(f"{st.residual:.3g}"), wall_s=round(st.wall_time_s, 1))
+                    for q in SENSITIVITY_QUANTITIES:
+                        row[q], row[q + "_std"] = r.metrics[q]
+                    res.checks.append(reported(f"{name} = {v}: slag tap T [K]", MODEL, row["slag_tap_T_K"],
+                                               "sensitivity (no reference)"))
+                w.writerow(row)
+                fh.flush()
+    res.wall_s[MODEL] = time.perf_counter() - t0
     res.notes.append("table: gasifier_sensitivity.csv")
     return res
 
