@@ -9,7 +9,7 @@
 
 Usage::
 
-    PYTHONPATH=. NUMBA_NUM_THREADS=1 /work/venv/bin/python benchmarks/bench_gasifier1d.py [grid]
+    PYTHONPATH=. NUMBA_NUM_THREADS=1 python benchmarks/bench_gasifier1d.py [grid]
 
 writes benchmarks/results/gasifier1d_timing.csv and prints it; ``grid`` instead runs the grid study: 40, 80
 and 160 cells, without and with the bed conduction (reduced.gasifier1d.conduction); start-up with recycling to

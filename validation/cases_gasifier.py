@@ -3,7 +3,7 @@ sensitivity to every assumed parameter.
 
 All three cases are in the ``full`` suite. Run one directly with::
 
-    PYTHONPATH=. /work/venv/bin/python -m validation.cases_gasifier {recycling,long,sensitivity} [OUT_DIR]
+    PYTHONPATH=. python -m validation.cases_gasifier {recycling,long,sensitivity} [OUT_DIR]
 
 which prints its checks. The thesis's protocol (5000 s start-up, 600 s with and without recycling) is a
 transient: its figures are window means with their standard deviations. The steady states (the start-up
