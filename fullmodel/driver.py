@@ -160,6 +160,7 @@ class FullRun:
         # what the fluid scheme itself created (unconverged primary continuity, alpha clipping, the alpha floor's
         # energy): the ledger's closure error is this sum, to round-off (tests/test_fullmodel_three_fluid.py)
         self.defects = {"mass_kg": 0.0, "energy_J": 0.0}
+        self.last_report = None   # the fluid solver's report of the last step (`fluids.solver.StepReport`)
 
     def _unconverged(self, report):
         """Count a fluid step that ended at max_outer; warn on the first (summary.json reports them all)."""
@@ -266,19 +267,25 @@ class FullRun:
         x_h, v_h, m_h, e_h = self.handover.release(dt, self.mode)
         if len(m_h):
             melt_src.add(self.kernel, x_h, mass_kg=m_h, momentum_kg_m_s=m_h[:, None] * v_h, enthalpy_J=e_h)
-        coupling = build_coupling(self.kernel, p, c_now, np.zeros(len(p)), src, dt)
+        report = self._fluid_step(p, c_now, np.zeros(len(p)), src, melt_src, dt, t3)
+        self._book(report, float(ms.heat_J.sum()), float(ms.melt_mass_kg.sum()) + float(m_h.sum()), dt, n)
+
+    def _fluid_step(self, p, drag_coef_kg_s, conductance_W_K, src, melt_src, dt: float, since: float):
+        """The coupling fields of the particles ``p`` and the sources, and the fluid step on them; the
+        coupling's time (from ``since``) and the fluid's go to their timers. Returns the solver's report."""
+        coupling = build_coupling(self.kernel, p, drag_coef_kg_s, conductance_W_K, src, dt)
         self.alpha_s = coupling.alpha_s
         couplings = [coupling]
         if self.three:
             couplings.append(self.liquid_coupling(coupling, melt_src, p, dt))
-        t4 = time.perf_counter()
-        self.timers["coupling"] += t4 - t3
-        report = s.solver.step(s.state, couplings, dt)
+        t_fluid = time.perf_counter()
+        self.timers["coupling"] += t_fluid - since
+        report = self.s.solver.step(self.s.state, couplings, dt)
+        self.last_report = report
         if not report.converged:
             self._unconverged(report)
-        t5 = time.perf_counter()
-        self.timers["fluid"] += t5 - t4
-        self._book(report, float(ms.heat_J.sum()), float(ms.melt_mass_kg.sum()) + float(m_h.sum()), dt, n)
+        self.timers["fluid"] += time.perf_counter() - t_fluid
+        return report
 
     def _check_explicit_heat(self, x_m, G_W_K):
         """Stop, naming the cell, where the explicit exchange would take more than the fluid holds:
@@ -327,18 +334,8 @@ class FullRun:
             if len(m_q):
                 target.add(self.kernel, x_q, mass_kg=m_q, momentum_kg_m_s=m_q[:, None] * v_q, enthalpy_J=e_q)
                 released_kg += float(m_q.sum())
-        coupling = build_coupling(self.kernel, p, p.drag_coef_kg_s, G, src, dt)
-        self.alpha_s = coupling.alpha_s
-        couplings = [coupling]
-        if self.three:
-            couplings.append(self.liquid_coupling(coupling, melt_src, p, dt))
-        t3 = time.perf_counter()
-        self.timers["coupling"] += t3 - t2
-        report = s.solver.step(s.state, couplings, dt)
-        if not report.converged:
-            self._unconverged(report)
+        report = self._fluid_step(p, p.drag_coef_kg_s, G, src, melt_src, dt, t2)
         t4 = time.perf_counter()
-        self.timers["fluid"] += t4 - t3
         if n:
             T_f = self.kernel.sample(p.x, s.state.temperature_K(0))
             given_J = G * (T_f - p.T_K) * dt               # what the implicit exchange took from the fluid

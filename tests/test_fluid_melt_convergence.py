@@ -50,15 +50,9 @@ def test_melting_three_fluid_steps_converge_within_max_outer():
     unconverged on a trace of melt carried up by the gas)."""
     run = driver.FullRun(load_scene(CASES / "wax_parcel.toml", BOX), packing_cache=None)
     reports = []
-    step = run.s.solver.step
-
-    def watched(state, couplings, dt):
-        reports.append(step(state, couplings, dt))
-        return reports[-1]
-
-    run.s.solver.step = watched
     for _ in range(4):
         run.step()
+        reports.append(run.last_report)
     assert run.s.state.fields[1].alpha.max() > 1e-3  # melt is present
     s = run.s.solver.settings
     for r in reports:

@@ -62,18 +62,12 @@ def melting():
     """A parcel of N_p = 3 starting at 321 K (inside the melting range 320.15-347.15 K) for 3 s."""
     run = driver.FullRun(parcel(1.0, "solids.wax.T_initial_K=321"), packing_cache=None)
     gas_flow = []
-    step = run.s.solver.step
-
-    def watched(state, couplings, dt):
-        report = step(state, couplings, dt)
-        gas_flow.append(report.phases["gas"].mass_in_kg - report.phases["gas"].mass_out_kg)
-        return report
-
-    run.s.solver.step = watched
     stores = [run.stores()]
     m0 = run.particles.mass_kg.sum()
     for _ in range(3):
         run.step()
+        gas = run.last_report.phases["gas"]
+        gas_flow.append(gas.mass_in_kg - gas.mass_out_kg)
         stores.append(run.stores())
     return run, stores, gas_flow, m0
 

@@ -300,14 +300,6 @@ def watched_run(scene, t_end_s: float, packing_cache=None, setup=None, stop=None
     except (SolverDivergedError, ConfigError, ModelRangeError) as exc:
         out["stopped"] = f"before the first step: {type(exc).__name__}: {exc}"
         return out
-    reports = []
-    solve = run.s.solver.step
-
-    def recorded(state, couplings, dt):
-        reports.append(solve(state, couplings, dt))
-        return reports[-1]
-
-    run.s.solver.step = recorded
     g, dt = run.s.grid, run.s.dt_fluid_s
     out["m0_kg"] = float(run.particles.mass_kg.sum())
     out["T_inlet_K"] = float(scene.fluid.T_K)
@@ -332,7 +324,7 @@ def watched_run(scene, t_end_s: float, packing_cache=None, setup=None, stop=None
         if bad:
             out["nan"] = f"{bad} not finite after step {k + 1} without a diagnostic"
             break
-        st, p, r = run.s.state, run.particles, reports[-1]
+        st, p, r = run.s.state, run.particles, run.last_report
         T = st.temperature_K(0)[g.fluid]
         cfl = max(float(np.max(np.abs(st.fields[0].vel_m_s[a]))) * dt / g.h[a] for a in range(3))
         out["rows"].append({
