@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from fullmodel import driver
-from fullmodel.setup import GAS, LIQUID
+from fullmodel.setup import GAS, LIQUID, build_grid
 from toolkit import refdata
 from toolkit.scene import load_scene
 
@@ -257,7 +257,6 @@ def main(argv=None):
                                    stop_when_melted=False, log=print, on_output=maps)
     history = wax_history(out / "run")
     bed1d = None if args.no_bed1d else bed1d_reference()
-    from fullmodel.setup import build_grid
     plot(maps, history, build_grid(scene), out, bed1d)
     result = {k: v for k, v in history.items() if not isinstance(v, np.ndarray)}
     result.update({"thesis": thesis_figures(), "wall_time_s": summary["wall_time_s"], "timers_s": summary["timers_s"],
