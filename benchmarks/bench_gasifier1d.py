@@ -4,8 +4,11 @@
 2. Start-up with recycling from the ASSUMED coke bed to 5000 s (the thesis's initiation period).
 3. 600 s with and 600 s without recycling from that state (issue 9 target: under 1 minute each).
 4. A long run with recycling to 24000 s (past the thesis's 5600 s): wall time and the per-step cost.
-5. Steady state (reduced.gasifier1d.model): the start-up marched until the relative accumulation per step
-   stays below 1e-3 for 10 steps; its wall time against the issue's target of 5 s.
+5. Steady state (reduced.gasifier1d.model.solve_steady): the transient marched until the relative accumulation
+   per step stays below 1e-3 for 10 steps, (a) from the ASSUMED start-up bed (the reference) and (b) from the
+   swept start of reduced.gasifier1d.steady (start="sweep": the march, its criterion and ledger unchanged);
+   wall times (sweeps included) against the issue's target of 5 s, and the two steady states side by side
+   (means over the 10 settled steps), printed.
 
 Usage::
 
@@ -29,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from reduced.gasifier1d.model import SETTLE_STEPS, solve_steady
-from reduced.gasifier1d.run import run_shaft, run_steady, window_metrics
+from reduced.gasifier1d.run import Series, run_shaft, run_steady, window_metrics
 from reduced.gasifier1d.transient import Shaft, branch
 from validation.cases_gasifier import LONG_T_END_S, base_params
 
@@ -55,11 +58,24 @@ def main() -> None:
     timed("with recycling, 5000-5600 s", r, 5600.0)
     timed("without recycling, 5000-5600 s", nr, 5600.0)
     timed(f"with recycling, 5600-{LONG_T_END_S:.0f} s", r, LONG_T_END_S)
-    st = solve_steady(params)
-    rows.append(dict(run=f"steady state from the start-up (reached at {st.t_steady_s:.0f} s; target: < 5 s wall)",
-                     simulated_s=st.shaft.t_s, steps=st.steps, wall_s=round(st.wall_time_s, 3),
-                     ms_per_step=round(1e3 * st.wall_time_s / max(st.steps, 1), 2),
-                     layers_at_end=st.shaft.column.n_layers))
+    states = {}
+    for start, label in (("startup", "steady state, march from the start-up (reference)"),
+                         ("sweep", "steady state, march from the swept start")):
+        series = Series()
+        st = solve_steady(params, start=start, on_step=series.record)
+        states[start] = (st, window_metrics(series, SETTLE_STEPS * params.dt_s * (1.0 - 1e-9)))
+        rows.append(dict(run=f"{label} (reached at {st.t_steady_s:.0f} s; target: < 5 s wall)",
+                         simulated_s=st.shaft.t_s, steps=st.steps, wall_s=round(st.wall_time_s, 3),
+                         ms_per_step=round(1e3 * st.wall_time_s / max(st.steps, 1), 2),
+                         layers_at_end=st.shaft.column.n_layers))
+    ratio = states["sweep"][0].wall_time_s / states["startup"][0].wall_time_s
+    print(f"wall time swept start / start-up: {ratio:.3f}")
+    for q in ("slag_tap_T_K", "gas_T_bottom_K", "gas_T_exit_K", "holdup_liquid_kg", "slag_tap_kg_h", "bed_surface_m",
+              "holdup_coal_kg", "steady_residual"):
+        print(f"{q:20s} start-up {states['startup'][1][q][0]:12.5g}   swept {states['sweep'][1][q][0]:12.5g}")
+    for start, (st, _m) in states.items():
+        el, en = st.shaft.ledger.run_closure()
+        print(f"{start}: ledger closure elements {max(el.values()):.2g}, energy {en:.2g}")
     RESULTS.mkdir(parents=True, exist_ok=True)
     path = RESULTS / "gasifier1d_timing.csv"
     with open(path, "w", newline="") as fh:

@@ -10,11 +10,14 @@ cell), :mod:`.cell` (a cell's gas coupled implicitly with its cohorts),
 (radiation and conduction through the solid bed between cells), :mod:`.ledger`
 (element and energy balances with accumulation), :mod:`.transient` (the time
 step), :mod:`.model` (steady state: the transient marched until nothing accumulates),
-:mod:`.run` (scene entry point and results folder).
+:mod:`.life` (numba: a feed layer's life through a frozen gas field),
+:mod:`.steady` (steady sweeps, a start for that march), :mod:`.run` (scene
+entry point and results folder).
 """
 
 from reduced.gasifier1d.params import GasifierParams, params_from_scene
-from reduced.gasifier1d.model import SteadyState, run_to_steady, solve_steady
+from reduced.gasifier1d.model import SteadyState, run_to_steady, solve_steady, starting_shaft
 from reduced.gasifier1d.transient import Shaft
 
-__all__ = ["GasifierParams", "params_from_scene", "SteadyState", "run_to_steady", "solve_steady", "Shaft"]
+__all__ = ["GasifierParams", "params_from_scene", "SteadyState", "run_to_steady", "solve_steady", "starting_shaft",
+           "Shaft"]

@@ -78,6 +78,8 @@ def tuyere_flows(params, grid):
 
 def check_flows(F, what, cell):
     """Raise when a species flow is negative beyond round-off (a term took more than the gas held)."""
+    if F.min() >= 0.0:      # nothing negative: nothing to check (the floor is below 0)
+        return
     floor = -NEGATIVE_ROUNDOFF * max(float(np.abs(F).sum()), 1e-30)
     bad = np.flatnonzero(F < floor)
     if bad.size:

@@ -48,6 +48,10 @@ ALPHA_G_MIN = 0.05
 """Gas fraction below which a cell is reported as clogged by its liquid (the step raises)."""
 
 
+class ClogError(SolverDivergedError):
+    """A cell cannot pass the melt that arrives at any hold-up that leaves the gas ``ALPHA_G_MIN``."""
+
+
 class Holdup(NamedTuple):
     """Liquid held in each cell: ash, char [kg] and absolute enthalpy [J], (n,) each."""
 
@@ -125,6 +129,21 @@ class Percolation:
                                      K_gs)
         return w / self.dz_m[i], w, flooded
 
+    @staticmethod
+    def _first_bracket(residual, M_cap):
+        """(lo, hi) around the lowest hold-up in (0, M_cap] whose residual is >= 0, searched upward on
+        M_cap 2^-k (k = 40 .. 0); (0, M_cap) when there is none. Near M_cap the gas, squeezed to
+        ALPHA_G_MIN, can flood the cell (no outflow), so with much melt to place (a long liquid step) the
+        residual at M_cap alone can be negative although a lower hold-up passes what arrives: the hold-up
+        that builds up from below is the lowest root."""
+        lo = 0.0
+        for k in range(40, -1, -1):
+            M = M_cap * 2.0**-k
+            if residual(M) >= 0.0:
+                return lo, M
+            lo = M
+        return 0.0, M_cap
+
     def step(self, holdup, dt, melt_ash_kg_s, melt_char_kg_s, melt_enthalpy_W, alpha_s, d_s, gas_rho, gas_mu,
              gas_U, hA_W_K, T_gas_K) -> LiquidStep:
         """Advance the hold-up by dt with the melt sources of each cell [kg/s, W], the solid fraction and
@@ -154,13 +173,15 @@ class Percolation:
 
             # the most the cell can hold before its gas fraction falls to ALPHA_G_MIN
             M_cap = (1.0 - alpha_s[i] - ALPHA_G_MIN) * self.p.liquid_slag_density_kg_m3 * self.grid.volume_m3[i]
-            M_hi = m0 if m0 < M_cap else M_cap * (1.0 - 1e-12)
+            M_lo, M_hi = 0.0, m0 if m0 < M_cap else M_cap * (1.0 - 1e-12)
+            if m0 >= M_cap:
+                M_lo, M_hi = self._first_bracket(residual, M_hi)
             if residual(M_hi) < 0.0:                       # it cannot pass what arrives: clogged (or flooded)
-                raise SolverDivergedError(f"gasifier1d: the liquid slag clogs cell {i}: it would hold {m0:.4g} kg "
-                                          f"(more than the {M_cap:.4g} kg that leave a gas fraction of "
-                                          f"{ALPHA_G_MIN}) at the outflow it can pass")
+                raise ClogError(f"gasifier1d: the liquid slag clogs cell {i}: it would hold {m0:.4g} kg "
+                                f"(more than the {M_cap:.4g} kg that leave a gas fraction of "
+                                f"{ALPHA_G_MIN}) at the outflow it can pass")
             try:                                           # xtol floor: traces of melt (1e-30 kg is nothing)
-                M = brentq(residual, 0.0, M_hi, xtol=max(1e-14 * m0, 1e-30), rtol=1e-12, maxiter=200)
+                M = brentq(residual, M_lo, M_hi, xtol=max(1e-14 * m0, 1e-30), rtol=1e-12, maxiter=200)
             except RuntimeError as exc:
                 raise SolverDivergedError(f"gasifier1d: liquid hold-up of cell {i} not found ({m0:.4g} kg to "
                                           f"place): {exc}") from None

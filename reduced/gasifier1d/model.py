@@ -14,6 +14,17 @@ time is the slowest inventory, the coke (coal) bed, which relaxes from the
 ASSUMED start-up bed over several thousand seconds. This is physical time,
 not a relaxation of the equations, so a state that never settles is
 reported as such (or stops with the error that names the term and the cell).
+
+``start="sweep"`` starts the march instead from a state built by a few
+steady sweeps (:mod:`.steady`: the feed layer's life through the gas, the
+gas through that column) rather than from the start-up bed; the march, its
+criterion and its ledger (fresh from the swept state) are the same, so the
+steady state is the same; only the relaxation from the start-up is cut
+(scene, 40 cells: 214 steps and 9.2 s instead of 1157 steps and 48.6 s,
+benchmarks/results/gasifier1d_timing.csv). What is left of the march is the
+MSW residue and slag of the bed settling (~150 steps) and then waiting for
+ten consecutive steps below the tolerance: at the steady state the step's
+accumulation scatters between 1e-4 and 4e-3 (discrete melt removals).
 """
 
 from __future__ import annotations
@@ -23,7 +34,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from toolkit.errors import SolverDivergedError
+from toolkit.errors import ConfigError, SolverDivergedError
+from reduced.gasifier1d import steady
 from reduced.gasifier1d.ledger import steady_residual
 from reduced.gasifier1d.params import GasifierParams
 from reduced.gasifier1d.transient import Shaft
@@ -75,7 +87,27 @@ def run_to_steady(shaft: Shaft, t_max_s: float, tol: float, strict: bool = False
     return SteadyState(shaft, converged, len(hist), last, history, time.perf_counter() - t0)
 
 
-def solve_steady(params: GasifierParams, strict: bool = False, on_step=None) -> SteadyState:
-    """Steady state from the ASSUMED start-up bed of ``params`` (criterion and limit: ``params.steady_tol``,
-    ``params.steady_t_max_s``)."""
-    return run_to_steady(Shaft(params), params.steady_t_max_s, params.steady_tol, strict, on_step)
+STARTS = ("startup", "sweep")
+
+
+def starting_shaft(params: GasifierParams, start: str = "startup") -> Shaft:
+    """A shaft to march to the steady state: the ASSUMED start-up bed (``"startup"``), or the state of
+    :func:`reduced.gasifier1d.steady.sweep` from it (``"sweep"``: after the start-up's first step, which gives
+    the sweeps their first gas field), with a fresh ledger."""
+    if start not in STARTS:
+        raise ConfigError(f"gasifier1d: steady start {start!r} unknown; choose from {STARTS}")
+    sh = Shaft(params)
+    if start == "sweep":
+        sh.step()
+        steady.sweep(sh)
+        steady.fresh_ledger(sh)
+    return sh
+
+
+def solve_steady(params: GasifierParams, strict: bool = False, on_step=None, start: str = "startup") -> SteadyState:
+    """Steady state by the time march from :func:`starting_shaft` (criterion: ``params.steady_tol``; limit:
+    ``params.steady_t_max_s`` of marching); the wall time includes the sweeps of a swept start."""
+    t0 = time.perf_counter()
+    sh = starting_shaft(params, start)
+    st = run_to_steady(sh, sh.t_s + params.steady_t_max_s, params.steady_tol, strict, on_step)
+    return st._replace(wall_time_s=time.perf_counter() - t0)

@@ -30,7 +30,7 @@ from reduced.gasifier1d import gas as gasmod
 from reduced.gasifier1d.column import CLASSES
 from reduced.gasifier1d.grid import height_of_bulk_volume_m
 from reduced.gasifier1d.ledger import steady_residual, window_accumulation
-from reduced.gasifier1d.model import SETTLE_STEPS, SteadyState, run_to_steady
+from reduced.gasifier1d.model import SETTLE_STEPS, SteadyState, run_to_steady, starting_shaft
 from reduced.gasifier1d.params import GasifierParams, params_from_scene
 from reduced.gasifier1d.transient import Shaft, branch
 
@@ -159,11 +159,13 @@ def run_params(params: GasifierParams, t_end_s: float, window_s: float = 600.0, 
     return _result(sh, series, window_s, scene, t0, warnings)
 
 
-def run_steady(params: GasifierParams, shaft: Shaft | None = None, scene=None) -> tuple[Result, SteadyState]:
-    """March ``shaft`` (default: a new one from the start-up bed) to the steady state (``params.steady_tol``,
-    at most ``params.steady_t_max_s``); metrics over the last ``SETTLE_STEPS`` steps."""
+def run_steady(params: GasifierParams, shaft: Shaft | None = None, scene=None,
+               start: str = "startup") -> tuple[Result, SteadyState]:
+    """March ``shaft`` (default: a new one, :func:`reduced.gasifier1d.model.starting_shaft` with ``start``) to
+    the steady state (``params.steady_tol``, until ``params.steady_t_max_s``); metrics over the last
+    ``SETTLE_STEPS`` steps."""
     t0 = time.perf_counter()
-    sh = shaft if shaft is not None else Shaft(params)
+    sh = shaft if shaft is not None else starting_shaft(params, start)
     series = Series()
     st = run_to_steady(sh, params.steady_t_max_s, params.steady_tol, on_step=series.record)
     warnings = [] if st.converged else [f"no steady state by {sh.t_s:.0f} s: relative accumulation up to "

@@ -94,6 +94,8 @@ class Shaft:
         """(t_s, class, T_K, age_s, z_m, count) of each cohort piece handed to the melt."""
         self.conduction_W = np.zeros(n)
         """(n,) bed-conduction heat each cell's solids received in the last step [W] (sums to 0)."""
+        self.conduction_K_s = np.zeros(n)
+        """(n,) that heat over the cell's solid heat capacity [K/s], as the cohorts took it."""
 
     def _initial_bed(self):
         """ASSUMED start-up: coal layers at initial_bed_T_K up to initial_bed_height_m above the tuyeres."""
@@ -129,8 +131,11 @@ class Shaft:
         if counts.sum() > 0.0:
             self.column.add_layer(list(self.feed_state), counts, self.t_s)
 
-    def step(self):
-        """Advance the shaft by dt; returns the ledger row of the step."""
+    def step(self, liquid_dt_s=None):
+        """Advance the shaft by dt; returns the ledger row of the step. ``liquid_dt_s`` (default dt) is the
+        step of the liquid hold-up alone: the steady solver (:mod:`.steady`) takes it as good as infinite,
+        which gives the steady hold-up of the current melt (the ledger row of such a step books a hold-up
+        change that is not a dt's)."""
         p, grid = self.params, self.grid
         dt = p.dt_s
         inv_before = self.ledger.inventory()
@@ -145,8 +150,9 @@ class Shaft:
                                       "0.05 (a layer is larger than its cell: reduce dt_s)")
         src, props = self.sources, self.gas.props
         d_sauter = col.sauter_diameter_m(spread, grid.n)
-        self.liquid = self.percolation.step(self.holdup, dt, src.melt_ash_kg_s, src.melt_char_kg_s,
-                                            src.melt_enthalpy_W, alpha_s, d_sauter,
+        self.liquid = self.percolation.step(self.holdup, dt if liquid_dt_s is None else liquid_dt_s,
+                                            src.melt_ash_kg_s, src.melt_char_kg_s, src.melt_enthalpy_W, alpha_s,
+                                            d_sauter,
                                             props[:, 0], props[:, 1], props[:, 4], src.hA_W_K, self.gas.T_K)
         self.holdup = self.liquid.holdup
         eps_gas = 1.0 - alpha_s - self.holdup.mass_kg() / (p.liquid_slag_density_kg_m3 * grid.volume_m3)
@@ -157,6 +163,7 @@ class Shaft:
             G = face_conductances_W_K(p, grid, T_solid, d_sauter, C > 0.0)
             self.conduction_W = bed_conduction_W(C, T_solid, G, dt)
             np.divide(self.conduction_W, C, out=cond_K_s, where=C > 0.0)
+        self.conduction_K_s = cond_K_s
         T, X = np.empty(n), np.empty((n, 8))
         T_out, X_out = np.empty(n), np.empty((n, 8))
         Fo, Ho, wall = np.empty((n, 8)), np.empty(n), np.empty(n)

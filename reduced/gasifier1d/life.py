@@ -1,0 +1,185 @@
+"""One feed layer's life through a frozen gas field (numba): the steady column, layer by layer from the top.
+
+At a steady state with a constant step the column repeats itself from step
+to step, so the layer of age k dt is the feed layer after k steps: the
+whole column is one feed layer's life. :func:`march_life_nb` builds it by
+marching the feed layer down, one step at a time, each step exactly as the
+transient takes it (:mod:`.transient` items 2 and 5, :mod:`.column`): the
+layer's sub-layers (one per cell it overlapped, plus the melting splits)
+are placed by bulk volume, cut into pieces by the cells they overlap, each
+piece stepped with :func:`.cohorts.step_cohorts_nb` against its cell's gas,
+and the pieces in one cell merged with :func:`.column.merge_pieces_nb`.
+
+What the transient takes from the other layers is frozen: the gas each cell's
+solids see (temperature, mole fractions, properties and speed) and the
+bed-conduction rate of the cell. The place of the layer of age k follows from
+the bulk volume below it, which at a steady state is the total bulk volume of
+the column, ``V_total_m3``, less that of the layers younger than it and its
+own (all computed before it in the march): so the march needs the column's
+total only, and returns the total it found (equal at the steady state). A
+layer that would reach below the main tuyeres rests on them.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from reduced.gasifier1d.cohorts import particle_volume_m3_nb, step_cohorts_nb, takes_char_gas_nb
+from reduced.gasifier1d.column import merge_pieces_nb
+
+LIFE_OK, LIFE_TOO_LONG, LIFE_OVERFLOW = 0, 1, 2
+"""Status of :func:`march_life_nb`: done; still alive after ``max_ages`` steps; above the shaft top."""
+
+
+@nb.njit(cache=True)
+def _bulk_m3_nb(classes, states, counts, voidage):
+    """(S,) bulk volume of each sub-layer [m3]: solid volume of its cohorts over (1 - voidage)."""
+    S = counts.shape[0]
+    out = np.zeros(S)
+    for s in range(S):
+        for c in range(3):
+            if counts[s, c] > 0.0:
+                out[s] += counts[s, c] * particle_volume_m3_nb(classes[c], states[s, c])
+    return out / (1.0 - voidage)
+
+
+@nb.njit(cache=True)
+def _pieces_nb(bulk, base_m3, cum_m3):
+    """Pieces of sub-layers stacked from ``base_m3`` up (as :meth:`.column.Column.spread`): (layer, cell,
+    weight) arrays and the top of the stack [m3]."""
+    n = cum_m3.size - 1
+    S = bulk.size
+    layer = np.empty(S * n, dtype=np.int64)
+    cell = np.empty(S * n, dtype=np.int64)
+    weight = np.empty(S * n)
+    P = 0
+    bottom = base_m3
+    for s in range(S):
+        top = bottom + bulk[s]
+        first = min(np.searchsorted(cum_m3, bottom, side="right") - 1, n - 1)
+        last = min(max(np.searchsorted(cum_m3, top, side="left") - 1, first), n - 1)
+        start = P
+        total = 0.0
+        for i in range(first, last + 1):
+            if bulk[s] > 0.0:
+                w = max(min(top, cum_m3[i + 1]) - max(bottom, cum_m3[i]), 0.0) / bulk[s]
+            else:
+                w = 1.0 if i == first else 0.0
+            layer[P], cell[P], weight[P] = s, i, w
+            total += w
+            P += 1
+        for q in range(start, P):
+            weight[q] /= total
+        bottom = top
+    return layer[:P], cell[:P], weight[:P], bottom
+
+
+@nb.njit(cache=True)
+def march_life_nb(data, classes, feed_states, feed_counts, cum_m3, voidage, V_total_m3, gas_T_K, gas_X, char_X,
+                  props, diff_m2_s, cond_K_s, p_Pa, dt_s, film_on, latent_J_kg, f_h, mode, T_boil_K, max_ages,
+                  max_rows):
+    """March a feed layer through its life in the frozen gas field (module docstring).
+
+    Parameters
+    ----------
+    data, classes : particle-law data and the (msw, coal, slag) classes
+    feed_states : (3, N_STATE) fed particle states; feed_counts : (3,) particles fed per step
+    cum_m3 : (n + 1,) cumulative cell volumes from the main tuyeres [m3]; voidage : bed voidage [-]
+    V_total_m3 : bulk volume of the column at the start of a step, the new layer included [m3]
+    gas_T_K, gas_X, char_X, props, diff_m2_s : (n,), (n, 8), (n, 8), (n, 5), (n, 3) gas of each cell as the
+        transient's cohorts see it: temperature [K], mole fractions for the cohorts that take no gas from
+        their char and for those that do (:mod:`.cell`: the previous step's and the implicit ones; the same
+        at a steady state), rho, mu, k, c_p, superficial speed, diffusivities of O2, CO2, H2O [SI]
+    cond_K_s : (n,) bed-conduction rate of each cell [K/s]
+    p_Pa, dt_s, film_on, latent_J_kg, f_h, mode, T_boil_K : as :func:`.cohorts.step_cohorts_nb`
+    max_ages, max_rows : limits of the life (steps) and of the sub-layers stored
+
+    Returns
+    -------
+    states (R, 3, N_STATE), counts (R, 3), age (R,) [steps]
+        The sub-layers after each step of the life, youngest first (age 1, 2, ...), each age's bottom first.
+    V_found_m3 : float
+        Sum of the start-of-step bulk volumes over the life (the column's total at the start of a step).
+    status : int
+        ``LIFE_OK``, ``LIFE_TOO_LONG`` or ``LIFE_OVERFLOW``.
+    """
+    N = feed_states.shape[1]
+    out_states = np.zeros((max_rows, 3, N))
+    out_counts = np.zeros((max_rows, 3))
+    out_age = np.zeros(max_rows, dtype=np.int64)
+    R = 0
+    cur_states = np.zeros((1, 3, N))
+    cur_counts = np.zeros((1, 3))
+    for c in range(3):
+        cur_states[0, c] = feed_states[c]
+        cur_counts[0, c] = feed_counts[c]
+    above = 0.0
+    V_found = 0.0
+    for age in range(max_ages):
+        bulk = _bulk_m3_nb(classes, cur_states, cur_counts, voidage)
+        B = bulk.sum()
+        V_found += B
+        base = max(V_total_m3 - above - B, 0.0)
+        above += B
+        layer, cell, weight, top = _pieces_nb(bulk, base, cum_m3)
+        if top > cum_m3[-1]:
+            return out_states[:R], out_counts[:R], out_age[:R], V_found, LIFE_OVERFLOW
+        P = layer.size
+        starts_l = [0]
+        for q in range(1, P):
+            if cell[q] != cell[q - 1]:
+                starts_l.append(q)
+        starts_l.append(P)
+        starts = np.array(starts_l)
+        G = starts.size - 1
+        merged = np.zeros((G, 3, N))
+        merged_counts = np.zeros((G, 3))
+        melt = np.zeros((G, 3, N))
+        melt_counts = np.zeros((G, 3))
+        for c in range(3):
+            st = np.empty((P, N))
+            cnt = np.empty(P)
+            for q in range(P):
+                st[q] = cur_states[layer[q], c]
+                cnt[q] = cur_counts[layer[q], c] * weight[q]
+            new = st.copy()
+            removed = np.zeros(P, dtype=np.bool_)
+            one = np.zeros(1, dtype=np.int64)
+            for q in range(P):
+                if cnt[q] <= 0.0:
+                    continue
+                i = cell[q]
+                one[0] = q
+                X = char_X[i] if takes_char_gas_nb(st[q]) else gas_X[i]
+                step_cohorts_nb(data, classes[c], st, cnt, one, dt_s, gas_T_K[i], X, p_Pa, props[i, 0],
+                                props[i, 1], props[i, 2], props[i, 3], props[i, 4], diff_m2_s[i], film_on,
+                                latent_J_kg, f_h, mode, T_boil_K, cond_K_s[i], new, removed)
+            o, oc = np.zeros((G, N)), np.zeros(G)
+            om, omc = np.zeros((G, N)), np.zeros(G)
+            merge_pieces_nb(data, classes[c], new, cnt, removed, starts, o, oc, om, omc)
+            for j in range(G):
+                merged[j, c], merged_counts[j, c] = o[j], oc[j]
+                melt[j, c], melt_counts[j, c] = om[j], omc[j]
+        S = 0
+        nxt_states = np.zeros((2 * G, 3, N))
+        nxt_counts = np.zeros((2 * G, 3))
+        for j in range(G):                       # the melting split lies below its group (Column.merge)
+            if melt_counts[j].sum() > 0.0:
+                nxt_states[S], nxt_counts[S] = melt[j], melt_counts[j]
+                S += 1
+            if merged_counts[j].sum() > 0.0:
+                nxt_states[S], nxt_counts[S] = merged[j], merged_counts[j]
+                S += 1
+        if S == 0:
+            return out_states[:R], out_counts[:R], out_age[:R], V_found, LIFE_OK
+        if R + S > max_rows:
+            return out_states[:R], out_counts[:R], out_age[:R], V_found, LIFE_TOO_LONG
+        for s in range(S):
+            out_states[R], out_counts[R], out_age[R] = nxt_states[s], nxt_counts[s], age + 1
+            R += 1
+        cur_states, cur_counts = nxt_states[:S].copy(), nxt_counts[:S].copy()
+    return out_states[:R], out_counts[:R], out_age[:R], V_found, LIFE_TOO_LONG
+
+
+__all__ = ["march_life_nb", "LIFE_OK", "LIFE_TOO_LONG", "LIFE_OVERFLOW"]

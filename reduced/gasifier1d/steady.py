@@ -1,0 +1,141 @@
+"""A start for the steady march: the solids' life down through the gas, the gas up through it, a few times.
+
+A steady state is a fixed point of the transient step (:mod:`.transient`):
+stepping it changes nothing, so its step accumulates nothing. Marching in
+physical time from the ASSUMED start-up bed reaches it only as fast as the
+start-up's memory (the coke bed) burns out, over ~20000 s. This module
+builds a state near the fixed point by alternating two half-sweeps
+(:func:`sweep`):
+
+1. the solids: one feed layer marched through its whole life in the frozen
+   gas field (:func:`.life.march_life_nb`), which at a steady state is the
+   column (the layer of age k dt is the feed layer after k steps);
+2. the gas: one transient step of that column (:meth:`.transient.Shaft.step`:
+   the cell solves bottom-up, bed conduction, kinetics, all as the transient),
+   with the liquid hold-up taken to its steady state for the melt it gets:
+   the liquid's backward Euler, M' (1 + dt r(M')) = M + dt (inflow), has the
+   steady state M r(M) = inflow (and likewise for the enthalpy) whatever its
+   step, so the liquid takes a step ``LIQUID_STEADY_DT_S`` long enough to
+   leave nothing of its old hold-up.
+
+What passes from the gas half to the solids' half is the gas each cell's
+solids see (T, mole fractions, properties, speed, diffusivities), the cell's
+bed-conduction rate and the column's total bulk volume (where the layers
+sit: :mod:`.life`).
+
+The iteration does not converge by itself: from the time-marched steady state
+it drifts off again within a few sweeps, and from the start-up it hovers about
+the steady state (bed bulk volume 0.25-0.28 m3 against 0.23 m3, gas
+temperatures in the cells at the bed surface jumping by 200-500 K from sweep
+to sweep as the surface moves across a cell face: a cell's frozen gas is that
+of the previous sweep's bed, and the fresh feed reacts strongly to it).
+Neither Anderson mixing, nor under-relaxation of the gas field, the melt
+sources and the bulk volume, nor an inner iteration that made the life's char
+uptake consistent with the moles arriving at each cell cured it. So the
+sweeps are only a start: :func:`.model.solve_steady` (``start="sweep"``)
+marches the transient from the swept state, with a fresh ledger, to the
+unchanged criterion of the time march. The steady state is the transient's
+by construction; only the path to it is shorter. How much shorter is partly
+chance: near the steady state the step's accumulation is not smooth but
+scattered by the discrete melt removals (1e-4 to 4e-3 of the throughput per
+step in 8000 s marched on past the criterion), so the march ends when ten
+consecutive steps happen to fall below 1e-3.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import NamedTuple
+
+import numpy as np
+
+from toolkit import particle_laws as pl
+from toolkit.errors import SolverDivergedError
+from reduced.gasifier1d.column import CLASSES
+from reduced.gasifier1d.ledger import Ledger
+from reduced.gasifier1d.life import LIFE_OK, LIFE_OVERFLOW, march_life_nb
+from reduced.gasifier1d.liquid import ClogError
+from reduced.gasifier1d.transient import Shaft
+
+LIQUID_STEADY_DT_S = 1e9
+"""Liquid step of the gas half-sweep [s]: the old hold-up weighs 1e-9 s^-1 against the melt arriving."""
+START_SWEEPS = 8
+"""Sweeps of the start. The scene's march (40 cells) from the swept state took 550, 592 and 214 steps after 3,
+5 and 8 sweeps (1157 from the start-up): the sweeps hover about the steady state rather than converge, so
+how far the march has to go is partly chance."""
+
+
+class SweepResult(NamedTuple):
+    shaft: Shaft
+    sweeps: int
+    change: np.ndarray
+    """(sweeps, 2): largest change of a cell's gas temperature [K] and of the column's bulk volume [m3]."""
+    V_total_m3: float
+    wall_time_s: float
+
+
+def _set_life(sh: Shaft, V_total_m3: float) -> float:
+    """Replace the column by the feed layer's life in the shaft's gas field (all its cohorts seeing the cells'
+    mole fractions of the last step: the same for both kinds at a steady state); returns the life's total
+    bulk [m3]."""
+    p, grid = sh.params, sh.grid
+    cum = np.concatenate([[0.0], np.cumsum(grid.volume_m3)])
+    counts = sh.feed_rate_1_s * p.dt_s
+    max_ages = int(np.ceil(p.steady_t_max_s / p.dt_s))
+    g = sh.gas
+    states, cnt, age, V_found, status = march_life_nb(
+        sh.data, sh.classes, np.ascontiguousarray(sh.feed_state), counts, cum, p.bed_voidage, V_total_m3, g.T_K,
+        np.ascontiguousarray(g.X), np.ascontiguousarray(g.X), np.ascontiguousarray(g.props),
+        np.ascontiguousarray(g.diff_m2_s), sh.conduction_K_s, p.pressure_Pa, p.dt_s, p.film_diffusion,
+        p.slag_latent_J_kg, p.f_h, sh.mode, pl.WATER_BOILING_POINT_K, max_ages, 8 * max_ages)
+    if status == LIFE_OVERFLOW:
+        raise SolverDivergedError(f"gasifier1d steady sweep: the feed layer's life overflows the shaft (bulk "
+                                  f"volume above {cum[-1]:.3g} m3) in the current gas field")
+    if status != LIFE_OK:
+        raise SolverDivergedError(f"gasifier1d steady sweep: a feed layer is still in the bed after "
+                                  f"{max_ages * p.dt_s:.0f} s (steady_t_max_s) in the current gas field")
+    order = np.argsort(-age, kind="stable")          # oldest (bottom) first, each age's sub-layers kept in order
+    col = sh.column
+    col.states = [np.ascontiguousarray(states[order, c]) for c in range(len(CLASSES))]
+    col.counts = np.ascontiguousarray(cnt[order])
+    col.fed_t_s = sh.t_s - age[order] * p.dt_s
+    return float(V_found)
+
+
+def sweep(sh: Shaft, sweeps: int = START_SWEEPS) -> SweepResult:
+    """``sweeps`` alternations of the solids' life and the gas half-sweep from the shaft's present state
+    (module docstring); the shaft is left with the last life as its column and that sweep's gas."""
+    t0 = time.perf_counter()
+    V = _total_bulk_m3(sh)
+    change = []
+    for _ in range(sweeps):
+        before = (sh.gas.T_K.copy(), V)
+        V = _set_life(sh, V)
+        try:
+            sh.step(liquid_dt_s=LIQUID_STEADY_DT_S)
+        except ClogError:
+            # a state far from the steady one can send a cell more melt than it passes at any hold-up: that
+            # sweep's liquid takes one transient step instead (the failed step had fed a layer: the life anew)
+            _set_life(sh, before[1])
+            sh.step()
+        change.append((float(np.max(np.abs(sh.gas.T_K - before[0]))), abs(V - before[1])))
+    return SweepResult(sh, sweeps, np.array(change).reshape(-1, 2), V, time.perf_counter() - t0)
+
+
+def _total_bulk_m3(sh: Shaft) -> float:
+    """Bulk volume of the shaft's column with the next feed layer on it [m3]."""
+    col = sh.column
+    vol = col.solid_volumes_m3().sum() if col.n_layers else 0.0
+    feed = sum(sh.feed_rate_1_s[c] * sh.params.dt_s * sh.feed_state[c, :4].sum()
+               / _density(sh, c) for c in range(len(CLASSES)))
+    return float((vol + feed) / (1.0 - sh.params.bed_voidage))
+
+
+def _density(sh, c):
+    return pl.particle_density_kg_m3(sh.feed_state[c, :4], sh.classes[c].component_density_kg_m3)
+
+
+def fresh_ledger(sh: Shaft) -> None:
+    """Start the shaft's ledger anew (the sweep's steps book hold-up changes that are not a dt's)."""
+    sh.ledger = Ledger(sh)
+    sh.removals = []
