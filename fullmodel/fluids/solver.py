@@ -55,7 +55,7 @@ from toolkit.correlations import DRAG_PAIR
 from toolkit.errors import ConfigError, SolverDivergedError
 
 from ..grid import Grid, Patch, side_name, sl
-from . import coupled, energy, momentum, pressure
+from . import coupled, energy, linsolve, momentum, pressure
 from .interphase import PhasePair
 from .linsolve import solve
 from .momentum import face_weight, to_faces, to_faces_weighted
@@ -77,6 +77,8 @@ class SolverSettings:
         momentum residual is relative to |b| + |rho alpha g V| per face. How a looser tol changes the
         floating ice bed: benchmarks/bench_fluid_step.py --tol-study (results/fluid_tol_study.csv).
     method : linear solver ('direct' or 'bicgstab').
+    momentum_method : linear solver of the momentum predictor (None: ``method``); 'scaled_bicgstab'
+        (`linsolve.solve`) solves the phase-coupled blocks of three fluids about 100x faster than SuperLU.
     max_speed_m_s : a face speed above this stops the run (diverged).
     gravity_m_s2 : gravitational acceleration vector.
     alpha_floor : a phase thinner than this keeps a defined velocity and enthalpy through an
@@ -93,6 +95,7 @@ class SolverSettings:
     max_outer: int = 200
     tol: float = 1e-9
     method: str = "direct"
+    momentum_method: str | None = None
     max_speed_m_s: float = 1e3
     gravity_m_s2: tuple[float, float, float] = (0.0, 0.0, 0.0)
     alpha_floor: float = 1e-8
@@ -107,6 +110,10 @@ class SolverSettings:
             raise ConfigError(f"algorithm = {self.algorithm!r}; allowed: ('simple', 'simplec')")
         if self.max_outer < 1:
             raise ConfigError(f"max_outer = {self.max_outer}; must be >= 1")
+        for key in ("method", "momentum_method"):
+            v = getattr(self, key)
+            if v is not None and v not in linsolve.METHODS:
+                raise ConfigError(f"{key} = {v!r}; allowed: {linsolve.METHODS}")
         if not 0.0 <= self.alpha_floor < 1e-3:
             raise ConfigError(f"alpha_floor = {self.alpha_floor}; must lie in [0, 1e-3)")
 
@@ -161,6 +168,9 @@ class StepReport:
     mass_defect_kg: float = 0.0
     energy_defect_J: float = 0.0
     phases: dict[str, PhaseFlows] = field(default_factory=dict)
+    particle_force_N: dict[str, np.ndarray] = field(default_factory=dict)
+    """Per phase with face particle drag (``particle_drag``): the force of that phase's drag on the
+    particles of each cell, shape (3,) + grid.shape [N] (`FluidSolver.particle_reaction_N`)."""
 
 
 def _check_finite(state: FlowState, what: str, arr: np.ndarray, limit: float):
@@ -396,10 +406,38 @@ class FluidSolver:
         removed = [np.where(sk, -r, 0.0) for sk, r in zip(sinks, residual)]
         total = sum(r + rm for r, rm in zip(residual, removed))
         report = StepReport(it, converged, res, float(np.max(np.abs(total))))
+        report.particle_force_N = {names[q]: self.particle_reaction_N(state, couplings[q], views, mus, q)
+                                   for q in range(N) if names[q] in self.particle_drag}
         self._energy(state, old, couplings, views, removed, residual, dt, report)
         state.time_s += dt
         state.step += 1
         return report
+
+    def particle_reaction_N(self, state: FlowState, coupling: Coupling, views, mus, q: int) -> np.ndarray:
+        """The face particle drag of phase ``q`` (`particle_drag`) as the force on the particles per cell
+        [N], shape (3,) + grid.shape: on each active face K V (u - v_p), the momentum equation's own term
+        with the step's final velocities, shared between the two cells by their solid fractions (so all
+        of it lands where there are particles). Its sum is what the phase lost to the particles."""
+        g, f, ph = self.grid, state.fields[q], state.phases[q]
+        donors = self._donors(state, views, q) if q > 0 else [None] * 3
+        alpha_s = np.clip(coupling.alpha_s, 0.0, 1.0)
+        out = np.zeros((3,) + g.shape)
+        for d in range(3):
+            K = particle_K_faces(g, self.particle_drag[ph.name], alpha_s=coupling.alpha_s, d_p_m=coupling.d_p_m,
+                                 alpha=f.alpha, mu_Pa_s=mus[q], rho_kg_m3=ph.rho_kg_m3, vel=f.vel_m_s,
+                                 v_p=coupling.v_p_m_s, axis=d, take_lo=donors[d])
+            geo = self._geometry(q, ph.name, d)
+            F = np.where(geo.fixed, 0.0, K * geo.vol * (f.vel_m_s[d] - to_faces(coupling.v_p_m_s[d], d)))
+            lo, hi = sl(d, slice(None, -1)), sl(d, slice(1, None))
+            s_lo, s_hi = alpha_s[sl(d, slice(None, -1))], alpha_s[sl(d, slice(1, None))]
+            both = s_lo + s_hi
+            w_lo = np.where(both > 0, s_lo / np.where(both > 0, both, 1.0), 0.5)
+            inner = F[sl(d, slice(1, -1))]
+            out[d][lo] += inner * w_lo
+            out[d][hi] += inner * (1.0 - w_lo)
+            out[d][sl(d, slice(0, 1))] += F[sl(d, slice(0, 1))]
+            out[d][sl(d, slice(-1, None))] += F[sl(d, slice(-1, None))]
+        return out
 
     def _iterate(self, state, old, couplings, views, mus, void, S_vol, rates, sinks, removed, dt: float, *,
                  own_primary: bool):
@@ -594,12 +632,13 @@ class FluidSolver:
                 r2[q] += float(np.sum(rq ** 2))
                 b2[q] += float(np.sum((np.abs(b[q]) + systems[q].weight) ** 2))
             if links:
-                new = coupled.solve_block(A, links, b, method=s.method, what=f"coupled momentum {'xyz'[d]}")
+                new = coupled.solve_block(A, links, b, method=s.momentum_method or s.method,
+                                          what=f"coupled momentum {'xyz'[d]}")
                 Dd = coupled.correction_coefficients([sy.denom for sy in systems], [sy.fixed for sy in systems],
                                                      [sy.d_coef * sy.denom for sy in systems],
                                                      {key: -v for key, v in links.items()})
             else:
-                new = [solve(sy.A, sy.b, method=s.method, what=f"{ph.name} momentum {'xyz'[d]}")
+                new = [solve(sy.A, sy.b, method=s.momentum_method or s.method, what=f"{ph.name} momentum {'xyz'[d]}")
                        for sy, ph in zip(systems, state.phases)]
                 Dd = [sy.d_coef for sy in systems]
             for q, f in enumerate(state.fields):
