@@ -30,10 +30,20 @@ the laws took and G (T_f - T_p) dt, and the step's melt, enter the fluid at the 
 Three fluids (gas + the melt as its own liquid phase, `setup`): the heat the particles take
 leaves the gas; the melt's mass, momentum and energy and the hand-over go into the liquid; the
 gas-particle drag is pairwise Gidaspow on the gas fraction, the liquid-particle drag the solver's
-on the faces (its reaction on the particles is not applied: the DEM particles feel the gas only).
+on the faces; its reaction, per cell, is shared among the cell's particles by volume and acts on them
+in the next step's DEM (`_liquid_drag_on_particles`): the bed carries the liquid it holds.
 The ledger then keeps gas, liquid, particles (sensible + recorded enthalpy account), latent
 (-M c0, the melting offset of `setup.SolidLaws`) and pending hand-over, with the flows inflow,
 outflow (patches) and liquid_outlet (`fluids.LiquidOutlet`).
+
+Sub-steps. The melting laws take ``numerics.melt_dt_s`` steps (default: the DEM step; a wax parcel in
+air heats with a time constant of about a minute, so 0.01 s steps change the case by less than its
+other errors: benchmarks/results/fullmodel_wax_speed_accuracy.csv). With ``dem.quasi_static_window_s``
+the DEM runs that much of each fluid step, and goes on window by window while a particle moved more
+than ``dem.rest_displacement_m`` in the last one (falling into a gap left by a melting neighbour, a
+collapsing layer); a bed at rest then stands still for the rest of the step, keeping its velocities.
+Slow drift (the creep of the thesis's Coulomb law, §3.2.2) is slowed by the fraction of the DEM
+steps run (summary ``dem_time_fraction``, column of the time series); gaps close within a window.
 
 Outputs at every ``numerics.output_interval_s``: a time-series row, ParaView frames, and the
 checkpoint. The run ends at ``numerics.t_end_s`` or, with ``stop_when_melted``, once no solid
@@ -65,9 +75,9 @@ from .setup import PACKING_CACHE, build_setup
 COLUMNS = ["t_s", "solid_mass_kg", "n_particles", "mean_diameter_m", "mean_T_particle_K", "heat_rate_W",
            "melt_rate_kg_s", "handover_pending_kg", "fluid_mass_kg", "fluid_T_out_K", "p_drop_Pa",
            "ledger_mass_rel_error", "ledger_energy_rel_error", "outer_iterations", "wall_fluid_s", "wall_dem_s",
-           "wall_coupling_s", "wall_melt_s"]
+           "wall_coupling_s", "wall_melt_s", "dem_time_fraction"]
 #: Extra columns of a three-fluid run: the liquid held in the domain and removed so far.
-LIQUID_COLUMNS = ["liquid_mass_kg", "liquid_removed_kg", "liquid_removed_energy_J"]
+LIQUID_COLUMNS = ["liquid_mass_kg", "liquid_removed_kg", "liquid_removed_energy_J", "liquid_drag_on_particles_N"]
 #: Timers of the step's parts, reported in the summary and the benchmark.
 PARTS = ("fluid", "dem", "coupling", "melt", "output")
 
@@ -161,6 +171,8 @@ class FullRun:
         # energy): the ledger's closure error is this sum, to round-off (tests/test_fullmodel_three_fluid.py)
         self.defects = {"mass_kg": 0.0, "energy_J": 0.0}
         self.last_report = None   # the fluid solver's report of the last step (`fluids.solver.StepReport`)
+        self.dem_steps = {"run": 0, "of": 0}   # DEM steps run and the fluid steps' worth (quasi-static windows)
+        self.liquid_drag_N = 0.0   # vertical drag of the liquid on all particles in the last step [N]
 
     def _unconverged(self, report):
         """Count a fluid step that ended at max_outer; warn on the first (summary.json reports them all)."""
@@ -230,7 +242,7 @@ class FullRun:
         t1 = time.perf_counter()
         self.timers["coupling"] += t1 - clock
         x0, v0 = p.x.copy(), p.v.copy()
-        ms = melt_fluid_step(p, self.melt_state, s.laws, h, T_f, s.n_sub, s.dt_dem_s, self.noniso_mode,
+        ms = melt_fluid_step(p, self.melt_state, s.laws, h, T_f, s.n_melt, s.dt_melt_s, self.noniso_mode,
                              self.scene.physics.removal_beta, self.handover)
         if ms.removed.any() and math.isnan(self.events["first_removal_s"]):
             self.events["first_removal_s"] = s.state.time_s + dt
@@ -242,7 +254,7 @@ class FullRun:
             p.u_fluid_m_s[:] = u_f
             if ms.removed.any():
                 s.engine.remove(ms.removed)
-            s.engine.run(s.n_sub)
+            self._run_dem()
             p = self.particles
             c_now = p.drag_coef_kg_s
         else:
@@ -270,6 +282,31 @@ class FullRun:
         report = self._fluid_step(p, c_now, np.zeros(len(p)), src, melt_src, dt, t3)
         self._book(report, float(ms.heat_J.sum()), float(ms.melt_mass_kg.sum()) + float(m_h.sum()), dt, n)
 
+    def _run_dem(self):
+        """The DEM over one fluid step: all of it, or with ``dem.quasi_static_window_s`` window by window
+        until no particle moved more than ``dem.rest_displacement_m`` in the last window (the bed rests
+        for the rest of the step, positions and velocities kept for the next). Counts the DEM steps run."""
+        s = self.s
+        limit_m2 = s.scene.dem.rest_displacement_m ** 2
+        done = 0
+        while done < s.n_sub:
+            n = min(s.n_window, s.n_sub - done)
+            p = s.engine.p
+            start = None
+            if n < s.n_sub and len(p):           # the engine may re-sort and drop particles: keep by pid
+                start = np.empty((int(p.pid.max()) + 1, 3))
+                start[p.pid] = p.x
+            s.engine.run(n)
+            done += n
+            p = s.engine.p
+            if start is None or not len(p):
+                break
+            moved = p.x - start[p.pid]
+            if float(np.max(np.einsum("ij,ij->i", moved, moved))) <= limit_m2:
+                break
+        self.dem_steps["run"] += done
+        self.dem_steps["of"] += s.n_sub
+
     def _fluid_step(self, p, drag_coef_kg_s, conductance_W_K, src, melt_src, dt: float, since: float):
         """The coupling fields of the particles ``p`` and the sources, and the fluid step on them; the
         coupling's time (from ``since``) and the fluid's go to their timers. Returns the solver's report."""
@@ -282,10 +319,26 @@ class FullRun:
         self.timers["coupling"] += t_fluid - since
         report = self.s.solver.step(self.s.state, couplings, dt)
         self.last_report = report
+        if self.three:
+            self._liquid_drag_on_particles(p, report)
         if not report.converged:
             self._unconverged(report)
         self.timers["fluid"] += time.perf_counter() - t_fluid
         return report
+
+    def _liquid_drag_on_particles(self, p, report):
+        """The liquid's drag on the particles (the solver's face drag, `FluidSolver.particle_reaction_N`,
+        per cell) shared among the particles of each cell by volume through the kernel: F_i = V_i W_i
+        (F / W^T V), whose sum is the cells' total; the DEM applies it as a constant force (F_fluid_N)
+        over the next step's sub-steps, like the drag coefficient taken from the last fluid step."""
+        F_cell = report.particle_force_N.get(self.s.state.phases[1].name)
+        if F_cell is None or not len(p):
+            return
+        V = p.volume_m3
+        V_cell = self.kernel.deposit(p.x, V)
+        per_m3 = np.where(V_cell > 0, F_cell / np.where(V_cell > 0, V_cell, 1.0), 0.0)
+        p.F_fluid_N[:] = V[:, None] * self.kernel.sample(p.x, np.moveaxis(per_m3, 0, -1))
+        self.liquid_drag_N = float(F_cell[2].sum())
 
     def _check_explicit_heat(self, x_m, G_W_K):
         """Stop, naming the cell, where the explicit exchange would take more than the fluid holds:
@@ -317,7 +370,7 @@ class FullRun:
         t1 = time.perf_counter()
         self.timers["coupling"] += t1 - clock
         if s.engine is not None:
-            s.engine.run(s.n_sub)
+            self._run_dem()
             p = self.particles
         t2 = time.perf_counter()
         self.timers["dem"] += t2 - t1
@@ -340,7 +393,7 @@ class FullRun:
             T_f = self.kernel.sample(p.x, s.state.temperature_K(0))
             given_J = G * (T_f - p.T_K) * dt               # what the implicit exchange took from the fluid
             h = G / (np.pi * p.d_m ** 2 * p.n_p)
-            ms = melt_fluid_step(p, self.melt_state, s.laws, h, T_f, s.n_sub, s.dt_dem_s, self.noniso_mode,
+            ms = melt_fluid_step(p, self.melt_state, s.laws, h, T_f, s.n_melt, s.dt_melt_s, self.noniso_mode,
                                  self.scene.physics.removal_beta, self.handover)
             owed = ms.heat_J - given_J
             zero = np.zeros(n)
@@ -424,9 +477,10 @@ class FullRun:
                self.last["melt_rate_kg_s"], self.handover.totals()[0], fluid_mass, T_out,
                p_in - p_out, self.ledger.closure("mass_kg")["relative_error"],
                self.ledger.closure("energy_J")["relative_error"], self.last["outer_iterations"],
-               self.timers["fluid"], self.timers["dem"], self.timers["coupling"], self.timers["melt"]]
+               self.timers["fluid"], self.timers["dem"], self.timers["coupling"], self.timers["melt"],
+               self.dem_steps["run"] / max(self.dem_steps["of"], 1)]
         if self.three:
-            row += [stores["liquid"]["mass_kg"], self.removed["mass_kg"], self.removed["energy_J"]]
+            row += [stores["liquid"]["mass_kg"], self.removed["mass_kg"], self.removed["energy_J"], self.liquid_drag_N]
         if len(self.scene.solids) > 1:
             row += list(np.bincount(p.cls, weights=p.mass_kg, minlength=len(self.scene.solids)).astype(float))
         if self.probe_z_m is not None:
@@ -542,7 +596,9 @@ def run_scene(scene, out_dir, restart_from=None, progress=True, stop_when_melted
               "stored": run.ledger.stores, "steps": run.ledger.steps}
     extra = {"timers_s": run.timers, "grid": {"shape": list(run.s.grid.shape), "cell_size_m": run.s.cell_size_m,
                                              "kernel": scene.grid.kernel},
-             "dem_substeps": run.s.n_sub, "packing": run.s.packing_info, "drag": drag_law(scene, run.three),
+             "dem_substeps": run.s.n_sub, "melt_substeps": run.s.n_melt,
+             "dem_time_fraction": run.dem_steps["run"] / max(run.dem_steps["of"], 1),
+             "packing": run.s.packing_info, "drag": drag_law(scene, run.three),
              "fluid_phases": [ph.name for ph in run.s.state.phases],
              "removal_handover": run.mode, "restarted": restart_from is not None,
              "unconverged_fluid_steps": run.unconverged, "fluid_scheme_defects": run.defects}
@@ -553,7 +609,7 @@ def run_scene(scene, out_dir, restart_from=None, progress=True, stop_when_melted
 
 def _save(run: FullRun, out_dir: Path, rows, frames, wall_s: float):
     meta = {"wall_time_s": wall_s, "events": run.events, "max_closure": run.max_closure, "timers": run.timers,
-            "unconverged": run.unconverged, "defects": run.defects,
+            "unconverged": run.unconverged, "defects": run.defects, "dem_steps": run.dem_steps,
             "last": run.last, "liquid_removed": run.removed, "fluid_frames": frames.entries if frames else [],
             "particle_frames": frames.particles.frames if frames else []}
     output.save_checkpoint(out_dir, state=run.s.state, particles=run.particles, engine=run.s.engine,
@@ -584,4 +640,5 @@ def _restore(run: FullRun, arrays: dict, info: dict) -> float:
     run.removed = dict(info.get("liquid_removed", run.removed))
     run.unconverged = {k: math.nan if v is None else v for k, v in info.get("unconverged", run.unconverged).items()}
     run.defects = dict(info.get("defects", run.defects))
+    run.dem_steps = dict(info.get("dem_steps", run.dem_steps))
     return float(info["wall_time_s"])

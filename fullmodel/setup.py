@@ -103,7 +103,10 @@ class FullSetup:
     laws: SolidLaws
     dt_fluid_s: float
     dt_dem_s: float
-    n_sub: int
+    n_sub: int                 # DEM steps per fluid step
+    n_melt: int                # steps of the melting laws per fluid step, of dt_melt_s each
+    dt_melt_s: float
+    n_window: int              # DEM steps per quasi-static window (n_sub: none)
     cell_size_m: tuple[float, float, float]
     packing_info: dict
     layer_of_pid: np.ndarray | None = None   # bed layer of each particle (by pid) of a layered bed
@@ -167,13 +170,32 @@ def solid_laws(scene, phase: FluidPhase) -> SolidLaws:
     return SolidLaws(*(np.array(c, dtype=np.int64 if k == 5 else float) for k, c in enumerate(cols)))
 
 
-def sub_steps(dt_fluid_s: float, dt_dem_s: float) -> int:
-    """DEM sub-steps per fluid step; the DEM step must divide the fluid step."""
+def sub_steps(dt_fluid_s: float, dt_dem_s: float, key: str = "dem.dt_s", whole: str = "numerics.dt_s") -> int:
+    """Steps of ``dt_dem_s`` in ``dt_fluid_s``, which it must divide (``key`` and ``whole`` name the two)."""
     n = int(round(dt_fluid_s / dt_dem_s))
     if n < 1 or abs(n * dt_dem_s - dt_fluid_s) > 1e-9 * dt_fluid_s:
-        raise ConfigError(f"dem.dt_s = {dt_dem_s} s does not divide numerics.dt_s = {dt_fluid_s} s (the fluid "
-                          f"step): {dt_fluid_s / dt_dem_s:.6g} sub-steps; choose a DEM step dt_fluid / integer")
+        raise ConfigError(f"{key} = {dt_dem_s} s does not divide {whole} = {dt_fluid_s} s: "
+                          f"{dt_fluid_s / dt_dem_s:.6g} steps; choose {whole} / integer")
     return n
+
+
+def melt_sub_steps(scene, dt_fluid_s: float, dt_dem_s: float) -> tuple[int, float]:
+    """Steps of the melting laws per fluid step and their length [s] (``numerics.melt_dt_s``, default the
+    DEM step)."""
+    dt_melt = scene.numerics.melt_dt_s or dt_dem_s
+    return sub_steps(dt_fluid_s, dt_melt, "numerics.melt_dt_s"), dt_melt
+
+
+def dem_window_steps(scene, n_sub: int, dt_dem_s: float) -> int:
+    """DEM steps per quasi-static window (``dem.quasi_static_window_s``; none: the whole fluid step)."""
+    window = scene.dem.quasi_static_window_s if scene.dem is not None else None
+    if window is None:
+        return n_sub
+    if window > n_sub * dt_dem_s:
+        raise ConfigError(f"dem.quasi_static_window_s = {window} s exceeds numerics.dt_s = {n_sub * dt_dem_s} s; "
+                          f"allowed: a divisor of the fluid step")
+    sub_steps(n_sub * dt_dem_s, window, "dem.quasi_static_window_s")
+    return sub_steps(window, dt_dem_s, "dem.dt_s", "dem.quasi_static_window_s")
 
 
 def box_walls(lo, hi) -> list:
@@ -195,10 +217,15 @@ def dem_walls(scene, lo, hi) -> list:
     return box_walls(lo, hi)
 
 
+#: DEM keys that act during a run only, not while a bed is poured and settled.
+RUN_ONLY_DEM_KEYS = ("quasi_static_window_s", "rest_displacement_m")
+
+
 def packing_key(scene, seed: int) -> str:
-    """Hash of everything the settled packing depends on."""
+    """Hash of everything the settled packing depends on (not the DEM keys of the run only)."""
+    dem = {k: v for k, v in asdict(scene.dem).items() if k not in RUN_ONLY_DEM_KEYS}
     parts = {"solids": [asdict(s) for s in scene.solids], "contacts": [asdict(c) for c in scene.contacts],
-             "dem": asdict(scene.dem), "geometry": asdict(scene.geometry), "fluid": scene.fluid.material,
+             "dem": dem, "geometry": asdict(scene.geometry), "fluid": scene.fluid.material,
              "fluid_props": scene.fluid.properties, "g": scene.physics.gravity_m_s2, "seed": seed,
              "version": 1}
     return hashlib.sha256(json.dumps(parts, sort_keys=True, default=str).encode()).hexdigest()[:16]
@@ -405,7 +432,8 @@ def three_fluid_solver(scene, grid: Grid, inlet: str) -> FluidSolver:
     pairs = (PhasePair(GAS, LIQUID, momentum_K=gas_liquid_drag(GAS, LIQUID, law="gidaspow"),
                        heat_H=gas_liquid_heat(GAS, LIQUID)),)
     gas_in = PhaseInlet(velocity_m_s=scene.fluid.velocity_m_s, alpha=1.0, T_K=scene.fluid.T_K)
-    settings = SolverSettings(gravity_m_s2=_gravity(scene), tol=scene.numerics.fluid_tol)
+    settings = SolverSettings(gravity_m_s2=_gravity(scene), tol=scene.numerics.fluid_tol,
+                              momentum_method=scene.numerics.fluid_momentum_solver)
     return FluidSolver(grid, settings, pairs=pairs, inlets={"gas": {inlet: gas_in}},
                        outlets=(LiquidOutlet("liquid", liquid_outlet_cells(scene, grid)),),
                        particle_drag={"liquid": "gidaspow"})
@@ -434,6 +462,8 @@ def build_setup(scene, packing_cache: Path | None = PACKING_CACHE, seed: int = 0
     dt_fluid = scene.numerics.dt_s
     dt_dem = scene.dem.dt_s if scene.dem is not None else dt_fluid
     n_sub = sub_steps(dt_fluid, dt_dem)
+    n_melt, dt_melt = melt_sub_steps(scene, dt_fluid, dt_dem)
+    n_window = dem_window_steps(scene, n_sub, dt_dem)
     lo = np.asarray(grid.origin_m, float)
     hi = lo + np.asarray(grid.lengths_m, float)
     layer_of_pid = None
@@ -457,9 +487,11 @@ def build_setup(scene, packing_cache: Path | None = PACKING_CACHE, seed: int = 0
     else:
         state = FlowState.at_rest(grid, [phase], [1.0], scene.fluid.T_K)
         clear = PhaseInlet(velocity_m_s=scene.fluid.velocity_m_s, alpha=1.0, T_K=scene.fluid.T_K)
-        solver = FluidSolver(grid, SolverSettings(tol=scene.numerics.fluid_tol), inlets={phase.name: {inlet: clear}})
+        settings = SolverSettings(tol=scene.numerics.fluid_tol, momentum_method=scene.numerics.fluid_momentum_solver)
+        solver = FluidSolver(grid, settings, inlets={phase.name: {inlet: clear}})
     return FullSetup(scene=scene, grid=grid, phase=phase, liquid=liquid, solver=solver, state=state,
                      particles=particles, engine=engine, laws=solid_laws(scene, liquid or phase),
                      dt_fluid_s=dt_fluid, dt_dem_s=dt_dem,
-                     n_sub=n_sub, cell_size_m=tuple(float(v) for v in grid.h), packing_info=info,
+                     n_sub=n_sub, n_melt=n_melt, dt_melt_s=dt_melt, n_window=n_window,
+                     cell_size_m=tuple(float(v) for v in grid.h), packing_info=info,
                      layer_of_pid=layer_of_pid)

@@ -97,6 +97,24 @@ def test_draining_hold_up_follows_the_melt_temperature(T_K):
     assert abs(hold_up(325.0) / hold_up(363.15) - 1.0) > 0.08  # the two temperatures are told apart
 
 
+def test_the_bed_carries_the_held_liquids_weight_through_the_face_drag():
+    """At the trickle hold-up the liquid's momentum balance is K (v_p - u_l) = alpha_h (rho_l - rho_g) g
+    (gas hydrostatic), so the drag of the liquid on the particles of a cell, the solver's
+    ``particle_force_N`` (summed from the faces' own K V (u - v_p)), is -alpha_h (rho_l - rho_g) g V:
+    the bed carries the weight of the liquid it holds, less its buoyancy in the gas."""
+    T = 340.0
+    a_h = hold_up(T)
+    grid, solver = _trickle_column(T, ny=8, length_m=0.16)
+    state = FlowState.at_rest(grid, [AIR, WAX], [1.0 - ALPHA_S - 0.04, 0.04], T)
+    for _ in range(12):
+        report = solver.step(state, _couplings(grid, state), 0.5)
+    F = report.particle_force_N["wax"]
+    assert F.shape == (3,) + grid.shape and set(report.particle_force_N) == {"wax"}
+    weight = a_h * (WAX.rho_kg_m3 - AIR.rho_kg_m3) * G * grid.cell_volume_m3
+    np.testing.assert_allclose(F[1][0, 2:-2, 0], -weight, rtol=1e-5)   # measured within 4.3e-6
+    assert np.all(F[0] == 0.0) and np.all(F[2] == 0.0)
+
+
 # 2. a front entering a dry bed -----------------------------------------------------------------------
 
 

@@ -109,6 +109,18 @@ def test_the_melt_goes_into_the_liquid_not_the_gas(melting):
     assert T_gas[1, 0, 5] < 363.15 - 0.1
 
 
+def test_the_liquids_drag_on_the_cells_is_handed_to_their_particles_in_full(melting):
+    """The solver's liquid drag on the particles of each cell (`FluidSolver.particle_reaction_N`) reaches
+    the DEM particles whole: the sum of their F_fluid_N is the cells' total (momentum kept to round-off),
+    and the melt around the parcel pulls it down (the liquid drains past it)."""
+    run = melting[0]
+    F_cell = run.last_report.particle_force_N["liquid"]
+    total = F_cell.reshape(3, -1).sum(axis=1)
+    assert total[2] < 0.0
+    np.testing.assert_allclose(run.particles.F_fluid_N.sum(axis=0), total, rtol=1e-12, atol=1e-300)
+    assert run.liquid_drag_N == total[2]
+
+
 def test_three_fluid_restart_reproduces_the_run(tmp_path):
     """Checkpoint of every phase: a run continued from t = 1 s equals the uninterrupted one to the bit."""
     scene = parcel(1.0, "solids.wax.T_initial_K=321", "numerics.t_end_s=2", "numerics.output_interval_s=1",
@@ -140,3 +152,25 @@ def test_mass_closure_error_is_the_fluid_schemes_own_defect():
         error = run.ledger.closure("mass_kg")["error"]
         assert abs(error) >= floor
         assert error == pytest.approx(run.defects["mass_kg"], rel=1e-6, abs=1e-15)
+
+
+def test_scaled_bicgstab_momentum_gives_the_direct_solvers_run():
+    """The melting parcel over 3 s with the momentum predictor solved by Jacobi-scaled BiCGSTAB instead of
+    SuperLU: the same step to the solver's tolerance (velocities to 1e-10 m/s, temperatures and liquid
+    fraction to 1e-10 relative), the ledger as closed."""
+    runs = []
+    for solver in ("direct", "scaled_bicgstab"):
+        run = driver.FullRun(parcel(1.0, "solids.wax.T_initial_K=321", f"numerics.fluid_momentum_solver={solver}"),
+                             packing_cache=None)
+        for _ in range(3):
+            run.step()
+        runs.append(run)
+    a, b = (r.s.state for r in runs)
+    assert b.fields[1].alpha.max() > 0.0
+    for q in range(2):
+        for ax in range(3):
+            np.testing.assert_allclose(b.fields[q].vel_m_s[ax], a.fields[q].vel_m_s[ax], rtol=0, atol=1e-10)
+        np.testing.assert_allclose(b.temperature_K(q), a.temperature_K(q), rtol=1e-10)
+    np.testing.assert_allclose(b.fields[1].alpha, a.fields[1].alpha, rtol=1e-10, atol=1e-16)
+    for q in ("mass_kg", "energy_J"):
+        assert runs[1].ledger.closure(q)["relative_error"] < 1e-6

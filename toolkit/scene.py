@@ -115,6 +115,14 @@ class Numerics:
     fluid_tol: float = param(1e-9, help="full model: relative momentum residual at which a fluid step has converged "
                              "(how a looser one changes a run: benchmarks/results/fluid_tol_study.csv)",
                              bounds=(1e-14, 1e-2))
+    fluid_momentum_solver: str = param("direct", help="full model: linear solver of the fluid's momentum "
+                                       "predictor: 'direct' (SuperLU) or 'scaled_bicgstab' (Jacobi-scaled BiCGSTAB "
+                                       "to 1e-14, direct where it does not converge; about 100x faster on three "
+                                       "fluids' coupled blocks)", choices=("direct", "scaled_bicgstab"))
+    melt_dt_s: float | None = param(None, help="full model: step of the melting laws within a fluid step [s]; it "
+                                    "must divide numerics.dt_s (none = the DEM step; a wax parcel in air heats with a "
+                                    "time constant of about a minute: "
+                                    "benchmarks/results/fullmodel_wax_speed_accuracy.csv)", **POS)
     resolved_cells: int = param(40, help="radial elements of the resolved particle", bounds=(4, 100000))
     resolved_dt_s: float = param(0.25, help="time step of the resolved particle [s] (implicit; 0.25 s gives "
                                  "~0.2 % on the ice sphere, benchmarks/bench_particle.py)", **POS)
@@ -136,6 +144,13 @@ class DEM:
     tangential: str = param("coulomb", help="tangential law: thesis Coulomb (Eq. 26) or spring with history",
                             choices=("coulomb", "history"))
     rotation: bool = param(False, help="integrate rotation (the thesis does not, §3.2.2)")
+    quasi_static_window_s: float | None = param(None, help="full model: DEM time per fluid step while the bed rests "
+                                                "[s]; the DEM goes on window by window while a particle moved more "
+                                                "than dem.rest_displacement_m in the last one, up to the whole step "
+                                                "(none = the whole step always; it must divide numerics.dt_s)", **POS)
+    rest_displacement_m: float = param(1e-4, help="full model: the bed rests when no particle moved more in a "
+                                       "quasi-static window [m] (contact vibration moves none; a particle falling "
+                                       "into a gap or a collapsing layer does)", **POS)
     settle_friction: float | None = param(None, help="full model: Coulomb friction while a random bed settles "
                                           "before the run (none = the contacts' own)", bounds=(0.0, 2.0))
 
