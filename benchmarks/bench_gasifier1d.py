@@ -4,11 +4,13 @@
 2. Start-up with recycling from the ASSUMED coke bed to 5000 s (the thesis's initiation period).
 3. 600 s with and 600 s without recycling from that state (issue 9 target: under 1 minute each).
 4. A long run with recycling to 24000 s (past the thesis's 5600 s): wall time and the per-step cost.
-5. Steady state (reduced.gasifier1d.model.solve_steady): the transient marched until the relative accumulation
-   per step stays below 1e-3 for 10 steps, (a) from the ASSUMED start-up bed (the reference) and (b) from the
-   swept start of reduced.gasifier1d.steady (start="sweep": the march, its criterion and ledger unchanged);
-   wall times (sweeps included) against the issue's target of 5 s, and the two steady states side by side
-   (means over the 10 settled steps), printed.
+5. Steady state (reduced.gasifier1d.model.solve_steady), the transient marched until steady by one of two criteria
+   with the tolerance 1e-3 (model.py docstring): "consecutive" (the relative accumulation per step below it for
+   10 consecutive steps: the reference) or "window" (the accumulation summed, signed, over the last 30 steps
+   relative to the throughput over them below it: a statistically steady state); (a) from the ASSUMED start-up
+   bed, (b) from the swept start of reduced.gasifier1d.steady (start="sweep"), each with both criteria. Wall
+   times (sweeps included) against the issue's target of 5 s, their ratios to the reference (same run), and the
+   steady states side by side (means over the steps each criterion judged), printed.
 
 Usage::
 
@@ -59,23 +61,29 @@ def main() -> None:
     timed("without recycling, 5000-5600 s", nr, 5600.0)
     timed(f"with recycling, 5600-{LONG_T_END_S:.0f} s", r, LONG_T_END_S)
     states = {}
-    for start, label in (("startup", "steady state, march from the start-up (reference)"),
-                         ("sweep", "steady state, march from the swept start")):
+    for start, criterion, label in (
+            ("startup", "consecutive", "steady state, start-up, consecutive criterion (reference)"),
+            ("sweep", "consecutive", "steady state, swept start, consecutive criterion"),
+            ("startup", "window", "steady state, start-up, window criterion"),
+            ("sweep", "window", "steady state, swept start, window criterion")):
         series = Series()
-        st = solve_steady(params, start=start, on_step=series.record)
-        states[start] = (st, window_metrics(series, SETTLE_STEPS * params.dt_s * (1.0 - 1e-9)))
+        st = solve_steady(params, start=start, criterion=criterion, on_step=series.record)
+        states[start, criterion] = (st, window_metrics(series, st.settle_steps * params.dt_s * (1.0 - 1e-9)))
         rows.append(dict(run=f"{label} (reached at {st.t_steady_s:.0f} s; target: < 5 s wall)",
                          simulated_s=st.shaft.t_s, steps=st.steps, wall_s=round(st.wall_time_s, 3),
                          ms_per_step=round(1e3 * st.wall_time_s / max(st.steps, 1), 2),
                          layers_at_end=st.shaft.column.n_layers))
-    ratio = states["sweep"][0].wall_time_s / states["startup"][0].wall_time_s
-    print(f"wall time swept start / start-up: {ratio:.3f}")
-    for q in ("slag_tap_T_K", "gas_T_bottom_K", "gas_T_exit_K", "holdup_liquid_kg", "slag_tap_kg_h", "bed_surface_m",
-              "holdup_coal_kg", "steady_residual"):
-        print(f"{q:20s} start-up {states['startup'][1][q][0]:12.5g}   swept {states['sweep'][1][q][0]:12.5g}")
-    for start, (st, _m) in states.items():
+    ref = states["startup", "consecutive"]
+    for key, (st, _m) in states.items():
+        print(f"{key[0]:8s} {key[1]:12s}: {st.steps:5d} steps, {st.wall_time_s:7.2f} s wall, "
+              f"{st.wall_time_s / ref[0].wall_time_s:.3f} of the reference; residual {st.residual:.3g}")
+    print(f"{'':20s}" + "".join(f"{s[0] + '/' + s[1]:>24s}" for s in states))
+    for q in ("slag_tap_T_K", "gas_T_bottom_K", "gas_T_exit_K", "slag_tap_kg_h", "bed_surface_m", "holdup_liquid_kg",
+              "holdup_slag_kg", "holdup_msw_kg", "holdup_coal_kg", "steady_residual"):
+        print(f"{q:20s}" + "".join(f"{m[q][0]:24.6g}" for _st, m in states.values()))
+    for key, (st, _m) in states.items():
         el, en = st.shaft.ledger.run_closure()
-        print(f"{start}: ledger closure elements {max(el.values()):.2g}, energy {en:.2g}")
+        print(f"{key}: ledger closure elements {max(el.values()):.2g}, energy {en:.2g}")
     RESULTS.mkdir(parents=True, exist_ok=True)
     path = RESULTS / "gasifier1d_timing.csv"
     with open(path, "w", newline="") as fh:
@@ -128,7 +136,7 @@ def grid_study() -> None:
             if conduction:
                 r, st = run_steady(params, shaft=sh)
                 state = f"steady at {st.t_steady_s:.0f} s" if st.converged else f"not steady by {sh.t_s:.0f} s"
-                rows.append(_grid_row(sh, r.series, SETTLE_STEPS * params.dt_s * (1.0 - 1e-9), n_cells, conduction,
+                rows.append(_grid_row(sh, r.series, st.settle_steps * params.dt_s * (1.0 - 1e-9), n_cells, conduction,
                                       state, st.wall_time_s))
                 print(rows[-1], flush=True)
     RESULTS.mkdir(parents=True, exist_ok=True)

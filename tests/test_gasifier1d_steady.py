@@ -1,4 +1,5 @@
-"""The steady sweep of the 1D gasifier (reduced.gasifier1d.life, .steady, .model start="sweep")."""
+"""The steady state of the 1D gasifier: the sweep (reduced.gasifier1d.life, .steady, .model start="sweep"), the
+criteria (.model criterion="consecutive" / "window", .ledger.window_residual) and the cell solve without solids."""
 
 import numpy as np
 import pytest
@@ -6,7 +7,111 @@ import pytest
 from toolkit import particle_laws as pl
 from reduced.gasifier1d import GasifierParams, Shaft
 from reduced.gasifier1d import steady
+from reduced.gasifier1d.ledger import steady_residual, window_residual
 from reduced.gasifier1d.life import LIFE_TOO_LONG, march_life_nb
+from reduced.gasifier1d.model import SETTLE_STEPS, WINDOW_STEPS, run_to_steady
+
+
+def _row(t_s, acc, through):
+    """A ledger row whose C, H, O, N, energy and ash all accumulate ``acc`` of ``through`` flowing in (the
+    fields :func:`steady_residual` and :func:`window_residual` read; rates per 20 s step)."""
+    dt = 20.0
+    return dict(t_s=t_s, element_accumulation=np.full(4, abs(acc) / through),
+                energy_accumulation=abs(acc) / through, ash_accumulation=abs(acc) / through,
+                elements_acc_kmol_s=np.full(4, acc / dt), elements_in_kmol_s=np.full(4, through / dt),
+                energy_acc_W=acc / dt, heat_scale_W=through / dt, ash_acc_kg=acc, ash_scale_kg=through)
+
+
+class _ScriptedShaft:
+    """Stands in for :class:`reduced.gasifier1d.transient.Shaft`: each step books the next scripted row."""
+
+    def __init__(self, accumulations, through):
+        self.acc, self.through = list(accumulations), through
+        self.t_s, self.k = 0.0, 0
+        self.gas = type("Gas", (), {"T_K": np.zeros(3)})()
+
+    def step(self):
+        self.t_s += 20.0
+        row = _row(self.t_s, self.acc[self.k], self.through[self.k])
+        self.k += 1
+        return row
+
+
+def _removal_cycle(drift, steps):
+    """Per-step accumulation of a hold-up that a discrete removal empties every 5th step: +5e-3 of the
+    throughput for four steps, then -2e-2 (a cycle sums to 0), plus a constant ``drift`` per step."""
+    return [drift + (-2e-2 if k % 5 == 4 else 5e-3) for k in range(steps)]
+
+
+def test_window_criterion_sees_the_drift_through_discrete_removal_noise():
+    """Unit throughput, a removal every 5 steps and a drift of 2e-4 per step: every step's residual is
+    5.2e-3 or 1.98e-2 (> 1e-3), so the consecutive criterion never holds; a window of whole cycles (30 steps)
+    sums to 30 x 2e-4, window residual 2e-4 < 1e-3, steady at step 30 exactly. With a drift of 2e-3 the window gives
+    2e-3 and never holds: a criterion that summed |acc| per step (5.2e-3 ... ) or took the per-step values would
+    fail one of these."""
+    assert WINDOW_STEPS % 5 == 0                        # whole removal cycles
+    n = 200
+    ones = [1.0] * n
+    st = run_to_steady(_ScriptedShaft(_removal_cycle(2e-4, n), ones), 20.0 * n, 1e-3, criterion="window")
+    assert st.converged and st.steps == WINDOW_STEPS
+    assert st.residual == pytest.approx(2e-4, rel=1e-9)
+    assert np.all(np.isnan(st.history[:WINDOW_STEPS - 1, 2]))
+    st = run_to_steady(_ScriptedShaft(_removal_cycle(2e-4, n), ones), 20.0 * n, 1e-3, criterion="consecutive")
+    assert not st.converged and st.steps == n
+    st = run_to_steady(_ScriptedShaft(_removal_cycle(2e-3, n), ones), 20.0 * n, 1e-3, criterion="window")
+    assert not st.converged and st.residual == pytest.approx(2e-3, rel=1e-9)
+
+
+def test_window_residual_is_the_summed_accumulation_over_the_summed_throughput():
+    """Throughputs 1, 3 with accumulations +4e-3, -1e-3 (relative per step 4e-3 and 3.3e-4): the window
+    gives |4e-3 - 1e-3| / (1 + 3) = 7.5e-4, not the mean of the per-step ratios (2.2e-3 for |.|, 1.8e-3
+    signed). The consecutive criterion: steady once SETTLE_STEPS steps in a row are below the tolerance."""
+    rows = [_row(20.0, 4e-3, 1.0), _row(40.0, -1e-3, 3.0)]
+    assert window_residual(rows) == pytest.approx(7.5e-4, rel=1e-12)
+    acc = [5e-3] * 7 + [5e-4] * (SETTLE_STEPS - 1) + [2e-3] + [5e-4] * 40
+    st = run_to_steady(_ScriptedShaft(acc, [1.0] * len(acc)), 20.0 * len(acc), 1e-3)
+    assert st.converged and st.steps == 7 + SETTLE_STEPS + SETTLE_STEPS
+    assert st.residual == pytest.approx(5e-4, rel=1e-12)
+
+
+def test_window_of_one_step_is_the_step_residual_of_the_shaft():
+    """On the shaft's own ledger rows (12 steps from the start-up, accumulating strongly), the window
+    residual of a single row equals the per-step residual: same quantities, same scales (rates x dt)."""
+    sh = Shaft(GasifierParams())
+    rows = [sh.step() for _ in range(12)]
+    for row in rows:
+        assert window_residual([row]) == pytest.approx(steady_residual(row), rel=1e-12)
+    assert window_residual(rows) > 1e-3
+
+
+def test_cell_without_solids_solves_as_the_general_cell_to_the_bit():
+    """A freeboard cell (no cohorts) is solved by the shortcut that takes its T-independent flows once: its
+    residual at trial temperatures and its full result at a root must be the general evaluation's, bit for
+    bit (the steady march amplifies any difference)."""
+    sh = Shaft(GasifierParams())
+    sh.step()
+    i = sh.grid.n - 1
+    F_in, H_in, X = sh.gas.mass_flow_kg_s[i - 1], float(sh.gas.enthalpy_flow_W[i - 1]), sh.gas.X[i]
+    none = np.zeros(0, dtype=np.int64)
+    cohorts = [(s, np.zeros(0), none, none) for s in sh.column.states]
+    solver, dt = sh.solver, sh.params.dt_s
+    shortcut = solver._evaluate_without_solids(i, F_in, H_in, X, dt)
+    for T in (300.0, 900.0, float(sh.gas.T_K[i]), 2500.0):
+        general = solver._evaluate(i, T, F_in, H_in, X, cohorts, dt, None, None, 0.0)[0]
+        assert shortcut(T) == general
+    T = float(sh.gas.T_K[i])
+    r_general, full_general = solver._evaluate(i, T, F_in, H_in, X, cohorts, dt, None, None, 0.0, trial=False)
+    rho_general = solver.g.density
+    r_short, full_short = shortcut(T, trial=False)
+    assert r_short == r_general and solver.g.density == rho_general     # the gas left as the kinetics takes it
+    np.testing.assert_array_equal(_flat(full_short), _flat(full_general))
+
+
+def _flat(values):
+    """The floats of a nested tuple of scalars and arrays, in order."""
+    if isinstance(values, tuple):
+        return np.concatenate([_flat(v) for v in values])
+    return np.ravel(np.asarray(values, dtype=float))
 
 
 def test_life_march_takes_the_feed_layer_step_exactly_as_the_transient():
@@ -60,3 +165,25 @@ def test_swept_start_marches_to_the_time_marched_steady_state():
     for st in (ref, new):
         el, en = st.shaft.ledger.run_closure()
         assert max(el.values()) < 1e-10 and en < 1e-10
+
+
+@pytest.mark.slow
+def test_window_criterion_from_the_swept_start_reaches_the_reference_steady_state():
+    """Swept start and window criterion against the start-up march and the consecutive criterion (the
+    reference), 40 cells (~80 s), each state as the means over the steps its criterion judged: tap within 2 K,
+    gas at the tuyeres and exit gas within 5 K, tapping rate within 1 %, bed surface within one cell; the
+    window residual below the tolerance; the ledger closes."""
+    from validation.cases_gasifier import base_params
+    from reduced.gasifier1d.run import run_steady
+
+    p = base_params()
+    ref, _ = run_steady(p)
+    new, st = run_steady(p, start="sweep", criterion="window")
+    assert st.converged and st.residual < p.steady_tol
+    a, b = ref.metrics, new.metrics
+    assert b["slag_tap_T_K"][0] == pytest.approx(a["slag_tap_T_K"][0], abs=2.0)
+    assert b["gas_T_bottom_K"][0] == pytest.approx(a["gas_T_bottom_K"][0], abs=5.0)
+    assert b["gas_T_exit_K"][0] == pytest.approx(a["gas_T_exit_K"][0], abs=5.0)
+    assert b["slag_tap_kg_h"][0] == pytest.approx(a["slag_tap_kg_h"][0], rel=1e-2)
+    assert abs(b["bed_surface_m"][0] - a["bed_surface_m"][0]) < (p.height_m - p.main_tuyere_height_m) / p.n_cells
+    assert max(b["element_closure"].values()) < 1e-10 and b["energy_closure"] < 1e-10

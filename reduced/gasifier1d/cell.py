@@ -25,6 +25,12 @@ the particle laws called with these x take exactly K_j x_j (less for a cohort
 whose char runs out within the step). No flow is ever clipped: a negative
 flow beyond round-off raises :class:`SolverDivergedError` naming the term and
 the cell.
+
+A cell that holds no cohorts (the freeboard: most cells) has flows and mole
+fractions that do not depend on T; its solve takes them once and evaluates
+only the wall loss and the temperature of the enthalpy per trial T, with the
+same operations as the general evaluation, so its root and results are the
+same to the bit (0.82 of the step's wall time on the scene).
 """
 
 from __future__ import annotations
@@ -132,10 +138,37 @@ class CellSolver:
         ge, ma, mc, mH, hA = totals
         F = F_in + dm / dt
         gasmod.check_flows(F, "the char reactions", i)
+        r, H, wall = self._balance(i, T, F, H_in, ge / dt, trial)
+        return r, (X, F, H, wall, (rho, mu, k, cp, U, diff), dm / dt, ge / dt, ma / dt, mc / dt, mH / dt, hA)
+
+    def _balance(self, i, T, F, H_in, solids_W, trial):
+        """T_mix(T) - T of gas flows F with the inflow enthalpy H_in, the solids' energy source and the wall
+        loss at T; and that enthalpy flow and wall loss."""
+        prm = self.p
         wall = prm.wall_htc_W_m2K * self.grid.wall_area_m2[i] * (T - prm.ambient_T_K)
-        H = H_in + ge / dt - wall
-        T_mix = _temperature_extended(g, H / F.sum(), F, p) if trial else gasmod.set_HP(g, H / F.sum(), F, p, i)
-        return T_mix - T, (X, F, H, wall, (rho, mu, k, cp, U, diff), dm / dt, ge / dt, ma / dt, mc / dt, mH / dt, hA)
+        H = H_in + solids_W - wall
+        h = H / F.sum()
+        T_mix = _temperature_extended(self.g, h, F, prm.pressure_Pa) if trial else \
+            gasmod.set_HP(self.g, h, F, prm.pressure_Pa, i)
+        return T_mix - T, H, wall
+
+    def _evaluate_without_solids(self, i, F_in, H_in, X_guess, dt):
+        """:meth:`_evaluate` of a cell that holds no cohorts, as a function of T alone: its flows and mole
+        fractions do not depend on T, so they are taken once and only the wall loss and the temperature of the
+        enthalpy are evaluated per T (the same operations as :meth:`_evaluate`, so the same root to the bit);
+        the gas properties, which only the cohorts use, are taken at the root."""
+        F = F_in + 0.0                      # the solids' sources are zero
+        gasmod.check_flows(F, "the gas arriving", i)
+        X = implicit_char_mole_fractions(np.maximum(F / self.M, 0.0), np.zeros(3))
+
+        def evaluate(T, trial=True):
+            if trial:
+                return self._balance(i, T, F, H_in, 0.0, True)[0]
+            rho, mu, k, cp, diff = gasmod.properties(self.g, T, X_guess, self.p.pressure_Pa)
+            U = F_in.sum() / (rho * self.grid.area_m2[i])
+            r, H, wall = self._balance(i, T, F, H_in, 0.0, False)
+            return r, (X, F, H, wall, (rho, mu, k, cp, U, diff), np.zeros(8), 0.0, 0.0, 0.0, 0.0, 0.0)
+        return evaluate
 
     def solve(self, i, F_in, H_in, T_guess, X_guess, cohorts, dt, new_states, removed, eps_gas, cond_K_s=0.0):
         """Solve cell ``i``; ``cohorts``: per class (states, counts, indices in the cell); ``cond_K_s``: the
@@ -146,11 +179,18 @@ class CellSolver:
             split.append((states, counts, sel[~takes], sel[takes]))
         cohorts = split
         count = [0]
+        if any(other.size or char.size for _s, _c, other, char in cohorts):
+            def evaluate(T, trial=True):
+                out = self._evaluate(i, T, F_in, H_in, X_guess, cohorts, dt, new_states, removed, cond_K_s,
+                                     trial=trial)
+                return out[0] if trial else out
+        else:
+            evaluate = self._evaluate_without_solids(i, F_in, H_in, X_guess, dt)
 
         def f(T):
             count[0] += 1
             try:
-                return self._evaluate(i, T, F_in, H_in, X_guess, cohorts, dt, new_states, removed, cond_K_s)[0]
+                return evaluate(T)
             except CdmeltError:
                 raise
             except Exception as exc:  # a numba-raised ModelRangeError arrives as its class; keep the cell
@@ -158,9 +198,7 @@ class CellSolver:
 
         lo, hi = _bracket(f, min(max(T_guess, 260.0), 5000.0), i)
         T = brentq(f, lo, hi, xtol=1e-9, rtol=1e-12)
-        _r, (X, F, H, wall, props, dm, ge, ma, mc, mH, hA) = self._evaluate(i, T, F_in, H_in, X_guess, cohorts, dt,
-                                                                              new_states, removed, cond_K_s,
-                                                                              trial=False)
+        _r, (X, F, H, wall, props, dm, ge, ma, mc, mH, hA) = evaluate(T, trial=False)
         count[0] += 1
         if self.p.homogeneous_reactions:
             tau = eps_gas * self.grid.volume_m3[i] * self.g.density / F.sum()

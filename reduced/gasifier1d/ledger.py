@@ -15,7 +15,9 @@ hold-up).
 
 Steady residual: |accumulated| / (flow in) for the elements and the ash and
 |accumulated| / (heat scale) for energy, per step: zero at a steady state, so
-an unconverged state fails :func:`steady_residual` < tol.
+an unconverged state fails :func:`steady_residual` < tol. Over a window of
+steps (:func:`window_residual`): the signed accumulations summed over the
+window, relative to the flows summed over it.
 """
 
 from __future__ import annotations
@@ -92,6 +94,7 @@ class Ledger:
             energy_accumulation=abs(H_acc) / scale,
             ash_closure=abs(ash_in - ash_out - ash_acc) / ash_scale,
             ash_accumulation=abs(ash_acc) / ash_scale,
+            ash_acc_kg=ash_acc, ash_scale_kg=ash_scale,
             heat_scale_W=scale / dt,
             energy_in_W=H_in / dt, energy_out_W=H_out / dt, energy_acc_W=H_acc / dt,
             elements_in_kmol_s=el_in / dt, elements_out_kmol_s=el_out / dt, elements_acc_kmol_s=el_acc / dt,
@@ -125,8 +128,9 @@ def steady_residual(row) -> float:
 
 
 def window_accumulation(rows, t_from_s: float) -> dict:
-    """Accumulation over the steps after ``t_from_s`` relative to what flowed in (elements) and to the heat
-    scale (energy): how far a fluctuating run is from steady in the mean (0 for a stationary one)."""
+    """Accumulation over the steps after ``t_from_s`` (signed sum) relative to what flowed in over them
+    (elements) and to the heat scale over them (energy): how far a fluctuating run is from steady in the mean
+    (0 for a stationary one)."""
     sel = [r for r in rows if r["t_s"] >= t_from_s]
     if not sel:
         return {}
@@ -135,3 +139,12 @@ def window_accumulation(rows, t_from_s: float) -> dict:
     out = dict(zip(pl.ELEMENTS, (el_acc / np.where(el_in > 0.0, el_in, 1.0)).tolist()))
     out["energy"] = abs(sum(r["energy_acc_W"] for r in sel)) / sum(r["heat_scale_W"] for r in sel)
     return out
+
+
+def window_residual(rows) -> float:
+    """Largest relative accumulation summed over all ``rows``: C, H, O, N and energy as
+    :func:`window_accumulation`, and the ash over the ash fed; the steady residual of a window of steps (the
+    quantities of :func:`steady_residual`), 0 for a state that is steady in the mean."""
+    acc = np.array(list(window_accumulation(rows, rows[0]["t_s"]).values()))
+    ash = abs(sum(r["ash_acc_kg"] for r in rows)) / sum(r["ash_scale_kg"] for r in rows)
+    return float(max(np.max(acc[np.isfinite(acc)]), ash))

@@ -5,26 +5,59 @@ from step to step (a layer of age a has the same state and place as the
 layer of age a one step before), so the step's accumulation of every element
 and of enthalpy is zero. The steady residual of a step is its largest
 relative accumulation (:func:`reduced.gasifier1d.ledger.steady_residual`:
-C, H, O, N over what flowed in, energy over the heat the gasifier moves);
-the shaft is steady when the residual stays below ``steady_tol`` (1e-3 by
-default) for ``SETTLE_STEPS`` consecutive steps. With the layers spread over
-the cells they overlap (:mod:`.column`) and the kinetics limiter continuous
-in the inflow (:mod:`.gas`), the residual decays smoothly; what takes the
-time is the slowest inventory, the coke (coal) bed, which relaxes from the
-ASSUMED start-up bed over several thousand seconds. This is physical time,
-not a relaxation of the equations, so a state that never settles is
-reported as such (or stops with the error that names the term and the cell).
+C, H, O, N over what flowed in, energy over the heat the gasifier moves, ash
+over the ash fed). With the layers spread over the cells they overlap
+(:mod:`.column`) and the kinetics limiter continuous in the inflow
+(:mod:`.gas`), the residual decays smoothly; what takes the time is the
+slowest inventory, the coke (coal) bed, which relaxes from the ASSUMED
+start-up bed over several thousand seconds. This is physical time, not a
+relaxation of the equations, so a state that never settles is reported as
+such (or stops with the error that names the term and the cell).
+
+Two criteria (``criterion``), both with the tolerance ``steady_tol``
+(1e-3 by default):
+
+``"consecutive"``: the step's residual below the tolerance for
+``SETTLE_STEPS`` consecutive steps (the reference).
+
+``"window"``: the accumulations summed, signed, over the last
+``WINDOW_STEPS`` steps, relative to what flowed through over those steps
+(:func:`reduced.gasifier1d.ledger.window_residual`: C, H, O, N, energy, ash,
+the largest), below the tolerance; judged once ``WINDOW_STEPS`` steps have
+been marched. This is a statistically steady state. The shaft does not repeat
+itself exactly: melt leaves a cell in discrete events (a cohort is removed
+whole when it melts or burns out, a layer spread over two cells piece by
+piece), so a step books the hold-up of the melt that happened to be removed
+in it, and the next steps book its return. The inventory fluctuates about
+its mean while the sum of its changes over a window (the inventory at the
+end minus that at the start) stays bounded, so the per-step accumulation is
+noise and its windowed mean measures the drift. Measured (scene, 40 cells,
+400 steps = 8000 s after the swept start had settled, steps 300-700), per
+step, signed, relative: mean C -1.9e-4, H 3.7e-5, O 1.8e-5, N 0, energy
+-5.9e-5, ash +9.5e-4; standard deviation C 1.2e-3, H 1.1e-3, O 5.0e-4,
+energy 2.2e-3, ash 1.7e-3: half the steps lie above 1e-3. The standard
+deviation of the window mean falls with the window, for energy (the
+noisiest) 9.5e-4, 6.2e-4, 4.8e-4 and 3.8e-4 at 10, 20, 30 and 50 steps
+(C 3.0e-4, 1.7e-4, 1.2e-4, 7.8e-5). ``WINDOW_STEPS`` = 30 is the shortest
+window whose noise (energy) is at most half the tolerance, so a state that
+is steady in the mean passes at two standard deviations. The ash is the
+exception: its per-step accumulation is correlated over many steps (lag-1
+autocorrelation 0.88) and has a mean of 9.5e-4 per step, a slow real drift
+(the slag particles' hold-up rose 52.6 -> 52.9 kg over those 8000 s), so its
+window mean (median 9.4e-4 at 30 steps) lies at the tolerance and decides
+when the window criterion is met: on the scene it is met after 196 steps of
+the march from the swept start (consecutive: 214) and 1217 from the start-up
+(consecutive: 1157), at the same state (tap, gas and tapping rate within
+0.3 K, 2.1 K and 0.1 %; benchmarks/bench_gasifier1d.py).
 
 ``start="sweep"`` starts the march instead from a state built by a few
 steady sweeps (:mod:`.steady`: the feed layer's life through the gas, the
-gas through that column) rather than from the start-up bed; the march, its
-criterion and its ledger (fresh from the swept state) are the same, so the
-steady state is the same; only the relaxation from the start-up is cut
-(scene, 40 cells: 214 steps and 9.2 s instead of 1157 steps and 48.6 s,
+gas through that column) rather than from the start-up bed; the march and
+its ledger (fresh from the swept state) are the same, so the steady state is
+the same; only the relaxation from the start-up is cut (scene, 40 cells:
 benchmarks/results/gasifier1d_timing.csv). What is left of the march is the
-MSW residue and slag of the bed settling (~150 steps) and then waiting for
-ten consecutive steps below the tolerance: at the steady state the step's
-accumulation scatters between 1e-4 and 4e-3 (discrete melt removals).
+bed's ash settling (+5.5 kg in the slag particles and the liquid hold-up over
+the first ~150 steps), then the wait for the criterion.
 """
 
 from __future__ import annotations
@@ -36,12 +69,18 @@ import numpy as np
 
 from toolkit.errors import ConfigError, SolverDivergedError
 from reduced.gasifier1d import steady
-from reduced.gasifier1d.ledger import steady_residual
+from reduced.gasifier1d.ledger import steady_residual, window_residual
 from reduced.gasifier1d.params import GasifierParams
 from reduced.gasifier1d.transient import Shaft
 
 SETTLE_STEPS = 10
-"""Consecutive steps below the tolerance that make a steady state (200 s at the default dt of 20 s)."""
+"""Consecutive steps below the tolerance that make a steady state, criterion ``"consecutive"`` (200 s at the
+default dt of 20 s)."""
+WINDOW_STEPS = 30
+"""Steps of the window whose summed accumulation makes a steady state, criterion ``"window"`` (module
+docstring: the shortest window whose noise is at most half the tolerance; 600 s at the default dt of 20 s)."""
+CRITERIA = {"consecutive": SETTLE_STEPS, "window": WINDOW_STEPS}
+"""Steady criterion -> the steps it judges (module docstring)."""
 
 
 class SteadyState(NamedTuple):
@@ -49,10 +88,18 @@ class SteadyState(NamedTuple):
     converged: bool
     steps: int
     residual: float
-    """Largest steady residual over the last ``SETTLE_STEPS`` steps."""
+    """``"consecutive"``: largest steady residual over the last ``SETTLE_STEPS`` steps; ``"window"``: the
+    window residual of the last ``WINDOW_STEPS`` steps."""
     history: np.ndarray
-    """(steps, 3): t_s, steady residual, max |T_gas - T_gas previous step| [K]."""
+    """(steps, 4): t_s, steady residual of the step, window residual of the ``WINDOW_STEPS`` steps ending at
+    it (nan before), max |T_gas - T_gas previous step| [K]."""
     wall_time_s: float
+    criterion: str = "consecutive"
+
+    @property
+    def settle_steps(self) -> int:
+        """Steps the criterion judged (the last ones: the steady state's averaging window)."""
+        return CRITERIA[self.criterion]
 
     @property
     def t_steady_s(self) -> float:
@@ -60,31 +107,48 @@ class SteadyState(NamedTuple):
         return float(self.history[-1, 0]) if self.converged else float("nan")
 
 
-def run_to_steady(shaft: Shaft, t_max_s: float, tol: float, strict: bool = False, on_step=None) -> SteadyState:
-    """Step ``shaft`` until steady (module docstring) or ``t_max_s`` of simulated time; ``on_step(shaft, row)``
-    is called after every step (e.g. :meth:`reduced.gasifier1d.run.Series.record`)."""
+def _check_criterion(criterion: str) -> None:
+    if criterion not in CRITERIA:
+        raise ConfigError(f"gasifier1d: steady criterion {criterion!r} unknown; choose from {tuple(CRITERIA)}")
+
+
+def run_to_steady(shaft: Shaft, t_max_s: float, tol: float, strict: bool = False, on_step=None,
+                  criterion: str = "consecutive") -> SteadyState:
+    """Step ``shaft`` until steady by ``criterion`` (module docstring) or ``t_max_s`` of simulated time;
+    ``on_step(shaft, row)`` is called after every step (e.g. :meth:`reduced.gasifier1d.run.Series.record`)."""
+    _check_criterion(criterion)
     t0 = time.perf_counter()
-    hist = []
+    hist, rows = [], []
     below = 0
     T_prev = shaft.gas.T_K.copy()
+    converged = False
     while shaft.t_s < t_max_s - 1e-9 * t_max_s:
         row = shaft.step()
         if on_step is not None:
             on_step(shaft, row)
+        rows.append(row)
         res = steady_residual(row)
-        hist.append((shaft.t_s, res, float(np.max(np.abs(shaft.gas.T_K - T_prev)))))
+        win = window_residual(rows[-WINDOW_STEPS:]) if len(rows) >= WINDOW_STEPS else float("nan")
+        hist.append((shaft.t_s, res, win, float(np.max(np.abs(shaft.gas.T_K - T_prev)))))
         T_prev = shaft.gas.T_K.copy()
         below = below + 1 if res < tol else 0
-        if below >= SETTLE_STEPS:
+        converged = below >= SETTLE_STEPS if criterion == "consecutive" else win < tol
+        if converged:
             break
-    history = np.array(hist).reshape(-1, 3)
-    converged = below >= SETTLE_STEPS
-    last = float(history[-SETTLE_STEPS:, 1].max()) if len(hist) else float("inf")
+    history = np.array(hist).reshape(-1, 4)
+    if criterion == "consecutive":
+        last = float(history[-SETTLE_STEPS:, 1].max()) if len(hist) else float("inf")
+        what = f"up to {last:.3g} per step over the last {SETTLE_STEPS} steps"
+    elif len(hist) >= WINDOW_STEPS:
+        last = float(history[-1, 2])
+        what = f"{last:.3g} summed over the last {WINDOW_STEPS} steps"
+    else:
+        last = float("inf")
+        what = f"not judged: {len(hist)} steps marched, the window is {WINDOW_STEPS}"
     if strict and not converged:
         raise SolverDivergedError(f"gasifier1d: no steady state within {t_max_s:.0f} s: relative accumulation "
-                                  f"up to {last:.3g} per step over the last {SETTLE_STEPS} steps (tolerance "
-                                  f"{tol:.1g})")
-    return SteadyState(shaft, converged, len(hist), last, history, time.perf_counter() - t0)
+                                  f"{what} (tolerance {tol:.1g})")
+    return SteadyState(shaft, converged, len(hist), last, history, time.perf_counter() - t0, criterion)
 
 
 STARTS = ("startup", "sweep")
@@ -104,10 +168,13 @@ def starting_shaft(params: GasifierParams, start: str = "startup") -> Shaft:
     return sh
 
 
-def solve_steady(params: GasifierParams, strict: bool = False, on_step=None, start: str = "startup") -> SteadyState:
-    """Steady state by the time march from :func:`starting_shaft` (criterion: ``params.steady_tol``; limit:
-    ``params.steady_t_max_s`` of marching); the wall time includes the sweeps of a swept start."""
+def solve_steady(params: GasifierParams, strict: bool = False, on_step=None, start: str = "startup",
+                 criterion: str = "consecutive") -> SteadyState:
+    """Steady state by the time march from :func:`starting_shaft` (``criterion`` with the tolerance
+    ``params.steady_tol``; limit: ``params.steady_t_max_s`` of marching); the wall time includes the sweeps of a
+    swept start."""
+    _check_criterion(criterion)
     t0 = time.perf_counter()
     sh = starting_shaft(params, start)
-    st = run_to_steady(sh, sh.t_s + params.steady_t_max_s, params.steady_tol, strict, on_step)
+    st = run_to_steady(sh, sh.t_s + params.steady_t_max_s, params.steady_tol, strict, on_step, criterion)
     return st._replace(wall_time_s=time.perf_counter() - t0)

@@ -73,8 +73,9 @@ class GasifierParams:
     n_cells: int = 40                               # uniform cells from the main tuyeres to the shaft top
     dt_s: float = 20.0                              # time step: one cohort per class fed per step
     steady_t_max_s: float = 60000.0                 # steady solve (model.py): give up after this simulated time
-    steady_tol: float = 1e-3                        # steady when |accumulation| / throughput < tol (C, H, O, N and
-    #                                                 energy) for model.SETTLE_STEPS consecutive steps
+    steady_tol: float = 1e-3                        # steady when |accumulation| / throughput < tol (C, H, O, N,
+    #                                                 energy, ash): per step for model.SETTLE_STEPS consecutive
+    #                                                 steps, or summed over model.WINDOW_STEPS (model.py criteria)
 
     def __post_init__(self):
         checks = [

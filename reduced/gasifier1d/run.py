@@ -30,7 +30,7 @@ from reduced.gasifier1d import gas as gasmod
 from reduced.gasifier1d.column import CLASSES
 from reduced.gasifier1d.grid import height_of_bulk_volume_m
 from reduced.gasifier1d.ledger import steady_residual, window_accumulation
-from reduced.gasifier1d.model import SETTLE_STEPS, SteadyState, run_to_steady, starting_shaft
+from reduced.gasifier1d.model import SteadyState, run_to_steady, starting_shaft
 from reduced.gasifier1d.params import GasifierParams, params_from_scene
 from reduced.gasifier1d.transient import Shaft, branch
 
@@ -159,20 +159,20 @@ def run_params(params: GasifierParams, t_end_s: float, window_s: float = 600.0, 
     return _result(sh, series, window_s, scene, t0, warnings)
 
 
-def run_steady(params: GasifierParams, shaft: Shaft | None = None, scene=None,
-               start: str = "startup") -> tuple[Result, SteadyState]:
+def run_steady(params: GasifierParams, shaft: Shaft | None = None, scene=None, start: str = "startup",
+               criterion: str = "consecutive") -> tuple[Result, SteadyState]:
     """March ``shaft`` (default: a new one, :func:`reduced.gasifier1d.model.starting_shaft` with ``start``) to
-    the steady state (``params.steady_tol``, until ``params.steady_t_max_s``); metrics over the last
-    ``SETTLE_STEPS`` steps."""
+    the steady state (``criterion`` with ``params.steady_tol``, until ``params.steady_t_max_s``); metrics over
+    the steps the criterion judged (``SETTLE_STEPS`` or ``WINDOW_STEPS``)."""
     t0 = time.perf_counter()
     sh = shaft if shaft is not None else starting_shaft(params, start)
     series = Series()
-    st = run_to_steady(sh, params.steady_t_max_s, params.steady_tol, on_step=series.record)
+    st = run_to_steady(sh, params.steady_t_max_s, params.steady_tol, on_step=series.record, criterion=criterion)
     warnings = [] if st.converged else [f"no steady state by {sh.t_s:.0f} s: relative accumulation up to "
-                                        f"{st.residual:.3g} per step (tolerance {params.steady_tol:.1g})"]
-    r = _result(sh, series, SETTLE_STEPS * params.dt_s * (1.0 - 1e-9), scene, t0, warnings)
+                                        f"{st.residual:.3g} ({criterion}; tolerance {params.steady_tol:.1g})"]
+    r = _result(sh, series, st.settle_steps * params.dt_s * (1.0 - 1e-9), scene, t0, warnings)
     r.metrics.update(steady_converged=st.converged, steady_t_s=st.t_steady_s, steady_steps=st.steps,
-                     steady_wall_s=st.wall_time_s)
+                     steady_wall_s=st.wall_time_s, steady_criterion=criterion)
     return r, st
 
 

@@ -39,7 +39,8 @@ by construction; only the path to it is shorter. How much shorter is partly
 chance: near the steady state the step's accumulation is not smooth but
 scattered by the discrete melt removals (1e-4 to 4e-3 of the throughput per
 step in 8000 s marched on past the criterion), so the march ends when ten
-consecutive steps happen to fall below 1e-3.
+consecutive steps happen to fall below 1e-3; the window criterion of
+:mod:`.model` (``criterion="window"``) judges the mean instead.
 """
 
 from __future__ import annotations
