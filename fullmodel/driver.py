@@ -36,9 +36,11 @@ The ledger then keeps gas, liquid, particles (sensible + recorded enthalpy accou
 (-M c0, the melting offset of `setup.SolidLaws`) and pending hand-over, with the flows inflow,
 outflow (patches) and liquid_outlet (`fluids.LiquidOutlet`).
 
-Sub-steps. The melting laws take ``numerics.melt_dt_s`` steps (default: the DEM step; a wax parcel in
-air heats with a time constant of about a minute, so 0.01 s steps change the case by less than its
-other errors: benchmarks/results/fullmodel_wax_speed_accuracy.csv). With ``dem.quasi_static_window_s``
+Sub-steps. The melting laws take ``numerics.melt_dt_s`` steps (default: the DEM step). They are first
+order in it (an ice sphere at its melting point: 2.9e-6 of its mass per 0.1 s of step,
+tests/test_fullmodel_substeps.py), and a wax parcel in air heats with a time constant of about a
+minute, so 0.01 s steps are far inside the case's other errors (all speed settings together:
+benchmarks/results/fullmodel_wax_speed_accuracy.md). With ``dem.quasi_static_window_s``
 the DEM runs that much of each fluid step, and goes on window by window while a particle moved more
 than ``dem.rest_displacement_m`` in the last one (falling into a gap left by a melting neighbour, a
 collapsing layer); a bed at rest then stands still for the rest of the step, keeping its velocities.

@@ -122,7 +122,7 @@ class Numerics:
     melt_dt_s: float | None = param(None, help="full model: step of the melting laws within a fluid step [s]; it "
                                     "must divide numerics.dt_s (none = the DEM step; a wax parcel in air heats with a "
                                     "time constant of about a minute: "
-                                    "benchmarks/results/fullmodel_wax_speed_accuracy.csv)", **POS)
+                                    "benchmarks/results/fullmodel_wax_speed_accuracy.md)", **POS)
     resolved_cells: int = param(40, help="radial elements of the resolved particle", bounds=(4, 100000))
     resolved_dt_s: float = param(0.25, help="time step of the resolved particle [s] (implicit; 0.25 s gives "
                                  "~0.2 % on the ice sphere, benchmarks/bench_particle.py)", **POS)
