@@ -37,7 +37,7 @@ The ledger then keeps gas, liquid, particles (sensible + recorded enthalpy accou
 outflow (patches) and liquid_outlet (`fluids.LiquidOutlet`).
 
 Sub-steps. The melting laws take ``numerics.melt_dt_s`` steps (default: the DEM step). They are first
-order in it (an ice sphere at its melting point: 2.9e-6 of its mass per 0.1 s of step,
+order in it (an ice sphere at its melting point: a 0.1 s step melts 5.7e-6 of its mass more in 1 s,
 tests/test_fullmodel_substeps.py), and a wax parcel in air heats with a time constant of about a
 minute, so 0.01 s steps are far inside the case's other errors (all speed settings together:
 benchmarks/results/fullmodel_wax_speed_accuracy.md). With ``dem.quasi_static_window_s``
