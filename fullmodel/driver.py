@@ -309,6 +309,11 @@ class FullRun:
         self.dem_steps["run"] += done
         self.dem_steps["of"] += s.n_sub
 
+    @property
+    def dem_time_fraction(self) -> float:
+        """DEM steps run over the fluid steps' worth so far (1 without quasi-static windows)."""
+        return self.dem_steps["run"] / max(self.dem_steps["of"], 1)
+
     def _fluid_step(self, p, drag_coef_kg_s, conductance_W_K, src, melt_src, dt: float, since: float):
         """The coupling fields of the particles ``p`` and the sources, and the fluid step on them; the
         coupling's time (from ``since``) and the fluid's go to their timers. Returns the solver's report."""
@@ -480,7 +485,7 @@ class FullRun:
                p_in - p_out, self.ledger.closure("mass_kg")["relative_error"],
                self.ledger.closure("energy_J")["relative_error"], self.last["outer_iterations"],
                self.timers["fluid"], self.timers["dem"], self.timers["coupling"], self.timers["melt"],
-               self.dem_steps["run"] / max(self.dem_steps["of"], 1)]
+               self.dem_time_fraction]
         if self.three:
             row += [stores["liquid"]["mass_kg"], self.removed["mass_kg"], self.removed["energy_J"], self.liquid_drag_N]
         if len(self.scene.solids) > 1:
@@ -599,7 +604,7 @@ def run_scene(scene, out_dir, restart_from=None, progress=True, stop_when_melted
     extra = {"timers_s": run.timers, "grid": {"shape": list(run.s.grid.shape), "cell_size_m": run.s.cell_size_m,
                                              "kernel": scene.grid.kernel},
              "dem_substeps": run.s.n_sub, "melt_substeps": run.s.n_melt,
-             "dem_time_fraction": run.dem_steps["run"] / max(run.dem_steps["of"], 1),
+             "dem_time_fraction": run.dem_time_fraction,
              "packing": run.s.packing_info, "drag": drag_law(scene, run.three),
              "fluid_phases": [ph.name for ph in run.s.state.phases],
              "removal_handover": run.mode, "restarted": restart_from is not None,

@@ -8,26 +8,14 @@ full DEM puts it; the melting laws converge at first order in their own step; ke
 the steps are refused by name; the run-only keys leave the cached packing's key alone.
 """
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from fullmodel import driver, setup
+from test_fullmodel_driver import bed, cache, sphere  # noqa: F401  (the small scenes and their packing cache)
 from toolkit.errors import ConfigError
-from toolkit.scene import load_scene
 
-CASES = Path(__file__).resolve().parents[1] / "validation" / "cases"
-#: The single ice sphere of thesis §4.2.1 in its channel on a coarse 50 mm grid (tests/test_fullmodel_driver.py).
-SPHERE = ["geometry.shape=box", "geometry.size_m=[0.5,0.152,0.13]", "geometry.flow_axis=x", "numerics.dt_s=0.1",
-          "dem.dt_s=0.01", "grid.cell_size_m=0.05", "numerics.t_end_s=10"]
-#: A small floating ice bed (12 spheres) for the DEM side.
-BED = ["solids.ice.count=12", "grid.kernel=gaussian", "numerics.t_end_s=10"]
-
-
-@pytest.fixture(scope="module")
-def cache(tmp_path_factory):
-    return tmp_path_factory.mktemp("packings")
+T_END_S = 10.0
 
 
 def stepped(scene, n_steps, cache=None):
@@ -39,9 +27,8 @@ def stepped(scene, n_steps, cache=None):
 
 def test_windows_that_never_rest_join_into_the_whole_step(cache):
     """rest displacement 1e-15 m: every window goes on, so 10 windows per step are the whole DEM step."""
-    whole = stepped(load_scene(CASES / "ice_bed_floating.toml", BED), 4, cache)
-    windows = stepped(load_scene(CASES / "ice_bed_floating.toml", BED + [
-        "dem.quasi_static_window_s=0.01", "dem.rest_displacement_m=1e-15"]), 4, cache)
+    whole = stepped(bed(T_END_S), 4, cache)
+    windows = stepped(bed(T_END_S, "dem.quasi_static_window_s=0.01", "dem.rest_displacement_m=1e-15"), 4, cache)
     assert windows.dem_steps == whole.dem_steps == {"run": 4 * whole.s.n_sub, "of": 4 * whole.s.n_sub}
     np.testing.assert_allclose(windows.particles.x, whole.particles.x, rtol=0, atol=1e-12)
     np.testing.assert_allclose(windows.particles.mass_kg, whole.particles.mass_kg, rtol=1e-12)
@@ -57,12 +44,11 @@ def test_a_resting_bed_runs_a_window_and_stays_where_the_full_dem_puts_it(cache)
     diameter), the windowed bed less: the two end closer (0.95 %) than the whole DEM's own drift, within
     1 % of a diameter; ledgers closed."""
     more = ["numerics.dt_s=0.1", "dem.dt_s=0.001"]
-    whole = driver.FullRun(load_scene(CASES / "ice_bed_floating.toml", BED + more), packing_cache=cache)
+    whole = driver.FullRun(bed(T_END_S, *more), packing_cache=cache)
     x0 = by_pid(whole.particles)
     for _ in range(20):
         whole.step()
-    windows = stepped(load_scene(CASES / "ice_bed_floating.toml", BED + more + [
-        "dem.quasi_static_window_s=0.01", "dem.rest_displacement_m=1e-4"]), 20, cache)
+    windows = stepped(bed(T_END_S, *more, "dem.quasi_static_window_s=0.01", "dem.rest_displacement_m=1e-4"), 20, cache)
     assert windows.dem_steps["run"] / windows.dem_steps["of"] < 0.5
     drift = np.linalg.norm(by_pid(whole.particles) - x0, axis=1).max()
     apart = np.linalg.norm(by_pid(windows.particles) - by_pid(whole.particles), axis=1).max()
@@ -73,8 +59,7 @@ def test_a_resting_bed_runs_a_window_and_stays_where_the_full_dem_puts_it(cache)
 
 
 def melted_mass_kg(melt_dt_s):
-    run = stepped(load_scene(CASES / "single_ice_sphere.toml", SPHERE + ["solids.ice.T_initial_K=273.15",
-                                                                        f"numerics.melt_dt_s={melt_dt_s}"]), 10)
+    run = stepped(sphere(T_END_S, "solids.ice.T_initial_K=273.15", f"numerics.melt_dt_s={melt_dt_s}"), 10)
     return float(run.particles.mass_kg.sum()), run
 
 
@@ -101,13 +86,12 @@ def test_melting_laws_converge_at_first_order_in_their_own_step():
 ])
 def test_steps_that_do_not_divide_are_refused_by_name(key, value, message):
     with pytest.raises(ConfigError, match=message):
-        setup.build_setup(load_scene(CASES / "single_ice_sphere.toml", SPHERE + [f"{key}={value}"]),
+        setup.build_setup(sphere(T_END_S, f"{key}={value}"),
                           packing_cache=None)
 
 
 def test_run_only_dem_keys_leave_the_packing_key_alone():
-    plain = load_scene(CASES / "ice_bed_floating.toml", BED)
-    windows = load_scene(CASES / "ice_bed_floating.toml", BED + ["dem.quasi_static_window_s=0.01",
-                                                                  "dem.rest_displacement_m=0.01"])
-    friction = load_scene(CASES / "ice_bed_floating.toml", BED + ["dem.settle_friction=0.1"])
+    plain = bed(T_END_S)
+    windows = bed(T_END_S, "dem.quasi_static_window_s=0.01", "dem.rest_displacement_m=0.01")
+    friction = bed(T_END_S, "dem.settle_friction=0.1")
     assert setup.packing_key(plain, 0) == setup.packing_key(windows, 0) != setup.packing_key(friction, 0)

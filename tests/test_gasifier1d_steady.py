@@ -95,7 +95,7 @@ def test_cell_without_solids_solves_as_the_general_cell_to_the_bit():
     none = np.zeros(0, dtype=np.int64)
     cohorts = [(s, np.zeros(0), none, none) for s in sh.column.states]
     solver, dt = sh.solver, sh.params.dt_s
-    shortcut = solver._evaluate_without_solids(i, F_in, H_in, X, dt)
+    shortcut = solver._evaluate_without_solids(i, F_in, H_in, X)
     for T in (300.0, 900.0, float(sh.gas.T_K[i]), 2500.0):
         general = solver._evaluate(i, T, F_in, H_in, X, cohorts, dt, None, None, 0.0)[0]
         assert shortcut(T) == general

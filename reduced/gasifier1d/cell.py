@@ -152,7 +152,7 @@ class CellSolver:
             gasmod.set_HP(self.g, h, F, prm.pressure_Pa, i)
         return T_mix - T, H, wall
 
-    def _evaluate_without_solids(self, i, F_in, H_in, X_guess, dt):
+    def _evaluate_without_solids(self, i, F_in, H_in, X_guess):
         """:meth:`_evaluate` of a cell that holds no cohorts, as a function of T alone: its flows and mole
         fractions do not depend on T, so they are taken once and only the wall loss and the temperature of the
         enthalpy are evaluated per T (the same operations as :meth:`_evaluate`, so the same root to the bit);
@@ -185,7 +185,7 @@ class CellSolver:
                                      trial=trial)
                 return out[0] if trial else out
         else:
-            evaluate = self._evaluate_without_solids(i, F_in, H_in, X_guess, dt)
+            evaluate = self._evaluate_without_solids(i, F_in, H_in, X_guess)
 
         def f(T):
             count[0] += 1
