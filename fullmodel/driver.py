@@ -169,6 +169,7 @@ class FullRun:
         self.max_closure = {"mass_kg": 0.0, "energy_J": 0.0}
         self.events = {"first_removal_s": math.nan, "all_melted_s": math.nan}
         self.unconverged = {"steps": 0, "first_t_s": math.nan, "worst_residual": 0.0}
+        self.halved = {"steps": 0, "sub_steps": 0, "first_t_s": math.nan}   # fluid steps taken in halves
         # what the fluid scheme itself created (unconverged primary continuity, alpha clipping, the alpha floor's
         # energy): the ledger's closure error is this sum, to round-off (tests/test_fullmodel_three_fluid.py)
         self.defects = {"mass_kg": 0.0, "energy_J": 0.0}
@@ -176,17 +177,26 @@ class FullRun:
         self.dem_steps = {"run": 0, "of": 0}   # DEM steps run and the fluid steps' worth (quasi-static windows)
         self.liquid_drag_N = 0.0   # vertical drag of the liquid on all particles in the last step [N]
 
-    def _unconverged(self, report):
-        """Count a fluid step that ended at max_outer; warn on the first (summary.json reports them all)."""
-        u = self.unconverged
-        if u["steps"] == 0:
-            u["first_t_s"] = self.s.state.time_s
+    def _count(self, counter: dict, what: str):
+        """Count a fluid step in ``counter``; on the first, note its time and log ``what`` happened to it
+        (summary.json counts them all)."""
+        if counter["steps"] == 0:
+            counter["first_t_s"] = self.s.state.time_s
             if self.log:
-                self.log(f"warning: fluid step {self.s.state.step} (t = {self.s.state.time_s:g} s) did not converge "
-                         f"in {report.outer_iterations} outer iterations (momentum residual "
-                         f"{report.momentum_residual:.3g}); further ones are counted in summary.json")
-        u["steps"] += 1
-        u["worst_residual"] = max(u["worst_residual"], float(report.momentum_residual))
+                self.log(f"fluid step {self.s.state.step} (t = {self.s.state.time_s:g} s) {what}; further ones are "
+                         f"counted in summary.json")
+        counter["steps"] += 1
+
+    def _unconverged(self, report):
+        """Count a fluid step that ended at max_outer and its residual; warn on the first."""
+        self._count(self.unconverged, f"did not converge in {report.outer_iterations} outer iterations (warning: "
+                                      f"momentum residual {report.momentum_residual:.3g})")
+        self.unconverged["worst_residual"] = max(self.unconverged["worst_residual"], float(report.momentum_residual))
+
+    def _halved(self, report):
+        """Count a fluid step that was taken in halves and its sub-steps; say so on the first."""
+        self._count(self.halved, f"did not converge whole and was taken in {report.sub_steps} sub-steps")
+        self.halved["sub_steps"] += report.sub_steps
 
     @property
     def particles(self):
@@ -330,6 +340,8 @@ class FullRun:
             self._liquid_drag_on_particles(p, report)
         if not report.converged:
             self._unconverged(report)
+        if report.sub_steps > 1:
+            self._halved(report)
         self.timers["fluid"] += time.perf_counter() - t_fluid
         return report
 
@@ -398,7 +410,9 @@ class FullRun:
         t4 = time.perf_counter()
         if n:
             T_f = self.kernel.sample(p.x, s.state.temperature_K(0))
-            given_J = G * (T_f - p.T_K) * dt               # what the implicit exchange took from the fluid
+            # what the implicit exchange took from the fluid: at the step's mean fluid temperature, which is
+            # T_f unless the step was halved (`SolverSettings.max_halvings`)
+            given_J = G * (self.kernel.sample(p.x, report.mean_temperature_K[0]) - p.T_K) * dt
             h = G / (np.pi * p.d_m ** 2 * p.n_p)
             ms = melt_fluid_step(p, self.melt_state, s.laws, h, T_f, s.n_melt, s.dt_melt_s, self.noniso_mode,
                                  self.scene.physics.removal_beta, self.handover)
@@ -608,7 +622,8 @@ def run_scene(scene, out_dir, restart_from=None, progress=True, stop_when_melted
              "packing": run.s.packing_info, "drag": drag_law(scene, run.three),
              "fluid_phases": [ph.name for ph in run.s.state.phases],
              "removal_handover": run.mode, "restarted": restart_from is not None,
-             "unconverged_fluid_steps": run.unconverged, "fluid_scheme_defects": run.defects}
+             "unconverged_fluid_steps": run.unconverged, "halved_fluid_steps": run.halved,
+             "fluid_scheme_defects": run.defects}
     output.write_summary(out_dir, scene, wall, run.s.state.time_s, ledger, _metrics(rows, run),
                          {**extra, "plan": make_plan(scene).text()})
     return output.results.read_summary(out_dir)
@@ -616,7 +631,7 @@ def run_scene(scene, out_dir, restart_from=None, progress=True, stop_when_melted
 
 def _save(run: FullRun, out_dir: Path, rows, frames, wall_s: float):
     meta = {"wall_time_s": wall_s, "events": run.events, "max_closure": run.max_closure, "timers": run.timers,
-            "unconverged": run.unconverged, "defects": run.defects, "dem_steps": run.dem_steps,
+            "unconverged": run.unconverged, "halved": run.halved, "defects": run.defects, "dem_steps": run.dem_steps,
             "last": run.last, "liquid_removed": run.removed, "fluid_frames": frames.entries if frames else [],
             "particle_frames": frames.particles.frames if frames else []}
     output.save_checkpoint(out_dir, state=run.s.state, particles=run.particles, engine=run.s.engine,
@@ -646,6 +661,7 @@ def _restore(run: FullRun, arrays: dict, info: dict) -> float:
     run.events = {k: math.nan if v is None else v for k, v in run.events.items()}
     run.removed = dict(info.get("liquid_removed", run.removed))
     run.unconverged = {k: math.nan if v is None else v for k, v in info.get("unconverged", run.unconverged).items()}
+    run.halved = {k: math.nan if v is None else v for k, v in info.get("halved", run.halved).items()}
     run.defects = dict(info.get("defects", run.defects))
     run.dem_steps = dict(info.get("dem_steps", run.dem_steps))
     return float(info["wall_time_s"])

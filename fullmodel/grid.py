@@ -9,7 +9,8 @@ carry no flow, and every face touching one is a no-slip, adiabatic wall.
 Each of the six box sides carries one `Patch`: ``inlet`` (given normal
 velocity into the domain and temperature), ``outlet`` (given static pressure;
 zero-gradient velocity and temperature, backflow enters at the patch
-temperature), ``wall`` (no-slip, adiabatic) or ``symmetry`` (zero normal
+temperature and, with ``backflow = 'total_pressure'``, from rest at the given
+pressure), ``wall`` (no-slip, adiabatic) or ``symmetry`` (zero normal
 velocity, zero shear, adiabatic).
 """
 from __future__ import annotations
@@ -23,6 +24,7 @@ from toolkit.errors import ConfigError
 AXES = "xyz"
 SIDES = ("x-", "x+", "y-", "y+", "z-", "z+")
 PATCH_KINDS = ("inlet", "outlet", "wall", "symmetry")
+BACKFLOW = ("static", "total_pressure")
 T_REF_K = 298.15
 """Enthalpy reference temperature (thesis Eq. 4)."""
 
@@ -41,18 +43,29 @@ class Patch:
         Inlet temperature, or the temperature of backflow at an outlet [K].
     p_Pa : float
         Outlet only: static pressure [Pa].
+    backflow : str
+        Outlet only: the pressure that fluid entering through the outlet sees. 'static': ``p_Pa``, as
+        fluid leaving does; 'total_pressure': the fluid comes from rest outside, so ``p_Pa`` is its total
+        pressure and the face's static pressure p_Pa - rho u^2 / 2 (the convention of Fluent's pressure
+        outlet). The second resists backflow as the square of its speed, which damps a recirculation
+        that reaches the outlet (`fluids.momentum.assemble_component`).
     """
 
     kind: str
     velocity_m_s: float = 0.0
     T_K: float = T_REF_K
     p_Pa: float = 0.0
+    backflow: str = "static"
 
     def __post_init__(self):
         if self.kind not in PATCH_KINDS:
             raise ConfigError(f"patch kind = {self.kind!r}; allowed: {PATCH_KINDS}")
         if self.kind != "inlet" and self.velocity_m_s != 0.0:
             raise ConfigError(f"patch velocity_m_s = {self.velocity_m_s} is only allowed on an inlet, not a {self.kind}")
+        if self.backflow not in BACKFLOW:
+            raise ConfigError(f"patch backflow = {self.backflow!r}; allowed: {BACKFLOW}")
+        if self.kind != "outlet" and self.backflow != "static":
+            raise ConfigError(f"patch backflow = {self.backflow!r} is only allowed on an outlet, not a {self.kind}")
 
     @property
     def carries_flow(self) -> bool:

@@ -139,7 +139,7 @@ def build_grid(scene) -> Grid:
     axis = AXES.index(scene.geometry.flow_axis)
     T_in = scene.fluid.T_K
     patches = {f"{AXES[axis]}-": Patch("inlet", velocity_m_s=scene.fluid.velocity_m_s, T_K=T_in),
-               f"{AXES[axis]}+": Patch("outlet", T_K=T_in)}
+               f"{AXES[axis]}+": Patch("outlet", T_K=T_in, backflow=scene.fluid.outlet_backflow)}
     grid = Grid(shape, lengths, origin, patches)
     if scene.geometry.shape == "cylinder":
         if axis != 2:
@@ -433,7 +433,8 @@ def three_fluid_solver(scene, grid: Grid, inlet: str) -> FluidSolver:
                        heat_H=gas_liquid_heat(GAS, LIQUID)),)
     gas_in = PhaseInlet(velocity_m_s=scene.fluid.velocity_m_s, alpha=1.0, T_K=scene.fluid.T_K)
     settings = SolverSettings(gravity_m_s2=_gravity(scene), tol=scene.numerics.fluid_tol,
-                              momentum_method=scene.numerics.fluid_momentum_solver)
+                              momentum_method=scene.numerics.fluid_momentum_solver,
+                              max_halvings=scene.numerics.fluid_max_halvings)
     return FluidSolver(grid, settings, pairs=pairs, inlets={"gas": {inlet: gas_in}},
                        outlets=(LiquidOutlet("liquid", liquid_outlet_cells(scene, grid)),),
                        particle_drag={"liquid": "gidaspow"})
@@ -487,7 +488,8 @@ def build_setup(scene, packing_cache: Path | None = PACKING_CACHE, seed: int = 0
     else:
         state = FlowState.at_rest(grid, [phase], [1.0], scene.fluid.T_K)
         clear = PhaseInlet(velocity_m_s=scene.fluid.velocity_m_s, alpha=1.0, T_K=scene.fluid.T_K)
-        settings = SolverSettings(tol=scene.numerics.fluid_tol, momentum_method=scene.numerics.fluid_momentum_solver)
+        settings = SolverSettings(tol=scene.numerics.fluid_tol, momentum_method=scene.numerics.fluid_momentum_solver,
+                                  max_halvings=scene.numerics.fluid_max_halvings)
         solver = FluidSolver(grid, settings, inlets={phase.name: {inlet: clear}})
     return FullSetup(scene=scene, grid=grid, phase=phase, liquid=liquid, solver=solver, state=state,
                      particles=particles, engine=engine, laws=solid_laws(scene, liquid or phase),

@@ -5,6 +5,7 @@ particle (or parcel) in air at 363.15 K rising at 0.6 m/s (§5.3, Table 5.2), th
 outlet cells below 0.03 m.
 """
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -174,3 +175,18 @@ def test_scaled_bicgstab_momentum_gives_the_direct_solvers_run():
     np.testing.assert_allclose(b.fields[1].alpha, a.fields[1].alpha, rtol=1e-10, atol=1e-16)
     for q in ("mass_kg", "energy_J"):
         assert runs[1].ledger.closure(q)["relative_error"] < 1e-6
+
+
+def test_halved_fluid_steps_book_the_particle_heat_at_the_steps_mean_temperature():
+    """With 30 outer iterations the melting parcel's fluid steps do not converge whole and are taken in
+    halves (`SolverSettings.max_halvings`): the implicit particle heat the fluid gave is then G (T_mean - T_p)
+    dt at the halves' mean temperature, and the ledger closes to 1e-6 as unhalved (measured 3.5e-7); booked at
+    the step's end temperature it would be off by 5.0e-6."""
+    run = driver.FullRun(parcel(1.0, "solids.wax.T_initial_K=321", "numerics.fluid_max_halvings=1"), packing_cache=None)
+    assert run.s.solver.settings.max_halvings == 1
+    run.s.solver.settings = dataclasses.replace(run.s.solver.settings, max_outer=30)
+    for _ in range(3):
+        run.step()
+    assert run.halved["steps"] == 3 and run.halved["sub_steps"] == 6
+    assert run.max_closure["energy_J"] < 1e-6
+    assert run.max_closure["mass_kg"] < 1e-6

@@ -48,6 +48,10 @@ class FluidSpec:
     pressure_Pa: float = param(101325.0, help="pressure [Pa]", bounds=(1e3, 1e8))
     T_schedule: tuple[tuple[float, float], ...] = param(
         (), help="optional fluid temperature history [[t_s, T_K], ...], linear in between (particle scenes)")
+    outlet_backflow: str = param("total_pressure", help="full model: what fluid entering through the outlet "
+                                 "sees: 'total_pressure' (it comes from rest at the outlet pressure, static "
+                                 "pressure p - rho u^2/2 on the face, as Fluent's pressure outlet) or 'static' "
+                                 "(the outlet pressure, as leaving fluid)", choices=("static", "total_pressure"))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -119,6 +123,9 @@ class Numerics:
                                        "predictor: 'direct' (SuperLU) or 'scaled_bicgstab' (Jacobi-scaled BiCGSTAB "
                                        "to 1e-14, direct where it does not converge; about 100x faster on three "
                                        "fluids' coupled blocks)", choices=("direct", "scaled_bicgstab"))
+    fluid_max_halvings: int = param(0, help="full model: a fluid step that does not converge is redone as two "
+                                    "half steps, each of which may halve again, at most this many times (0: it "
+                                    "ends unconverged and is counted)", bounds=(0, 8))
     melt_dt_s: float | None = param(None, help="full model: step of the melting laws within a fluid step [s]; it "
                                     "must divide numerics.dt_s (none = the DEM step; a wax parcel in air heats with a "
                                     "time constant of about a minute: "

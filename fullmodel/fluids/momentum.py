@@ -12,7 +12,9 @@ spans the two cells beside it (half a cell at a pressure boundary). Terms:
 The non-conservative form is the conservative one minus u_P times continuity,
 so the melt source adds S_mass to the diagonal and its momentum enters through
 S_momentum (S_mass v_p, thesis Eq. 10). Faces on walls, symmetry planes,
-inlets and faces touching masked cells are fixed rows.
+inlets and faces touching masked cells are fixed rows. On an outlet face whose
+fluid enters (backflow) through a patch with ``backflow = 'total_pressure'``
+the static pressure is p_out - rho u^2/2 (`grid.Patch`).
 
 With several phases, the interphase drag adds sum_r K_qr V to the diagonal
 (``extra_diag``; the -K_qr V u_r links are added by `coupled`), and the
@@ -178,6 +180,14 @@ def assemble_component(grid: Grid, d: int, *, rho: float, alpha: np.ndarray, alp
                 a_P[rows] += np.maximum(-F_b if hi else F_b, 0.0) * wd[rows]
 
     alpha_f = to_faces(alpha, d) if alpha_face is None else alpha_face
+    for hi, end in ((False, slice(0, 1)), (True, slice(-1, None))):
+        patch = grid.patch(d, hi)
+        if patch.kind == "outlet" and patch.backflow == "total_pressure":
+            # entering from rest at p_out: the face's static pressure is p_out - rho u^2/2, a force
+            # -rho/2 |u| u alpha A on backflow, linearised on the last iterate (continuous in u)
+            rows = sl(d, end)
+            inward = np.maximum(-u_prev[rows] if hi else u_prev[rows], 0.0)
+            a_P[rows] += 0.5 * rho * alpha_f[rows] * geo.area[d] * inward
     a_t = rho * np.maximum(to_faces(alpha_old, d), alpha_floor) * vol / dt
     if particle_K_face is not None:
         K = particle_K_face * vol

@@ -66,6 +66,9 @@ from .volume_fraction import (continuity_residual_m3_s, donor_faces, donor_is_lo
                               upwind_face_alpha)
 
 
+MAX_HALVINGS = 8   # a step may shrink to 1/256 of its size
+
+
 @dataclass(frozen=True)
 class SolverSettings:
     """Numerical settings of the fluid step.
@@ -87,6 +90,11 @@ class SolverSettings:
         converged step does not depend on it (0.5 speeds up a front entering a dry bed several-fold, and
         damps the period-2 cycle of a trace of melt (alpha ~ 1e-11) that the gas drag carries up beside
         a melting particle, which with 1.0 leaves those steps unconverged).
+    max_halvings : a step that does not converge in ``max_outer`` iterations is redone from its start
+        as two steps of half the size, each of which may halve again, at most this many times (0: the
+        step ends unconverged, as before). The inertia term grows as the step shrinks, so the halves
+        converge where the whole step stalls (e.g. a free jet above a bed at a 1 s step). The halves
+        take the same couplings (rates per second); their flows are summed in the step's report.
     """
 
     algorithm: str = "simplec"
@@ -100,6 +108,7 @@ class SolverSettings:
     gravity_m_s2: tuple[float, float, float] = (0.0, 0.0, 0.0)
     alpha_floor: float = 1e-8
     relax_alpha: float = 0.5
+    max_halvings: int = 0
 
     def __post_init__(self):
         for key in ("relax_u", "relax_p", "relax_alpha"):
@@ -116,6 +125,8 @@ class SolverSettings:
                 raise ConfigError(f"{key} = {v!r}; allowed: {linsolve.METHODS}")
         if not 0.0 <= self.alpha_floor < 1e-3:
             raise ConfigError(f"alpha_floor = {self.alpha_floor}; must lie in [0, 1e-3)")
+        if not 0 <= self.max_halvings <= MAX_HALVINGS:
+            raise ConfigError(f"max_halvings = {self.max_halvings}; must lie in [0, {MAX_HALVINGS}]")
 
 
 @dataclass
@@ -170,7 +181,14 @@ class StepReport:
     phases: dict[str, PhaseFlows] = field(default_factory=dict)
     particle_force_N: dict[str, np.ndarray] = field(default_factory=dict)
     """Per phase with face particle drag (``particle_drag``): the force of that phase's drag on the
-    particles of each cell, shape (3,) + grid.shape [N] (`FluidSolver.particle_reaction_N`)."""
+    particles of each cell, shape (3,) + grid.shape [N] (`FluidSolver.particle_reaction_N`); over
+    halved sub-steps their time mean."""
+    mean_temperature_K: list[np.ndarray] = field(default_factory=list)
+    """Per phase, the temperature per cell [K] at which the step's implicit exchange H (T_p - T) was
+    taken: the end temperature, over halved sub-steps their time mean (so that a caller can book
+    the heat the particles gave exactly)."""
+    sub_steps: int = 1
+    """Steps the step was taken in (> 1 where it was halved: `SolverSettings.max_halvings`)."""
 
 
 def _check_finite(state: FlowState, what: str, arr: np.ndarray, limit: float):
@@ -362,10 +380,41 @@ class FluidSolver:
     # -- the step ----------------------------------------------------------------------------------------
 
     def step(self, state: FlowState, couplings: list[Coupling], dt: float) -> StepReport:
-        """Advance ``state`` in place by ``dt`` [s] and return the step's report."""
+        """Advance ``state`` in place by ``dt`` [s] and return the step's report (in halves where it does
+        not converge whole: `SolverSettings.max_halvings`)."""
         if dt <= 0:
             raise ConfigError(f"dt = {dt} s; must be > 0")
         self._check(state, couplings)
+        time_s, step = state.time_s, state.step
+        report = self._advance(state, couplings, dt, self.settings.max_halvings)
+        state.time_s, state.step = time_s + dt, step + 1
+        return report
+
+    def _advance(self, state: FlowState, couplings: list[Coupling], dt: float, halvings: int) -> StepReport:
+        """One step of ``dt``; where it does not converge and ``halvings`` are left, redone from its start
+        as two steps of dt/2 (each may halve again). Only the last halving's steps take the robust retry
+        (`_iterate` with ``own_primary``) and may end unconverged or stop the run. The report's iterations
+        include the abandoned attempts' (``max_outer`` for one that stopped with an error)."""
+        if halvings == 0:
+            return self._step_once(state, couplings, dt, last_resort=True)
+        start = ([f.copy() for f in state.fields], state.p_Pa.copy(), state.time_s, state.step)
+        try:
+            report = self._step_once(state, couplings, dt, last_resort=False)
+            if report.converged:
+                return report
+            spent = report.outer_iterations
+        except SolverDivergedError:
+            spent = self.settings.max_outer
+        for f, fo in zip(state.fields, start[0]):  # in place: callers may hold the phases' fields
+            f.alpha, f.h_J_kg, f.vel_m_s, f.mass_flux_kg_s = fo.alpha, fo.h_J_kg, fo.vel_m_s, fo.mass_flux_kg_s
+        state.p_Pa, state.time_s, state.step = start[1], start[2], start[3]
+        halves = [self._advance(state, couplings, 0.5 * dt, halvings - 1) for _ in range(2)]
+        merged = merged_report(halves)
+        merged.outer_iterations += spent
+        return merged
+
+    def _step_once(self, state: FlowState, couplings: list[Coupling], dt: float, *, last_resort: bool) -> StepReport:
+        """The step itself; with ``last_resort`` False an unconverged step returns at once (to be halved)."""
         g, s = self.grid, self.settings
         N = len(state.phases)
         names = [ph.name for ph in state.phases]
@@ -388,9 +437,11 @@ class FluidSolver:
         try:
             converged, res, it, alpha0 = self._iterate(*args, removed, dt, own_primary=False)
         except SolverDivergedError:
-            if N == 1:
+            if N == 1 or not last_resort:
                 raise
             converged, it = False, s.max_outer
+        if not converged and not last_resort:
+            return StepReport(it, False, res, np.nan)
         if not converged and N > 1:
             # e.g. a cell filling up traps the primary in the plain iterates: redo the step the robust way
             for f, fo in zip(state.fields, old):
@@ -674,6 +725,7 @@ class FluidSolver:
             f.h_J_kg = hq.reshape(g.shape)
             _check_finite(state, f"{ph.name} enthalpy [J/kg]", f.h_J_kg, np.inf)
         T = [state.temperature_K(q) for q in range(len(state.phases))]
+        report.mean_temperature_K = T
         for q, (ph, f, fo, c) in enumerate(zip(state.phases, state.fields, old, couplings)):
             fl = PhaseFlows()
             m_in, m_out = energy.boundary_mass_flow_kg_s(views[q], f.mass_flux_kg_s)
@@ -703,6 +755,28 @@ class FluidSolver:
             report.removed_energy_J += fl.energy_removed_J
             report.mass_defect_kg += fl.mass_defect_kg
             report.energy_defect_J += fl.energy_defect_J
+
+
+_SUMMED = ("mass_in_kg", "mass_out_kg", "mass_source_kg", "energy_in_J", "energy_out_J", "energy_source_J",
+           "removed_mass_kg", "removed_energy_J", "mass_defect_kg", "energy_defect_J")
+
+
+def merged_report(parts: list[StepReport]) -> StepReport:
+    """The report of consecutive equal sub-steps as one step: flows and iterations summed, residuals their
+    largest, converged if all did, the particle forces and exchange temperatures their time means."""
+    out = StepReport(sum(r.outer_iterations for r in parts), all(r.converged for r in parts),
+                     max(r.momentum_residual for r in parts), max(r.continuity_residual_m3_s for r in parts),
+                     sub_steps=sum(r.sub_steps for r in parts))
+    for key in _SUMMED:
+        setattr(out, key, sum(getattr(r, key) for r in parts))
+    for name in parts[0].phases:
+        out.phases[name] = PhaseFlows(**{k: sum(getattr(r.phases[name], k) for r in parts)
+                                         for k in PhaseFlows.__dataclass_fields__})
+    w = 1.0 / len(parts)
+    out.particle_force_N = {name: w * sum(r.particle_force_N[name] for r in parts) for name in parts[0].particle_force_N}
+    out.mean_temperature_K = [w * sum(r.mean_temperature_K[q] for r in parts)
+                              for q in range(len(parts[0].mean_temperature_K))]
+    return out
 
 
 def phase_inventory(grid: Grid, state: FlowState, phase: int) -> tuple[float, float]:
