@@ -93,8 +93,10 @@ class SolverSettings:
     max_halvings : a step that does not converge in ``max_outer`` iterations is redone from its start
         as two steps of half the size, each of which may halve again, at most this many times (0: the
         step ends unconverged, as before). The inertia term grows as the step shrinks, so the halves
-        converge where the whole step stalls (e.g. a free jet above a bed at a 1 s step). The halves
-        take the same couplings (rates per second); their flows are summed in the step's report.
+        converge where the whole step stalls (the wax bed at 541 s with 'static' outlet backflow: 1 s steps
+        stalled at a residual of 2e-6; of four 0.5 s steps three converged in 25-51 iterations, one ended at
+        2.2e-7). The halves take the same couplings (rates per second); their flows are summed in the
+        step's report.
     """
 
     algorithm: str = "simplec"
