@@ -424,6 +424,14 @@ def liquid_outlet_cells(scene, grid: Grid) -> np.ndarray:
     return cells & grid.fluid
 
 
+def solver_settings(scene, **more) -> SolverSettings:
+    """The fluid solver's settings from the scene's ``numerics`` (tolerance, momentum solver, halvings) and
+    ``more``."""
+    n = scene.numerics
+    return SolverSettings(tol=n.fluid_tol, momentum_method=n.fluid_momentum_solver, max_halvings=n.fluid_max_halvings,
+                          **more)
+
+
 def three_fluid_solver(scene, grid: Grid, inlet: str) -> FluidSolver:
     """Gas + liquid solver (module docstring): gravity in the momentum, pairwise Gidaspow drag, gas-liquid heat."""
     if scene.geometry.flow_axis != "z":
@@ -432,11 +440,8 @@ def three_fluid_solver(scene, grid: Grid, inlet: str) -> FluidSolver:
     pairs = (PhasePair(GAS, LIQUID, momentum_K=gas_liquid_drag(GAS, LIQUID, law="gidaspow"),
                        heat_H=gas_liquid_heat(GAS, LIQUID)),)
     gas_in = PhaseInlet(velocity_m_s=scene.fluid.velocity_m_s, alpha=1.0, T_K=scene.fluid.T_K)
-    settings = SolverSettings(gravity_m_s2=_gravity(scene), tol=scene.numerics.fluid_tol,
-                              momentum_method=scene.numerics.fluid_momentum_solver,
-                              max_halvings=scene.numerics.fluid_max_halvings)
-    return FluidSolver(grid, settings, pairs=pairs, inlets={"gas": {inlet: gas_in}},
-                       outlets=(LiquidOutlet("liquid", liquid_outlet_cells(scene, grid)),),
+    return FluidSolver(grid, solver_settings(scene, gravity_m_s2=_gravity(scene)), pairs=pairs,
+                       inlets={"gas": {inlet: gas_in}}, outlets=(LiquidOutlet("liquid", liquid_outlet_cells(scene, grid)),),
                        particle_drag={"liquid": "gidaspow"})
 
 
@@ -488,9 +493,7 @@ def build_setup(scene, packing_cache: Path | None = PACKING_CACHE, seed: int = 0
     else:
         state = FlowState.at_rest(grid, [phase], [1.0], scene.fluid.T_K)
         clear = PhaseInlet(velocity_m_s=scene.fluid.velocity_m_s, alpha=1.0, T_K=scene.fluid.T_K)
-        settings = SolverSettings(tol=scene.numerics.fluid_tol, momentum_method=scene.numerics.fluid_momentum_solver,
-                                  max_halvings=scene.numerics.fluid_max_halvings)
-        solver = FluidSolver(grid, settings, inlets={phase.name: {inlet: clear}})
+        solver = FluidSolver(grid, solver_settings(scene), inlets={phase.name: {inlet: clear}})
     return FullSetup(scene=scene, grid=grid, phase=phase, liquid=liquid, solver=solver, state=state,
                      particles=particles, engine=engine, laws=solid_laws(scene, liquid or phase),
                      dt_fluid_s=dt_fluid, dt_dem_s=dt_dem,

@@ -399,7 +399,7 @@ class FluidSolver:
         include the abandoned attempts' (``max_outer`` for one that stopped with an error)."""
         if halvings == 0:
             return self._step_once(state, couplings, dt, last_resort=True)
-        start = ([f.copy() for f in state.fields], state.p_Pa.copy(), state.time_s, state.step)
+        fields, p_Pa, time_s, step = [f.copy() for f in state.fields], state.p_Pa.copy(), state.time_s, state.step
         try:
             report = self._step_once(state, couplings, dt, last_resort=False)
             if report.converged:
@@ -407,9 +407,9 @@ class FluidSolver:
             spent = report.outer_iterations
         except SolverDivergedError:
             spent = self.settings.max_outer
-        for f, fo in zip(state.fields, start[0]):  # in place: callers may hold the phases' fields
-            f.alpha, f.h_J_kg, f.vel_m_s, f.mass_flux_kg_s = fo.alpha, fo.h_J_kg, fo.vel_m_s, fo.mass_flux_kg_s
-        state.p_Pa, state.time_s, state.step = start[1], start[2], start[3]
+        for f, fo in zip(state.fields, fields):
+            f.reset_to(fo)
+        state.p_Pa, state.time_s, state.step = p_Pa, time_s, step
         halves = [self._advance(state, couplings, 0.5 * dt, halvings - 1) for _ in range(2)]
         merged = merged_report(halves)
         merged.outer_iterations += spent
@@ -447,7 +447,7 @@ class FluidSolver:
         if not converged and N > 1:
             # e.g. a cell filling up traps the primary in the plain iterates: redo the step the robust way
             for f, fo in zip(state.fields, old):
-                f.alpha, f.vel_m_s, f.mass_flux_kg_s = fo.copy().alpha, fo.copy().vel_m_s, fo.copy().mass_flux_kg_s
+                f.reset_to(fo)
             state.fields[0].alpha = void - sum(f.alpha for f in state.fields[1:])
             state.p_Pa, removed = p_start.copy(), [r.copy() for r in removed_start]
             converged, res, more, alpha0 = self._iterate(*args, removed, dt, own_primary=True)

@@ -88,6 +88,11 @@ class PhaseFields:
         return PhaseFields(self.alpha.copy(), self.h_J_kg.copy(),
                            [v.copy() for v in self.vel_m_s], [f.copy() for f in self.mass_flux_kg_s])
 
+    def reset_to(self, saved: "PhaseFields") -> None:
+        """Take copies of ``saved``'s fields, in place (whoever holds this object sees the reset)."""
+        c = saved.copy()
+        self.alpha, self.h_J_kg, self.vel_m_s, self.mass_flux_kg_s = c.alpha, c.h_J_kg, c.vel_m_s, c.mass_flux_kg_s
+
 
 @dataclass
 class Coupling:
