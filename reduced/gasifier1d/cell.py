@@ -30,7 +30,7 @@ A cell that holds no cohorts (the freeboard: most cells) has flows and mole
 fractions that do not depend on T; its solve takes them once and evaluates
 only the wall loss and the temperature of the enthalpy per trial T, with the
 same operations as the general evaluation, so its root and results are the
-same to the bit (0.82 of the step's wall time on the scene).
+same to the bit (on the scene the step then took 0.82 of its former wall time, commit c5ebd7b).
 """
 
 from __future__ import annotations

@@ -64,12 +64,46 @@ def feed_states(params):
 
 
 @nb.njit(cache=True)
-def _volumes_nb(cls, states, counts):
+def volumes_nb(cls, states, counts):
+    """(L,) solid volume of each cohort of one class [m3] (0 where its count is 0)."""
     out = np.zeros(states.shape[0])
     for j in range(states.shape[0]):
         if counts[j] > 0.0:
             out[j] = counts[j] * particle_volume_m3_nb(cls, states[j])
     return out
+
+
+@nb.njit(cache=True)
+def pieces_nb(bulk_m3, base_m3, cum_m3):
+    """Layers of bulk volumes ``bulk_m3`` (bottom first) stacked from ``base_m3`` up in cells of cumulative volume
+    ``cum_m3`` (n + 1,), cut into pieces by the cells they overlap (module docstring): (layer, cell, weight) of
+    each piece, the weights of a layer summing to 1 (a layer of no volume: all in its first cell), and the top of
+    the stack [m3]. Above the shaft top (top > cum_m3[-1]) the pieces are those of the top cell."""
+    n = cum_m3.size - 1
+    S = bulk_m3.size
+    layer = np.empty(S * n, dtype=np.int64)
+    cell = np.empty(S * n, dtype=np.int64)
+    weight = np.empty(S * n)
+    P = 0
+    top = base_m3
+    for s in range(S):
+        top += bulk_m3[s]
+        bottom = top - bulk_m3[s]
+        first = min(np.searchsorted(cum_m3, bottom, side="right") - 1, n - 1)
+        last = min(max(np.searchsorted(cum_m3, top, side="left") - 1, first), n - 1)
+        start = P
+        total = 0.0
+        for i in range(first, last + 1):
+            if bulk_m3[s] > 0.0:
+                w = max(min(top, cum_m3[i + 1]) - max(bottom, cum_m3[i]), 0.0) / bulk_m3[s]
+            else:
+                w = 1.0 if i == first else 0.0
+            layer[P], cell[P], weight[P] = s, i, w
+            total += w
+            P += 1
+        for q in range(start, P):
+            weight[q] /= total
+    return layer[:P], cell[:P], weight[:P], top
 
 
 @nb.njit(cache=True)
@@ -134,7 +168,7 @@ class Column:
         """(L, 3) solid volume of each cohort [m3]."""
         if self.n_layers == 0:
             return np.zeros((0, 3))
-        return np.column_stack([_volumes_nb(self.classes[c], np.ascontiguousarray(self.states[c]),
+        return np.column_stack([volumes_nb(self.classes[c], np.ascontiguousarray(self.states[c]),
                                             np.ascontiguousarray(self.counts[:, c])) for c in range(3)])
 
     def sauter_diameter_m(self, spread, n_cells):
@@ -164,24 +198,13 @@ class Column:
         cell [m3] and the bulk volume of the column [m3]; raise on overflow."""
         vol = self.solid_volumes_m3().sum(axis=1)
         bulk = vol / (1.0 - voidage)
-        top = np.cumsum(bulk)
-        bottom = top - bulk
         cum = np.concatenate([[0.0], np.cumsum(grid.volume_m3)])
-        if top.size and top[-1] > cum[-1]:
-            raise SolverDivergedError(f"gasifier1d: the bed overflows the shaft (bulk volume {top[-1]:.3g} m3 > "
+        layer, cell, weight, top = pieces_nb(bulk, 0.0, cum)
+        if top > cum[-1]:
+            raise SolverDivergedError(f"gasifier1d: the bed overflows the shaft (bulk volume {top:.3g} m3 > "
                                       f"{cum[-1]:.3g} m3): the solids accumulate faster than they are consumed")
-        first = np.minimum(np.searchsorted(cum, bottom, side="right") - 1, grid.n - 1)
-        last = np.maximum(np.searchsorted(cum, top, side="left") - 1, first)
-        per_layer = last - first + 1
-        starts = np.concatenate([[0], np.cumsum(per_layer)])
-        layer = np.repeat(np.arange(bulk.size), per_layer)
-        cell = first[layer] + np.arange(layer.size) - starts[layer]
-        overlap = np.minimum(top[layer], cum[cell + 1]) - np.maximum(bottom[layer], cum[cell])
-        weight = np.where(bulk[layer] > 0.0, np.maximum(overlap, 0.0) / np.where(bulk > 0.0, bulk, 1.0)[layer],
-                          (cell == first[layer]).astype(float))
-        weight /= np.bincount(layer, weights=weight, minlength=bulk.size)[layer]
         solid = np.bincount(cell, weights=vol[layer] * weight, minlength=grid.n)
-        return Spread(layer, cell, weight), solid, float(top[-1]) if top.size else 0.0
+        return Spread(layer, cell, weight), solid, float(top)
 
     def merge(self, data, spread, new_states, piece_counts, removed):
         """The layers after the step: the pieces of one feed layer in one cell merged (:func:`merge_pieces_nb`),

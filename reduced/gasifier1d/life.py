@@ -25,8 +25,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from reduced.gasifier1d.cohorts import particle_volume_m3_nb, step_cohorts_nb, takes_char_gas_nb
-from reduced.gasifier1d.column import merge_pieces_nb
+from reduced.gasifier1d.cohorts import step_cohorts_nb, takes_char_gas_nb
+from reduced.gasifier1d.column import merge_pieces_nb, pieces_nb, volumes_nb
 
 LIFE_OK, LIFE_TOO_LONG, LIFE_OVERFLOW = 0, 1, 2
 """Status of :func:`march_life_nb`: done; still alive after ``max_ages`` steps; above the shaft top."""
@@ -34,45 +34,12 @@ LIFE_OK, LIFE_TOO_LONG, LIFE_OVERFLOW = 0, 1, 2
 
 @nb.njit(cache=True)
 def _bulk_m3_nb(classes, states, counts, voidage):
-    """(S,) bulk volume of each sub-layer [m3]: solid volume of its cohorts over (1 - voidage)."""
-    S = counts.shape[0]
-    out = np.zeros(S)
-    for s in range(S):
-        for c in range(3):
-            if counts[s, c] > 0.0:
-                out[s] += counts[s, c] * particle_volume_m3_nb(classes[c], states[s, c])
+    """(S,) bulk volume of each sub-layer [m3]: solid volume of its cohorts over (1 - voidage), as
+    :meth:`.column.Column.spread` takes it."""
+    out = np.zeros(counts.shape[0])
+    for c in range(3):
+        out += volumes_nb(classes[c], states[:, c], counts[:, c])
     return out / (1.0 - voidage)
-
-
-@nb.njit(cache=True)
-def _pieces_nb(bulk, base_m3, cum_m3):
-    """Pieces of sub-layers stacked from ``base_m3`` up (as :meth:`.column.Column.spread`): (layer, cell,
-    weight) arrays and the top of the stack [m3]."""
-    n = cum_m3.size - 1
-    S = bulk.size
-    layer = np.empty(S * n, dtype=np.int64)
-    cell = np.empty(S * n, dtype=np.int64)
-    weight = np.empty(S * n)
-    P = 0
-    bottom = base_m3
-    for s in range(S):
-        top = bottom + bulk[s]
-        first = min(np.searchsorted(cum_m3, bottom, side="right") - 1, n - 1)
-        last = min(max(np.searchsorted(cum_m3, top, side="left") - 1, first), n - 1)
-        start = P
-        total = 0.0
-        for i in range(first, last + 1):
-            if bulk[s] > 0.0:
-                w = max(min(top, cum_m3[i + 1]) - max(bottom, cum_m3[i]), 0.0) / bulk[s]
-            else:
-                w = 1.0 if i == first else 0.0
-            layer[P], cell[P], weight[P] = s, i, w
-            total += w
-            P += 1
-        for q in range(start, P):
-            weight[q] /= total
-        bottom = top
-    return layer[:P], cell[:P], weight[:P], bottom
 
 
 @nb.njit(cache=True)
@@ -122,7 +89,7 @@ def march_life_nb(data, classes, feed_states, feed_counts, cum_m3, voidage, V_to
         V_found += B
         base = max(V_total_m3 - above - B, 0.0)
         above += B
-        layer, cell, weight, top = _pieces_nb(bulk, base, cum_m3)
+        layer, cell, weight, top = pieces_nb(bulk, base, cum_m3)
         if top > cum_m3[-1]:
             return out_states[:R], out_counts[:R], out_age[:R], V_found, LIFE_OVERFLOW
         P = layer.size
