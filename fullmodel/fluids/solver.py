@@ -759,8 +759,8 @@ class FluidSolver:
             report.energy_defect_J += fl.energy_defect_J
 
 
-_SUMMED = ("mass_in_kg", "mass_out_kg", "mass_source_kg", "energy_in_J", "energy_out_J", "energy_source_J",
-           "removed_mass_kg", "removed_energy_J", "mass_defect_kg", "energy_defect_J")
+_SUMMED = tuple(f.name for f in dataclasses.fields(StepReport) if f.default == 0.0)
+"""The step's flows (its float fields that start at 0), which sub-steps add up."""
 
 
 def merged_report(parts: list[StepReport]) -> StepReport:
