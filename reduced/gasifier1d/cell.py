@@ -7,8 +7,12 @@ residence time). Its temperature T is the root of
     T_mix(T) - T = 0,
 
 where T_mix is the temperature of inflow + exact particle-law sources of the
-step taken against T - wall loss U A (T - T_amb). The solids' heat uptake
-grows with T, so T_mix falls with T and the root is unique (bracketed, Brent).
+step taken against T - wall loss U A (T - T_amb). Where the solids only take
+heat, their uptake grows with T, T_mix falls with T and the root is unique;
+where char burns it need not be (:func:`secant_root`). The root is walked to
+by secant steps from the cell's last temperature and slope
+(:func:`secant_root`), or, where that walk does not arrive, bracketed outward
+from there and found by Brent.
 
 Char exchange, implicit in the same solve: the cohorts whose law takes gas
 from their char do so linearly in the mole fractions,
@@ -37,13 +41,14 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
+import numba as nb
 import numpy as np
 from scipy.optimize import brentq
 
 from toolkit import particle_laws as pl
 from toolkit.errors import CdmeltError, SolverDivergedError
 from reduced.gasifier1d import gas as gasmod
-from reduced.gasifier1d.cohorts import char_conductance_nb, step_cohorts_nb, takes_char_gas_nb
+from reduced.gasifier1d.cohorts import char_conductance_nb, step_cohorts_nb, take_char_gas_nb
 
 O2, CO2, CO, H2O, H2 = (gasmod.SPECIES.index(s) for s in ("O2", "CO2", "CO", "H2O", "H2"))
 
@@ -70,28 +75,40 @@ class CellResult(NamedTuple):
 
 def implicit_char_mole_fractions(a_kmol_s, K):
     """Mole fractions of the cell with the char uptake K_j x_j (module docstring); a >= 0, K >= 0."""
-    N = a_kmol_s.sum()
+    n, N, converged = _implicit_char_moles_nb(np.asarray(a_kmol_s, dtype=float), np.asarray(K, dtype=float))
+    if not converged:
+        raise SolverDivergedError(f"gasifier1d: implicit char exchange did not converge in 100 iterations "
+                                  f"(total moles {N:.6g} kmol/s, uptake coefficients {K})")
+    if np.any(n < -1e-12 * n.sum()):   # n = a N/(N + K) >= 0 analytically: anything else is a bug
+        raise SolverDivergedError(f"gasifier1d: implicit char exchange gave negative moles {n}")
+    return np.maximum(n, 0.0) / n.sum()  # round-off -0.0 only
+
+
+@nb.njit(cache=True)
+def _implicit_char_moles_nb(a_kmol_s, K):
+    """The moles leaving the cell with the char uptake (module docstring), the total N and whether its
+    fixed-point iteration converged (to 1e-15 relative in 100 iterations)."""
+    a_sum = a_kmol_s.sum()
+    N = a_sum
+    x_o2 = x_co2 = x_h2o = 0.0
+    converged = False
     for _ in range(100):
         x_o2 = a_kmol_s[O2] / (N + K[0])
         x_co2 = (a_kmol_s[CO2] + K[0] * x_o2) / (N + K[1])
         x_h2o = a_kmol_s[H2O] / (N + K[2])
-        N_new = a_kmol_s.sum() + K[1] * x_co2 + K[2] * x_h2o
+        N_new = a_sum + K[1] * x_co2 + K[2] * x_h2o
         if abs(N_new - N) <= 1e-15 * N_new:
             N = N_new
+            converged = True
             break
         N = N_new
-    else:
-        raise SolverDivergedError(f"gasifier1d: implicit char exchange did not converge in 100 iterations "
-                                  f"(total moles {N:.6g} kmol/s, uptake coefficients {K})")
     n = a_kmol_s.copy()
     n[O2] -= K[0] * x_o2
     n[CO2] += K[0] * x_o2 - K[1] * x_co2
     n[CO] += 2.0 * K[1] * x_co2 + K[2] * x_h2o
     n[H2O] -= K[2] * x_h2o
     n[H2] += K[2] * x_h2o
-    if np.any(n < -1e-12 * n.sum()):   # n = a N/(N + K) >= 0 analytically: anything else is a bug
-        raise SolverDivergedError(f"gasifier1d: implicit char exchange gave negative moles {n}")
-    return np.maximum(n, 0.0) / n.sum()  # round-off -0.0 only
+    return n, N, converged
 
 
 class CellSolver:
@@ -105,6 +122,8 @@ class CellSolver:
         self.mode = mode
         self.M = gasmod.molar_masses()
         self.g = gasmod.solution()
+        self.slope = np.full(grid.n, -1.0)
+        """(n,) d(T_mix - T)/dT [-] of each cell's last solve: the first step of its next root."""
 
     def _evaluate(self, i, T, F_in, H_in, X_guess, cohorts, dt, new_states, removed, cond_K_s, trial=True):
         p, g, prm = self.p.pressure_Pa, self.g, self.p
@@ -175,14 +194,16 @@ class CellSolver:
         bed-conduction heat over the cell's solid heat capacity [K/s] (:mod:`.conduction`)."""
         split = []
         for states, counts, sel in cohorts:
-            takes = np.array([takes_char_gas_nb(states[j]) for j in sel], dtype=bool)
+            takes = take_char_gas_nb(states, sel)
             split.append((states, counts, sel[~takes], sel[takes]))
         cohorts = split
         count = [0]
+        last = {}
         if any(other.size or char.size for _s, _c, other, char in cohorts):
             def evaluate(T, trial=True):
                 out = self._evaluate(i, T, F_in, H_in, X_guess, cohorts, dt, new_states, removed, cond_K_s,
                                      trial=trial)
+                last.update(T=T, out=out)
                 return out[0] if trial else out
         else:
             evaluate = self._evaluate_without_solids(i, F_in, H_in, X_guess)
@@ -196,15 +217,75 @@ class CellSolver:
             except Exception as exc:  # a numba-raised ModelRangeError arrives as its class; keep the cell
                 raise SolverDivergedError(f"gasifier1d: particle law failed in cell {i}: {exc}") from None
 
-        lo, hi = _bracket(f, min(max(T_guess, 260.0), 5000.0), i)
-        T = brentq(f, lo, hi, xtol=1e-9, rtol=1e-12)
-        _r, (X, F, H, wall, props, dm, ge, ma, mc, mH, hA) = evaluate(T, trial=False)
-        count[0] += 1
+        T0 = min(max(T_guess, 260.0), 5000.0)
+        T, slope = secant_root(f, T0, self.slope[i])
+        if T is None:     # no convergence from the cell's last slope: bracket and Brent
+            lo, hi = _bracket(f, T0, i)
+            T = brentq(f, lo, hi, xtol=ROOT_XTOL_K, rtol=ROOT_RTOL)
+        else:
+            self.slope[i] = slope
+        if last.get("T") == T:
+            # the last evaluation was at the root (its cohorts' states are the step's): take its results, the
+            # mixed gas's temperature checked strictly as the non-trial evaluation would
+            _r, (X, F, H, wall, props, dm, ge, ma, mc, mH, hA) = last["out"]
+            gasmod.set_HP(self.g, H / F.sum(), F, self.p.pressure_Pa, i)
+        else:
+            _r, (X, F, H, wall, props, dm, ge, ma, mc, mH, hA) = evaluate(T, trial=False)
+            count[0] += 1
         if self.p.homogeneous_reactions:
             tau = eps_gas * self.grid.volume_m3[i] * self.g.density / F.sum()
             F = gasmod.react(F, H / F.sum(), self.p.pressure_Pa, tau, i)
         gasmod.set_HP(self.g, H / F.sum(), F, self.p.pressure_Pa, i)
         return CellResult(T, X, F, H, wall, props, dm, ge, ma, mc, mH, hA, count[0])
+
+
+ROOT_XTOL_K, ROOT_RTOL = 1e-9, 1e-12
+"""Tolerance of the cell temperature root: |T - T_root| <= ROOT_XTOL_K + ROOT_RTOL T."""
+ROOT_MAX_EVALUATIONS = 12
+"""Secant evaluations before :func:`secant_root` gives up (the caller then brackets and takes Brent)."""
+ROOT_MAX_STEP_K = 50.0
+"""Longest secant step [K]: the root taken is the first one met walking from the last temperature."""
+
+
+def secant_root(f, T0, slope, lo_K=255.0, hi_K=5800.0):
+    """Root of f(T) = T_mix(T) - T from T0 by secant steps, the first with ``slope`` (the cell's last one).
+
+    Each step is -f(T) / s with s the secant slope of the last two evaluations, at most ROOT_MAX_STEP_K long;
+    once f has taken both signs, a step that leaves the bracket is replaced by its midpoint. Converged when
+    the next step is below ROOT_XTOL_K + ROOT_RTOL T: the last point evaluated is returned, so its evaluation
+    is the root's (superlinear convergence: its error is well below that step). Returns (T, slope), or
+    (None, None) after ROOT_MAX_EVALUATIONS evaluations.
+
+    The root need not be unique: where char burns, the solids' heat release can grow with T faster than
+    the gas takes it, and f has three roots (found in the start-up bed: 1830.9 and 2330.8 K in one cell, both
+    within the first bracket). The short steps make this walk stop at the first root from the last
+    temperature, the state the cell continues from; a root farther than the walk reaches is left to the
+    caller's bracket and Brent, as before. On the scene's steady march the root moves by about a kelvin a
+    step, and this takes 3-4 evaluations where bracketing and Brent took 6-8.
+    """
+    lo, hi = -np.inf, np.inf             # f(lo) > 0 > f(hi) once found
+    T, fT = T0, f(T0)
+    s = slope if slope < 0.0 else -1.0
+    for _ in range(ROOT_MAX_EVALUATIONS):
+        if fT == 0.0:
+            return T, s
+        if fT > 0.0:
+            lo = max(lo, T)
+        else:
+            hi = min(hi, T)
+        step = min(max(-fT / s, -ROOT_MAX_STEP_K), ROOT_MAX_STEP_K)
+        T_next = min(max(T + step, lo_K), hi_K)
+        if not lo < T_next < hi:
+            T_next = 0.5 * (lo + hi) if np.isfinite(lo) and np.isfinite(hi) else T_next
+        if abs(T_next - T) <= ROOT_XTOL_K + ROOT_RTOL * abs(T):
+            return T, s
+        f_next = f(T_next)
+        if f_next != fT:
+            s_new = (f_next - fT) / (T_next - T)
+            if s_new < 0.0:
+                s = s_new
+        T, fT = T_next, f_next
+    return None, None
 
 
 def _temperature_extended(g, h_J_kg, F, p, lo=255.0, hi=5800.0):

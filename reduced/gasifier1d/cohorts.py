@@ -75,6 +75,15 @@ def takes_char_gas_nb(state):
 
 
 @nb.njit(cache=True)
+def take_char_gas_nb(states, select):
+    """:func:`takes_char_gas_nb` of the cohorts ``select`` of ``states``, (len(select),) bool."""
+    out = np.empty(select.size, dtype=np.bool_)
+    for q in range(select.size):
+        out[q] = takes_char_gas_nb(states[select[q]])
+    return out
+
+
+@nb.njit(cache=True)
 def char_conductance_nb(data, cls, states, counts, select, T_gas_K, p_Pa, rho_g, mu_g, k_g, cp_g, U_sup_m_s,
                         diff_m2_s, film_on):
     """Summed char-reaction conductances of the cohorts ``select`` [kmol C/s per unit mole fraction], (3,).

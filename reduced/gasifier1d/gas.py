@@ -14,6 +14,7 @@ from __future__ import annotations
 from functools import lru_cache
 
 import cantera as ct
+import numba as nb
 import numpy as np
 
 from toolkit import chemistry
@@ -42,7 +43,7 @@ def molar_masses() -> np.ndarray:
 @lru_cache(maxsize=1)
 def _element_matrix():
     g = solution()
-    return np.array([[g.n_atoms(s, el) for s in SPECIES] for el in ("C", "H", "O", "N")])
+    return np.array([[g.n_atoms(s, el) for s in SPECIES] for el in ("C", "H", "O", "N")], dtype=float)
 
 
 def conserve_elements(n0, n):
@@ -50,12 +51,25 @@ def conserve_elements(n0, n):
     its tolerance): the least change weighted by the amounts, n - W E^T (E W E^T)^-1 E (n - n0), W = diag(n),
     so a species that is nearly absent is not pushed negative."""
     E = _element_matrix()
+    return _conserve_elements_nb(E, np.abs(E).sum(axis=1) > 0.0, np.asarray(n0, dtype=float),
+                                 np.asarray(n, dtype=float))
+
+
+@nb.njit(cache=True)
+def _conserve_elements_nb(E, keep, n0, n):
+    """:func:`conserve_elements` on plain arrays (E: elements x species; ``keep``: the elements some species
+    carries); the weighted normal equations by least squares (a species-free element leaves them singular)."""
     r = E @ (n - n0)
     W = np.maximum(n, 0.0) + 1e-300
     A = (E * W) @ E.T
-    keep = np.abs(E).sum(axis=1) > 0.0
+    rows = np.flatnonzero(keep)
     lam = np.zeros(E.shape[0])
-    lam[keep] = np.linalg.lstsq(A[np.ix_(keep, keep)], r[keep], rcond=None)[0]
+    if rows.size:
+        sub = np.empty((rows.size, rows.size))
+        for a in range(rows.size):
+            for b in range(rows.size):
+                sub[a, b] = A[rows[a], rows[b]]
+        lam[rows] = np.linalg.lstsq(sub, r[rows], rcond=np.finfo(np.float64).eps * rows.size)[0]
     return n - W * (E.T @ lam)
 
 
@@ -102,7 +116,14 @@ def set_HP(g, h_J_kg, F, p, cell):
 
 
 LIMITER_RESOLUTION = 1e-4
-"""A reactant's exhaustion is located (bisection) to this fraction of the residence time."""
+"""A reactant's exhaustion is located (bisection) to this fraction of the residence time at least, and further
+until what is left of it is below ``LIMITER_LEFT`` (:func:`_limited_batch`)."""
+LIMITER_LEFT = 1e-6
+"""Share of an exhausted reactant (of its mass fraction where the interval started) that may be left when the
+reactions consuming it are switched off."""
+LIMITER_MIN_INTERVAL = 1e-14
+"""Shortest bisection interval, as a fraction of the residence time (the exhaustion time is then known to
+round-off)."""
 
 
 @lru_cache(maxsize=1)
@@ -110,10 +131,18 @@ def _reactant_matrix():
     return np.asarray(solution().reactant_stoich_coeffs) > 0.0  # (species, reactions)
 
 
+BATCH_TOLERANCES = ((1e-7, 1e-14), (1e-6, 1e-12), (1e-4, 1e-10))
+"""CVODE (rtol, atol) of a cell's batch, the first that integrates. Measured on the 40 cells of one step of the
+scene's steady state (residence 0.03-0.14 s) against rtol 1e-12, atol 1e-20: the first pair errs by at most
+1.9e-7 in a mass fraction and 1.9e-4 K, at 0.147 ms a batch (rtol 1e-8, atol 1e-15: 1.7e-8, 1.4e-5 K,
+0.243 ms; 1e-6, 1e-12: 1.6e-6, 1.8e-3 K, 0.126 ms). The element projection (:func:`conserve_elements`) and the
+enthalpy make the result conservative at any of them."""
+
+
 def _batch(g, Y, h_J_kg, p, t_s):
     """One batch interval; tolerances loosened if CVODE fails (raises the last CanteraError)."""
     error = None
-    for rtol, atol in ((1e-8, 1e-15), (1e-6, 1e-12), (1e-4, 1e-10)):
+    for rtol, atol in BATCH_TOLERANCES:
         g.HPY = h_J_kg, p, Y
         reactor = ct.IdealGasConstPressureReactor(g, energy="on", clone=False)
         net = ct.ReactorNet([reactor])
@@ -134,11 +163,20 @@ def _limited_batch(g, Y0, h_J_kg, p, tau_s, cell):
     -0.1 in C6H6), and fractional orders reach zero in finite time, so a plain
     integration can drive a species negative. Each time the rest of the
     interval drives a species negative, the time it runs out is found by
-    bisection to ``LIMITER_RESOLUTION`` of the residence time, the batch is
-    advanced to it and the reactions that consume that species are switched
-    off for the rest (the role of the min-reactant eddy-dissipation limit the
-    thesis couples to these rates, §6.3). So the reactions stop where the
-    reactant runs out, and the result depends continuously on the inflow.
+    bisection, the batch is advanced to it and the reactions that consume that
+    species are switched off for the rest (the role of the min-reactant
+    eddy-dissipation limit the thesis couples to these rates, §6.3). So the
+    reactions stop where the reactant runs out, and the result depends
+    continuously on the inflow. The bisection goes on until the interval is
+    ``LIMITER_RESOLUTION`` of the residence time AND less than ``LIMITER_LEFT``
+    of the reactant is left at its start (or the interval is
+    ``LIMITER_MIN_INTERVAL``): a fast burn can take half the O2 within the last
+    1e-4 of the residence time. (Measured on the gas leaving a start-up cell,
+    CO-rich at 1361 K, 0.11 s: with the time resolution alone the reactions
+    were switched off 5.3e-5 s in with 52 % of the O2 left, where the same gas
+    with 1e-12 of C6H6, which CVODE integrates without overshoot, burns it
+    all; the next cell then took that O2 and ran 500 K hotter or colder
+    according to which case its inflow fell in.)
     (Fixed checkpoints, used before, redid a whole checkpoint interval with
     the reactions off: depending on which interval the exhaustion fell in, a
     large share of the O2 stayed unburnt, and a cell's exit gas jumped by
@@ -164,7 +202,8 @@ def _limited_batch(g, Y0, h_J_kg, p, tau_s, cell):
             if Yb is not None and not bad.any():
                 return Yb
             lo, hi, Y_lo = 0.0, tau_s - t, Y
-            while hi - lo > LIMITER_RESOLUTION * tau_s:
+            while hi - lo > LIMITER_MIN_INTERVAL * tau_s and (
+                    hi - lo > LIMITER_RESOLUTION * tau_s or np.any(Y_lo[bad] > LIMITER_LEFT * Y[bad])):
                 mid = 0.5 * (lo + hi)
                 Ym, bad_m = attempt(Y, mid)
                 if Ym is not None and not bad_m.any():
