@@ -8,15 +8,19 @@
    with the tolerance 1e-3 (model.py docstring): "consecutive" (the relative accumulation per step below it for
    10 consecutive steps: the reference) or "window" (the accumulation summed, signed, over the last 30 steps
    relative to the throughput over them below it: a statistically steady state); (a) from the ASSUMED start-up
-   bed, (b) from the swept start of reduced.gasifier1d.steady (start="sweep"), each with both criteria. Wall
-   times (sweeps included) against the issue's target of 5 s, their ratios to the reference (same run), and the
+   bed, (b) from the swept start of reduced.gasifier1d.steady (start="sweep"), (c) from the relaxed start
+   (start="relaxed": the sweeps, then steady.relax and steps without the freeboard), each with both criteria. Wall
+   times (start included) against the issue's target of 5 s, their ratios to the reference (same run), and the
    steady states side by side (means over the steps each criterion judged), printed.
 
 Usage::
 
-    PYTHONPATH=. NUMBA_NUM_THREADS=1 python benchmarks/bench_gasifier1d.py [grid]
+    PYTHONPATH=. NUMBA_NUM_THREADS=1 python benchmarks/bench_gasifier1d.py [spread | relax | grid]
 
-writes benchmarks/results/gasifier1d_timing.csv and prints it; ``grid`` instead runs the grid study: 40, 80
+writes benchmarks/results/gasifier1d_timing.csv and prints it; ``spread`` instead solves the steady state
+(window criterion) from the swept and the relaxed start after 1 to 12 sweeps, the distribution rather than one
+draw (benchmarks/results/gasifier1d_steady_spread.csv); ``relax`` compares the relaxed start's rounds
+(benchmarks/results/gasifier1d_relax_study.csv); ``grid`` instead runs the grid study: 40, 80
 and 160 cells, without and with the bed conduction (reduced.gasifier1d.conduction); start-up with recycling to
 5600 s, means +- std over 5000-5600 s (the thesis's window), and with the conduction each run then continued to
 its steady state; into benchmarks/results/gasifier1d_grid.csv (one process, one run at a time).
@@ -65,17 +69,20 @@ def main() -> None:
             ("startup", "consecutive", "steady state, start-up, consecutive criterion (reference)"),
             ("sweep", "consecutive", "steady state, swept start, consecutive criterion"),
             ("startup", "window", "steady state, start-up, window criterion"),
-            ("sweep", "window", "steady state, swept start, window criterion")):
+            ("sweep", "window", "steady state, swept start, window criterion"),
+            ("relaxed", "consecutive", "steady state, relaxed start, consecutive criterion"),
+            ("relaxed", "window", "steady state, relaxed start, window criterion")):
         series = Series()
         st = solve_steady(params, start=start, criterion=criterion, on_step=series.record)
         states[start, criterion] = (st, window_metrics(series, st.settle_steps * params.dt_s * (1.0 - 1e-9)))
+        steps = st.start_steps + st.steps        # the start's (sweeps, relaxation) and the march's
         rows.append(dict(run=f"{label} (reached at {st.t_steady_s:.0f} s; target: < 5 s wall)",
-                         simulated_s=st.shaft.t_s, steps=st.steps, wall_s=round(st.wall_time_s, 3),
-                         ms_per_step=round(1e3 * st.wall_time_s / max(st.steps, 1), 2),
+                         simulated_s=st.shaft.t_s, steps=steps, wall_s=round(st.wall_time_s, 3),
+                         ms_per_step=round(1e3 * st.wall_time_s / max(steps, 1), 2),
                          layers_at_end=st.shaft.column.n_layers))
     ref = states["startup", "consecutive"]
     for key, (st, _m) in states.items():
-        print(f"{key[0]:8s} {key[1]:12s}: {st.steps:5d} steps, {st.wall_time_s:7.2f} s wall, "
+        print(f"{key[0]:8s} {key[1]:12s}: {st.start_steps:4d} + {st.steps:5d} steps, {st.wall_time_s:7.2f} s wall, "
               f"{st.wall_time_s / ref[0].wall_time_s:.3f} of the reference; residual {st.residual:.3g}")
     print(f"{'':20s}" + "".join(f"{s[0] + '/' + s[1]:>24s}" for s in states))
     for q in ("slag_tap_T_K", "gas_T_bottom_K", "gas_T_exit_K", "slag_tap_kg_h", "bed_surface_m", "holdup_liquid_kg",
@@ -92,6 +99,84 @@ def main() -> None:
         w.writeheader()
         w.writerows(rows)
     print(path.read_text())
+
+
+SPREAD_SWEEPS = (1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12)
+"""Sweeps of the starts of :func:`spread` and :func:`relax_study` (the scene's default is steady.START_SWEEPS)."""
+STATE = ("slag_tap_T_K", "gas_T_bottom_K", "gas_T_exit_K", "slag_tap_kg_h", "bed_surface_m", "holdup_liquid_kg",
+         "holdup_slag_kg", "holdup_coal_kg")
+
+
+def _steady_from(params, start, sweeps, relax=None):
+    """solve_steady (window criterion) from ``start`` with ``sweeps`` sweeps (and the relax rounds, steps and mean
+    ``relax``): a row of steps, wall time and the state (means over the judged window)."""
+    from reduced.gasifier1d import steady
+
+    defaults = steady.sweep.__defaults__, steady.relax.__defaults__
+    steady.sweep.__defaults__ = (sweeps,)
+    if relax is not None:
+        steady.relax.__defaults__ = tuple(relax)
+    try:
+        series = Series()
+        st = solve_steady(params, start=start, criterion="window", on_step=series.record)
+    finally:
+        steady.sweep.__defaults__, steady.relax.__defaults__ = defaults
+    m = window_metrics(series, st.settle_steps * params.dt_s * (1.0 - 1e-9))
+    return dict(start=start, sweeps=sweeps, relax="" if relax is None else "x".join(map(str, relax)),
+                converged=st.converged, start_steps=st.start_steps, march_steps=st.steps,
+                wall_s=round(st.wall_time_s, 2), **{q: round(m[q][0], 3) for q in STATE})
+
+
+def _write(rows, name, note):
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    path = RESULTS / name
+    with open(path, "w", newline="") as fh:
+        fh.write(f"# {platform.processor() or platform.machine()}, one thread, dt 20 s, 40 cells; {note}\n")
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    print(path.read_text())
+
+
+def _summary(rows, label):
+    walls = np.array([r["wall_s"] for r in rows])
+    print(f"{label}: wall to the steady state median {np.median(walls):.2f} s, range {walls.min():.2f}-"
+          f"{walls.max():.2f} s; under 5 s in {int((walls < 5.0).sum())} of {walls.size}", flush=True)
+
+
+def spread() -> None:
+    """Steady state (window criterion) from the swept and the relaxed start after SPREAD_SWEEPS sweeps: how far
+    the march from the swept start is left to where the sweeps happen to stop (reduced.gasifier1d.steady), and
+    how far the relaxed start is."""
+    params = base_params()
+    Shaft(params).step()                          # compile or load the kernels
+    rows = []
+    for start in ("relaxed", "sweep"):
+        part = []
+        for n in SPREAD_SWEEPS:
+            part.append(_steady_from(params, start, n))
+            print(part[-1], flush=True)
+        _summary(part, start)
+        rows += part
+    _write(rows, "gasifier1d_steady_spread.csv", "steady state by the window criterion from the swept or relaxed "
+           "start after `sweeps` sweeps; wall_s includes the start; state: means over the 30 judged steps")
+
+
+RELAX_STUDY = ((2, 60, 20), (6, 30, 15), (10, 15, 8), (15, 10, 5))
+"""(rounds, steps, mean steps) of steady.relax compared by :func:`relax_study`."""
+
+
+def relax_study() -> None:
+    """The relaxed start's rounds, steps and averaged steps (RELAX_STUDY) from SPREAD_SWEEPS sweeps."""
+    params = base_params()
+    Shaft(params).step()
+    rows = []
+    for relax in RELAX_STUDY:
+        part = [_steady_from(params, "relaxed", n, relax) for n in SPREAD_SWEEPS]
+        _summary(part, f"relax {relax}")
+        rows += part
+    _write(rows, "gasifier1d_relax_study.csv", "relaxed start: relax = rounds x steps x averaged steps "
+           "(reduced.gasifier1d.steady.relax); window criterion; wall_s includes the start")
 
 
 def _zone_views(grid, profiles):
@@ -153,4 +238,4 @@ def grid_study() -> None:
 
 
 if __name__ == "__main__":
-    grid_study() if sys.argv[1:] == ["grid"] else main()
+    {"grid": grid_study, "spread": spread, "relax": relax_study}.get(sys.argv[1] if sys.argv[1:] else "", main)()

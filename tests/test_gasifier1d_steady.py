@@ -187,3 +187,56 @@ def test_window_criterion_from_the_swept_start_reaches_the_reference_steady_stat
     assert b["slag_tap_kg_h"][0] == pytest.approx(a["slag_tap_kg_h"][0], rel=1e-2)
     assert abs(b["bed_surface_m"][0] - a["bed_surface_m"][0]) < (p.height_m - p.main_tuyere_height_m) / p.n_cells
     assert max(b["element_closure"].values()) < 1e-10 and b["energy_closure"] < 1e-10
+
+
+def test_step_without_the_freeboard_steps_the_bed_exactly():
+    """40 steps of the reacting scene's start-up without the freeboard against 40 full ones: the column, the
+    liquid hold-up and the gas of every cell up to the margin above the bed are the same to the bit (nothing
+    below depends on the freeboard), and the accumulations the steps return are the booked ones to the bit."""
+    from reduced.gasifier1d.transient import FREEBOARD_MARGIN
+
+    runs = []
+    for freeboard in (True, False):
+        sh = Shaft(GasifierParams())
+        rows = [sh.step(freeboard=freeboard) for _ in range(40)]
+        runs.append((sh, rows))
+    (a, rows_a), (b, rows_b) = runs
+    for c in range(3):
+        np.testing.assert_array_equal(a.column.states[c], b.column.states[c])
+    np.testing.assert_array_equal(a.column.counts, b.column.counts)
+    np.testing.assert_array_equal(a.holdup.mass_kg(), b.holdup.mass_kg())
+    top = int(a.column.spread(a.grid, a.params.bed_voidage)[0].cell.max())
+    assert top + 1 + FREEBOARD_MARGIN < a.grid.n                  # a freeboard was left out
+    np.testing.assert_array_equal(a.gas.T_K[:top + 1 + FREEBOARD_MARGIN], b.gas.T_K[:top + 1 + FREEBOARD_MARGIN])
+    for ra, rb in zip(rows_a, rows_b):
+        for key in ("elements_acc_kmol_s", "elements_in_kmol_s", "energy_acc_W", "ash_acc_kg", "ash_scale_kg"):
+            np.testing.assert_array_equal(ra[key], rb[key])
+    assert len(b.ledger.rows) == 0 and len(a.ledger.rows) == 40
+
+
+def test_relaxed_start_reaches_a_state_that_stays():
+    """The relaxed start (sweeps, relax rounds, steps without the freeboard) and the window criterion on the
+    scene; then 300 more full steps (6000 s, over two slag residence times): the mean tap temperature moves by
+    less than 0.5 K, the slag particles' and the coal hold-ups by less than 0.1 %, and no step accumulates more
+    than the tolerance; the ledger of the judged steps closes. (Measured: 0.016 K, 7.8e-5, 3.0e-5, steps up to
+    1.7e-4. From the swept start the criterion is met by chance after 187 steps with the slag hold-up 0.8 %
+    short of the converged one, and this fails: 0.47 %, coal 0.25 %, a step accumulating 8.7e-3.)"""
+    from validation.cases_gasifier import base_params
+    from reduced.gasifier1d.model import solve_steady
+
+    p = base_params()
+    st = solve_steady(p, start="relaxed", criterion="window")
+    assert st.converged and st.residual < p.steady_tol
+    sh = st.shaft
+    el, en = sh.ledger.run_closure()
+    assert max(el.values()) < 1e-10 and en < 1e-10
+    tap = np.mean([r["energy_terms_W"]["slag_tap"] for r in sh.ledger.rows[-WINDOW_STEPS:]])
+    T_tap = sh.liquid.tap_T_K
+    held = sh.column.masses_kg()
+    later = [sh.step() for _ in range(300)]
+    assert max(steady_residual(r) for r in later) < p.steady_tol
+    assert abs(sh.liquid.tap_T_K - T_tap) < 0.5
+    moved = sh.column.masses_kg()
+    assert moved[2].sum() == pytest.approx(held[2].sum(), rel=1e-3)   # slag particles
+    assert moved[1].sum() == pytest.approx(held[1].sum(), rel=1e-3)   # coal
+    assert np.mean([r["energy_terms_W"]["slag_tap"] for r in later[-WINDOW_STEPS:]]) == pytest.approx(tap, rel=1e-2)

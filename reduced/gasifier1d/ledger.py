@@ -112,6 +112,21 @@ class Ledger:
         self.rows.append(row)
         return row
 
+    def accumulation_row(self, inv_before, feed, heat_scale_W):
+        """The accumulations of a step taken without the freeboard (:meth:`.transient.Shaft.step`), in the fields
+        :func:`window_residual` reads: the inventory (bed, melt handed over, liquid) is the bed's, so its change
+        is exact; what flowed in is the feed and the tuyere gas; the heat scale, which needs the exit gas and the
+        freeboard's wall loss, is ``heat_scale_W`` (that of the last full step). Nothing is booked."""
+        s = self.shaft
+        dt = s.params.dt_s
+        el_feed, H_feed, ash_in = feed if feed is not None else (np.zeros(4), 0.0, 0.0)
+        el_in = el_feed + pl.species_elements_kmol(s.inj_F.sum(axis=0)) * dt
+        el_after, H_after, ash_after = self.inventory()
+        ash_out = s.liquid.tap_ash_kg_s * dt
+        return dict(t_s=s.t_s, elements_acc_kmol_s=(el_after - inv_before[0]) / dt, elements_in_kmol_s=el_in / dt,
+                    energy_acc_W=(H_after - inv_before[1]) / dt, heat_scale_W=heat_scale_W,
+                    ash_acc_kg=ash_after - inv_before[2], ash_scale_kg=ash_in if ash_in > 0.0 else max(ash_out, 1.0))
+
     def run_closure(self):
         """Closure over all steps booked: element errors (4,) and the energy error (relative)."""
         t = self.totals

@@ -95,6 +95,8 @@ class SteadyState(NamedTuple):
     it (nan before), max |T_gas - T_gas previous step| [K]."""
     wall_time_s: float
     criterion: str = "consecutive"
+    start_steps: int = 0
+    """Steps the start took before the march (:func:`starting_shaft`: the sweeps' and the relaxed start's)."""
 
     @property
     def settle_steps(self) -> int:
@@ -151,19 +153,34 @@ def run_to_steady(shaft: Shaft, t_max_s: float, tol: float, strict: bool = False
     return SteadyState(shaft, converged, len(hist), last, history, time.perf_counter() - t0, criterion)
 
 
-STARTS = ("startup", "sweep")
+STARTS = ("startup", "sweep", "relaxed")
+RELAXED_TOL_FRACTION = 0.5
+"""The relaxed start marches without the freeboard until the window residual of the bed's accumulations is
+below this share of the tolerance; the full march then judges it (the heat scale of those steps is borrowed)."""
 
 
 def starting_shaft(params: GasifierParams, start: str = "startup") -> Shaft:
-    """A shaft to march to the steady state: the ASSUMED start-up bed (``"startup"``), or the state of
-    :func:`reduced.gasifier1d.steady.sweep` from it (``"sweep"``: after the start-up's first step, which gives
-    the sweeps their first gas field), with a fresh ledger."""
+    """A shaft to march to the steady state (``shaft.steps``: the steps its start took): the ASSUMED start-up bed
+    (``"startup"``), or the state of :func:`reduced.gasifier1d.steady.sweep` from it (``"sweep"``: after the
+    start-up's first step, which gives the sweeps their first gas field), or that state relaxed
+    (``"relaxed"``: :func:`reduced.gasifier1d.steady.relax`, then steps without the freeboard until the bed
+    accumulates less than ``RELAXED_TOL_FRACTION`` of the tolerance over a window of ``WINDOW_STEPS``, or
+    until ``params.steady_t_max_s``), each with a fresh ledger."""
     if start not in STARTS:
         raise ConfigError(f"gasifier1d: steady start {start!r} unknown; choose from {STARTS}")
     sh = Shaft(params)
-    if start == "sweep":
+    if start in ("sweep", "relaxed"):
         sh.step()
         steady.sweep(sh)
+    if start == "relaxed":
+        steady.relax(sh)
+        t_end = sh.t_s + params.steady_t_max_s
+        rows = []
+        while (len(rows) < WINDOW_STEPS or window_residual(rows[-WINDOW_STEPS:])
+               >= RELAXED_TOL_FRACTION * params.steady_tol) and sh.t_s < t_end:
+            # every WINDOW_STEPS-th step with the freeboard, for the heat scale of the others
+            rows.append(sh.step(freeboard=len(rows) % WINDOW_STEPS == 0))
+    if start != "startup":
         steady.fresh_ledger(sh)
     return sh
 
@@ -171,10 +188,10 @@ def starting_shaft(params: GasifierParams, start: str = "startup") -> Shaft:
 def solve_steady(params: GasifierParams, strict: bool = False, on_step=None, start: str = "startup",
                  criterion: str = "consecutive") -> SteadyState:
     """Steady state by the time march from :func:`starting_shaft` (``criterion`` with the tolerance
-    ``params.steady_tol``; limit: ``params.steady_t_max_s`` of marching); the wall time includes the sweeps of a
-    swept start."""
+    ``params.steady_tol``; limit: ``params.steady_t_max_s`` of marching); the wall time includes the start."""
     _check_criterion(criterion)
     t0 = time.perf_counter()
     sh = starting_shaft(params, start)
+    start_steps = sh.steps
     st = run_to_steady(sh, sh.t_s + params.steady_t_max_s, params.steady_tol, strict, on_step, criterion)
-    return st._replace(wall_time_s=time.perf_counter() - t0)
+    return st._replace(wall_time_s=time.perf_counter() - t0, start_steps=start_steps)

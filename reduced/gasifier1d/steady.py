@@ -75,32 +75,68 @@ class SweepResult(NamedTuple):
     wall_time_s: float
 
 
-def _set_life(sh: Shaft, V_total_m3: float) -> float:
-    """Replace the column by the feed layer's life in the shaft's gas field (all its cohorts seeing the cells'
-    mole fractions of the last step: the same for both kinds at a steady state); returns the life's total
-    bulk [m3]."""
+class GasField(NamedTuple):
+    """What the solids' life takes from the gas (:func:`.life.march_life_nb`), per cell."""
+
+    T_K: np.ndarray
+    X: np.ndarray
+    props: np.ndarray
+    diff_m2_s: np.ndarray
+    conduction_K_s: np.ndarray
+
+    @classmethod
+    def of(cls, sh: Shaft) -> "GasField":
+        """The gas of the shaft's last step (all its cohorts seeing the cells' mole fractions of the last step:
+        the same for both kinds at a steady state)."""
+        g = sh.gas
+        return cls(g.T_K.copy(), g.X.copy(), g.props.copy(), g.diff_m2_s.copy(), sh.conduction_K_s.copy())
+
+    @classmethod
+    def mean(cls, fields) -> "GasField":
+        return cls(*(np.mean([f[k] for f in fields], axis=0) for k in range(len(cls._fields))))
+
+
+def _life(sh: Shaft, V_total_m3: float, gas: GasField):
+    """The feed layer's life in the frozen ``gas`` (:func:`.life.march_life_nb`): sub-layer states, counts,
+    ages [steps] and the life's total bulk [m3]."""
     p, grid = sh.params, sh.grid
     cum = np.concatenate([[0.0], np.cumsum(grid.volume_m3)])
     counts = sh.feed_rate_1_s * p.dt_s
     max_ages = int(np.ceil(p.steady_t_max_s / p.dt_s))
-    g = sh.gas
+    X = np.ascontiguousarray(gas.X)
     states, cnt, age, V_found, status = march_life_nb(
-        sh.data, sh.classes, np.ascontiguousarray(sh.feed_state), counts, cum, p.bed_voidage, V_total_m3, g.T_K,
-        np.ascontiguousarray(g.X), np.ascontiguousarray(g.X), np.ascontiguousarray(g.props),
-        np.ascontiguousarray(g.diff_m2_s), sh.conduction_K_s, p.pressure_Pa, p.dt_s, p.film_diffusion,
-        p.slag_latent_J_kg, p.f_h, sh.mode, pl.WATER_BOILING_POINT_K, max_ages, 8 * max_ages)
+        sh.data, sh.classes, np.ascontiguousarray(sh.feed_state), counts, cum, p.bed_voidage, V_total_m3,
+        np.ascontiguousarray(gas.T_K), X, X, np.ascontiguousarray(gas.props), np.ascontiguousarray(gas.diff_m2_s),
+        np.ascontiguousarray(gas.conduction_K_s), p.pressure_Pa, p.dt_s, p.film_diffusion, p.slag_latent_J_kg,
+        p.f_h, sh.mode, pl.WATER_BOILING_POINT_K, max_ages, 8 * max_ages)
     if status == LIFE_OVERFLOW:
         raise SolverDivergedError(f"gasifier1d steady sweep: the feed layer's life overflows the shaft (bulk "
                                   f"volume above {cum[-1]:.3g} m3) in the current gas field")
     if status != LIFE_OK:
         raise SolverDivergedError(f"gasifier1d steady sweep: a feed layer is still in the bed after "
                                   f"{max_ages * p.dt_s:.0f} s (steady_t_max_s) in the current gas field")
-    order = np.argsort(-age, kind="stable")          # oldest (bottom) first, each age's sub-layers kept in order
-    col = sh.column
-    col.states = [np.ascontiguousarray(states[order, c]) for c in range(len(CLASSES))]
-    col.counts = np.ascontiguousarray(cnt[order])
-    col.fed_t_s = sh.t_s - age[order] * p.dt_s
-    return float(V_found)
+    return states, cnt, age, float(V_found)
+
+
+def _replace_older(sh: Shaft, states, cnt, age, older_than_steps: int) -> None:
+    """Replace the column's layers older than ``older_than_steps`` steps by the life's sub-layers of those
+    ages (0: the whole column), keeping the younger layers as they are."""
+    p, col = sh.params, sh.column
+    young = (sh.t_s - col.fed_t_s) <= older_than_steps * p.dt_s * (1.0 + 1e-12)
+    sel = np.flatnonzero(age > older_than_steps)
+    sel = sel[np.argsort(-age[sel], kind="stable")]   # oldest (bottom) first, each age's sub-layers in order
+    col.states = [np.ascontiguousarray(np.concatenate([states[sel, c], col.states[c][young]]))
+                  for c in range(len(CLASSES))]
+    col.counts = np.ascontiguousarray(np.concatenate([cnt[sel], col.counts[young]]))
+    col.fed_t_s = np.concatenate([sh.t_s - age[sel] * p.dt_s, col.fed_t_s[young]])
+
+
+def _set_life(sh: Shaft, V_total_m3: float) -> float:
+    """Replace the column by the feed layer's life in the shaft's gas field; returns the life's total bulk
+    [m3]."""
+    states, cnt, age, V_found = _life(sh, V_total_m3, GasField.of(sh))
+    _replace_older(sh, states, cnt, age, 0)
+    return V_found
 
 
 def sweep(sh: Shaft, sweeps: int = START_SWEEPS) -> SweepResult:
@@ -121,6 +157,40 @@ def sweep(sh: Shaft, sweeps: int = START_SWEEPS) -> SweepResult:
             sh.step()
         change.append((float(np.max(np.abs(sh.gas.T_K - before[0]))), abs(V - before[1])))
     return SweepResult(sh, sweeps, np.array(change).reshape(-1, 2), V, time.perf_counter() - t0)
+
+
+RELAX_ROUNDS = 10
+"""Rounds of :func:`relax`."""
+RELAX_STEPS = 15
+"""Steps (without the freeboard) of a round of :func:`relax`."""
+RELAX_MEAN_STEPS = 8
+"""Last steps of a round whose gas, averaged, the older layers' life is taken in. Rounds, steps and mean
+chosen on the scene (benchmarks/bench_gasifier1d.py relax): from swept starts of 1 to 12 sweeps, 10 rounds of 15
+steps (mean over 8) reached the window criterion in 191-305 steps of the start and the 30 of the window, the
+slag particles' hold-up within 0.02 kg of the fully converged 52.929 kg; 2 rounds of 60 took 227-687 steps,
+6 of 30 262-269 (hold-up 52.904-52.911 kg), 15 of 10 once 989."""
+
+
+def relax(sh: Shaft, rounds: int = RELAX_ROUNDS, steps: int = RELAX_STEPS, mean_steps: int = RELAX_MEAN_STEPS):
+    """Let the bed relax from a swept state: ``rounds`` times, ``steps`` transient steps without the freeboard
+    (:meth:`.transient.Shaft.step`: the bed steps exactly, at about half the cost), then the layers fed before
+    those steps replaced by the feed layer's life in the gas of the last ``mean_steps`` steps (means).
+
+    The march's own layers keep the top of the bed, which the sweeps cannot settle (module docstring); the
+    life replaces what only time would otherwise clear from below: the coke bed, whose oldest particles are
+    11 900 s old at the steady state (590 steps), and the slag melting slowly just above its solidus. The gas
+    is averaged because a single step's gas carries the discrete melt removals of that step. Returns the
+    accumulation rows of the steps (:meth:`.ledger.Ledger.accumulation_row`)."""
+    rows = []
+    for _ in range(rounds):
+        fields = []
+        for k in range(steps):
+            rows.append(sh.step(freeboard=False))
+            if k >= steps - mean_steps:
+                fields.append(GasField.of(sh))
+        states, cnt, age, _V = _life(sh, _total_bulk_m3(sh), GasField.mean(fields))
+        _replace_older(sh, states, cnt, age, steps)
+    return rows
 
 
 def _total_bulk_m3(sh: Shaft) -> float:

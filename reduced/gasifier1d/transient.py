@@ -21,6 +21,17 @@ One step of length dt:
 
 The gas is quasi-steady (its residence time, about a second, is far below
 dt): it holds no inventory.
+
+A step may leave the freeboard out (``freeboard=False``): the gas is solved
+only up to ``FREEBOARD_MARGIN`` cells above the highest cell that holds
+solids, and the cells above keep the gas of the last full step. Nothing
+below depends on them (the gas marches up, the solids see their own cells,
+the liquid and the conduction live in the bed), so the column, the liquid
+and the gas of the bed cells step exactly as in a full step; but the exit gas
+and the freeboard's wall loss are not known, so such a step books nothing in
+the ledger. The steady solver's start (:mod:`.steady`) takes such steps: the
+bed's relaxation costs half a full step each (on the scene 37 of the 40
+cells are freeboard).
 """
 
 from __future__ import annotations
@@ -39,6 +50,11 @@ from reduced.gasifier1d.conduction import bed_conduction_W, face_conductances_W_
 from reduced.gasifier1d.grid import build_grid, height_of_bulk_volume_m
 from reduced.gasifier1d.ledger import Ledger
 from reduced.gasifier1d.liquid import Holdup, Percolation
+
+FREEBOARD_MARGIN = 2
+"""Cells above the highest one holding solids that a step without the freeboard still solves (the bed surface
+rises far less than a cell a step, so the cell it rises into was solved in the step before: its mole fractions,
+which its new cohorts take, are current)."""
 
 
 class GasState(NamedTuple):
@@ -96,6 +112,8 @@ class Shaft:
         """(n,) bed-conduction heat each cell's solids received in the last step [W] (sums to 0)."""
         self.conduction_K_s = np.zeros(n)
         """(n,) that heat over the cell's solid heat capacity [K/s], as the cohorts took it."""
+        self.heat_scale_W = float("nan")
+        """Heat scale of the ledger row of the last full step [W] (:mod:`.ledger`)."""
 
     def _initial_bed(self):
         """ASSUMED start-up: coal layers at initial_bed_T_K up to initial_bed_height_m above the tuyeres."""
@@ -131,11 +149,13 @@ class Shaft:
         if counts.sum() > 0.0:
             self.column.add_layer(list(self.feed_state), counts, self.t_s)
 
-    def step(self, liquid_dt_s=None):
+    def step(self, liquid_dt_s=None, freeboard=True):
         """Advance the shaft by dt; returns the ledger row of the step. ``liquid_dt_s`` (default dt) is the
         step of the liquid hold-up alone: the steady solver (:mod:`.steady`) takes it as good as infinite,
         which gives the steady hold-up of the current melt (the ledger row of such a step books a hold-up
-        change that is not a dt's)."""
+        change that is not a dt's). ``freeboard=False`` leaves the freeboard out (module docstring), books
+        nothing and returns the step's accumulations (:meth:`.ledger.Ledger.accumulation_row`, with the heat
+        scale of the last full step)."""
         p, grid = self.params, self.grid
         dt = p.dt_s
         inv_before = self.ledger.inventory()
@@ -175,10 +195,20 @@ class Shaft:
         new_states = [s.copy() for s in piece_states]
         removed = [np.zeros(spread.layer.size, dtype=bool) for _ in CLASSES]
         bounds = np.searchsorted(spread.cell, np.arange(n + 1))
+        solved = n
+        if not freeboard:
+            top = int(spread.cell.max()) if spread.cell.size else 0
+            solved = min(top + 1 + FREEBOARD_MARGIN, n)
+            old = self.gas
+            T[solved:], X[solved:], T_out[solved:], X_out[solved:] = (old.T_K[solved:], old.X[solved:],
+                                                                      old.T_out_K[solved:], old.X_out[solved:])
+            Fo[solved:], Ho[solved:], wall[solved:] = (old.mass_flow_kg_s[solved:], old.enthalpy_flow_W[solved:],
+                                                       old.wall_loss_W[solved:])
+            props[solved:], diff[solved:] = old.props[solved:], old.diff_m2_s[solved:]
         F = np.zeros(8)
         H = 0.0
         g = gasmod.solution()
-        for i in range(n):
+        for i in range(solved):
             F = F + self.inj_F[i]
             H = H + self.inj_H[i] - self.liquid.heat_from_gas_W[i]
             pieces = np.arange(bounds[i], bounds[i + 1])
@@ -203,7 +233,11 @@ class Shaft:
         self.bed_surface_m = float(height_of_bulk_volume_m(grid, bulk))
         self.t_s += dt
         self.steps += 1
-        return self.ledger.book(inv_before, feed)
+        if not freeboard:
+            return self.ledger.accumulation_row(inv_before, feed, self.heat_scale_W)
+        row = self.ledger.book(inv_before, feed)
+        self.heat_scale_W = row["heat_scale_W"]
+        return row
 
 
 def branch(shaft: Shaft, **changes) -> Shaft:
@@ -220,4 +254,5 @@ def branch(shaft: Shaft, **changes) -> Shaft:
     new.gas, new.sources, new.liquid, new.holdup = shaft.gas, shaft.sources, shaft.liquid, shaft.holdup
     new.t_s, new.steps = shaft.t_s, shaft.steps
     new.bed_surface_m = shaft.bed_surface_m
+    new.heat_scale_W = shaft.heat_scale_W
     return new
