@@ -15,12 +15,13 @@
 
 Usage::
 
-    PYTHONPATH=. NUMBA_NUM_THREADS=1 python benchmarks/bench_gasifier1d.py [spread | relax | grid]
+    PYTHONPATH=. NUMBA_NUM_THREADS=1 python benchmarks/bench_gasifier1d.py [spread | relax | converge | grid]
 
 writes benchmarks/results/gasifier1d_timing.csv and prints it; ``spread`` instead solves the steady state
 (window criterion) from the swept and the relaxed start after 1 to 12 sweeps, the distribution rather than one
 draw (benchmarks/results/gasifier1d_steady_spread.csv); ``relax`` compares the relaxed start's rounds
-(benchmarks/results/gasifier1d_relax_study.csv); ``grid`` instead runs the grid study: 40, 80
+(benchmarks/results/gasifier1d_relax_study.csv); ``converge`` marches 3000 steps from the swept start to show
+the march converging (benchmarks/results/gasifier1d_converged.csv); ``grid`` instead runs the grid study: 40, 80
 and 160 cells, without and with the bed conduction (reduced.gasifier1d.conduction); start-up with recycling to
 5600 s, means +- std over 5000-5600 s (the thesis's window), and with the conduction each run then continued to
 its steady state; into benchmarks/results/gasifier1d_grid.csv (one process, one run at a time).
@@ -179,6 +180,36 @@ def relax_study() -> None:
            "(reduced.gasifier1d.steady.relax); window criterion; wall_s includes the start")
 
 
+CONVERGE_STEPS = 3000
+"""Full steps of :func:`converge` from the swept start."""
+
+
+def converge() -> None:
+    """March from the swept start (8 sweeps) for CONVERGE_STEPS full steps: the step and window residuals and the
+    slow inventories every 50 steps, to show that the march converges to a state that repeats itself (the steady
+    state the criteria measure the distance from) and how fast."""
+    from reduced.gasifier1d.ledger import steady_residual, window_residual
+    from reduced.gasifier1d.model import WINDOW_STEPS, starting_shaft
+
+    params = base_params()
+    sh = starting_shaft(params, "sweep")
+    booked, rows = [], []
+    t0 = time.perf_counter()
+    for k in range(1, CONVERGE_STEPS + 1):
+        booked.append(sh.step())
+        if k % 50 == 0:
+            held = sh.column.masses_kg().sum(axis=1)
+            rows.append(dict(step=k, t_s=sh.t_s, step_residual=float(f"{steady_residual(booked[-1]):.3g}"),
+                             window_residual=float(f"{window_residual(booked[-WINDOW_STEPS:]):.3g}"),
+                             slag_tap_T_K=round(sh.liquid.tap_T_K, 3), gas_T_bottom_K=round(sh.gas.T_K[0], 3),
+                             holdup_slag_kg=round(held[2], 4), holdup_coal_kg=round(held[1], 4),
+                             holdup_liquid_kg=round(float(sh.holdup.mass_kg().sum()), 4),
+                             wall_s=round(time.perf_counter() - t0, 1)))
+            print(rows[-1], flush=True)
+    _write(rows, "gasifier1d_converged.csv", f"full march from the swept start ({CONVERGE_STEPS} steps); residuals "
+           "as reduced.gasifier1d.ledger (step, and window of 30)")
+
+
 def _zone_views(grid, profiles):
     """Grid-independent views of the combustion zone from gas profiles (rows: steps): gas over the lowest 0.1 m
     of the bed (volume mean), the hottest gas and its height; means over the rows."""
@@ -238,4 +269,5 @@ def grid_study() -> None:
 
 
 if __name__ == "__main__":
-    {"grid": grid_study, "spread": spread, "relax": relax_study}.get(sys.argv[1] if sys.argv[1:] else "", main)()
+    {"grid": grid_study, "spread": spread, "relax": relax_study, "converge": converge}.get(
+        sys.argv[1] if sys.argv[1:] else "", main)()

@@ -240,3 +240,17 @@ def test_relaxed_start_reaches_a_state_that_stays():
     assert moved[2].sum() == pytest.approx(held[2].sum(), rel=1e-3)   # slag particles
     assert moved[1].sum() == pytest.approx(held[1].sum(), rel=1e-3)   # coal
     assert np.mean([r["energy_terms_W"]["slag_tap"] for r in later[-WINDOW_STEPS:]]) == pytest.approx(tap, rel=1e-2)
+
+
+def test_sweep_stops_where_no_life_ends_and_keeps_the_shaft():
+    """In a gas field too cold for anything to burn or melt (every cell at 400 K) no feed layer's life ends:
+    the sweep stops before its first life and leaves the column as it was (the march then takes it on), where
+    it used to raise."""
+    sh = Shaft(GasifierParams())
+    sh.step()
+    sh.gas = sh.gas._replace(T_K=np.full(sh.grid.n, 400.0))
+    counts, fed = sh.column.counts.copy(), sh.column.fed_t_s.copy()
+    result = steady.sweep(sh, 3)
+    assert result.sweeps == 0
+    np.testing.assert_array_equal(sh.column.counts, counts)
+    np.testing.assert_array_equal(sh.column.fed_t_s, fed)

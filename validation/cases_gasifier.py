@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from reduced.gasifier1d import run as g1d
-from reduced.gasifier1d.model import SETTLE_STEPS
+from reduced.gasifier1d.model import WINDOW_STEPS
 from reduced.gasifier1d.params import GasifierParams, params_from_scene
 from reduced.gasifier1d.transient import branch
 from toolkit import particle_laws as pl
@@ -37,6 +37,8 @@ from .registry import CaseResult, case, check_below, check_true, reported
 SCENE = Path(__file__).parent / "cases" / "gasifier.toml"
 MODEL = "reduced.gasifier1d"
 LEDGER_TOL = 1e-6
+STEADY_START, STEADY_CRITERION = "relaxed", "window"
+"""How the recycling case solves its steady states (reduced.gasifier1d.model)."""
 LONG_T_END_S = 24000.0
 LONG_WINDOW_S = 4000.0
 LATE_T_END_S = 8600.0
@@ -149,17 +151,27 @@ def gasifier_recycling(out: Path) -> CaseResult:
         res.checks.append(reported(f"R - NR at {LATE_T_END_S - 600:.0f}-{LATE_T_END_S:.0f} s: {key}", MODEL,
                                    late["R"][key][0] - late["NR"][key][0], "thesis §6.4: R about 60 K hotter",
                                    reference=d60.value if key.startswith("gas_T") else None))
-    # the steady states: R from the start-up, NR continued from the R steady state (recycling stopped)
-    steady_R, st_R = g1d.run_steady(params)
-    steady_NR, st_NR = g1d.run_steady(params.replace(slag_recycle_kg_h=0.0),
-                                      shaft=branch(steady_R.shaft, slag_recycle_kg_h=0.0))
+    # the steady states, each from its relaxed start (reduced.gasifier1d.model: the sweeps, the relaxation, then
+    # the march judged by the window criterion); NR also continued from the R steady state (recycling stopped,
+    # the thesis's protocol), to show that both reach the same state
+    steady_R, st_R = g1d.run_steady(params, start=STEADY_START, criterion=STEADY_CRITERION)
+    params_NR = params.replace(slag_recycle_kg_h=0.0)
+    steady_NR, st_NR = g1d.run_steady(params_NR, start=STEADY_START, criterion=STEADY_CRITERION)
+    branched_NR, st_bNR = g1d.run_steady(params_NR, shaft=branch(steady_R.shaft, slag_recycle_kg_h=0.0),
+                                         criterion=STEADY_CRITERION)
     steady = {"R": steady_R.metrics, "NR": steady_NR.metrics}
-    for tag, r, st in (("R", steady_R, st_R), ("NR", steady_NR, st_NR)):
+    for key, tol, unit in (("slag_tap_T_K", 2.0, "K"), ("gas_T_bottom_K", 2.0, "K"), ("gas_T_exit_K", 2.0, "K")):
+        res.checks.append(check_below(f"NR steady from the R steady state vs from its relaxed start: |d {key}| "
+                                      f"[{unit}]", MODEL, abs(branched_NR.metrics[key][0] - steady_NR.metrics[key][0]),
+                                      tol, "one steady state whatever the start"))
+    for tag, r, st in (("R", steady_R, st_R), ("NR", steady_NR, st_NR), ("NR from R", branched_NR, st_bNR)):
         res.ledger[f"{MODEL} {tag} steady"] = _ledger_checks(res, f"{tag} steady", r.shaft)
-        res.checks.append(reported(f"{tag} steady: reached (relative accumulation < {params.steady_tol:g} per step "
-                                   f"for {SETTLE_STEPS} steps) at t [s]", MODEL, st.t_steady_s,
-                                   f"march of {st.steps} steps, {st.wall_time_s:.1f} s wall; issue 9 target: "
-                                   "steady state in under 5 s (wall)"))
+        res.checks.append(reported(f"{tag} steady: reached (accumulation over {WINDOW_STEPS} steps < "
+                                   f"{params.steady_tol:g} of the throughput) at t [s]", MODEL, st.t_steady_s,
+                                   f"{st.start_steps} steps of start + {st.steps} of march, {st.wall_time_s:.1f} s "
+                                   "wall; issue 9 target: steady state in under 5 s (wall)"))
+        if tag == "NR from R":
+            continue
         for key, what, ref in (("slag_tap_T_K", "slag tap temperature [K]", obs.value),
                                ("slag_tap_kg_h", "slag tapping rate [kg/h]", None),
                                ("holdup_liquid_kg", "liquid slag hold-up [kg]", None),
@@ -255,8 +267,9 @@ def gasifier_long_run(out: Path) -> CaseResult:
       scenes=("gasifier.toml",), models=(MODEL,))
 def gasifier_sensitivity(out: Path) -> CaseResult:
     res = CaseResult("gasifier_sensitivity", "Slagging gasifier: sensitivity to each assumed parameter")
-    res.setup = ("each run from the start-up to its steady state (relative accumulation per step < steady_tol "
-                 f"for {SETTLE_STEPS} steps, at most steady_t_max_s), metrics over those last steps; one "
+    res.setup = ("each run from its relaxed start (reduced.gasifier1d.model) to its steady state (accumulation "
+                 f"over {WINDOW_STEPS} steps < steady_tol of the throughput, at most steady_t_max_s), metrics "
+                 "over those steps; one "
                  "parameter changed at a time from the scene's values")
     t0 = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
@@ -271,7 +284,8 @@ def gasifier_sensitivity(out: Path) -> CaseResult:
                 row = {"parameter": name, "value": "" if v is None else v, "diagnostic": ""}
                 t_run = time.perf_counter()
                 try:
-                    r, st = g1d.run_steady(base_params(**change))
+                    r, st = g1d.run_steady(base_params(**change), start=STEADY_START,
+                                           criterion=STEADY_CRITERION)
                 except CdmeltError as exc:      # a run that stops names the term and the cell: a result too
                     row.update(steady=False, wall_s=round(time.perf_counter() - t_run, 1), diagnostic=str(exc))
                     res.checks.append(reported(f"{name} = {v}: stopped", MODEL, math.nan, str(exc)))

@@ -171,7 +171,9 @@ def _limited_batch(g, Y0, h_J_kg, p, tau_s, cell):
     ``LIMITER_RESOLUTION`` of the residence time AND less than ``LIMITER_LEFT``
     of the reactant is left at its start (or the interval is
     ``LIMITER_MIN_INTERVAL``): a fast burn can take half the O2 within the last
-    1e-4 of the residence time. (Measured on the gas leaving a start-up cell,
+    1e-4 of the residence time. Each bisection integrates on from the last
+    point that stayed non-negative, so the ~30 attempts of an exhaustion are
+    short integrations. (Measured on the gas leaving a start-up cell,
     CO-rich at 1361 K, 0.11 s: with the time resolution alone the reactions
     were switched off 5.3e-5 s in with 52 % of the O2 left, where the same gas
     with 1e-12 of C6H6, which CVODE integrates without overshoot, burns it
@@ -205,7 +207,7 @@ def _limited_batch(g, Y0, h_J_kg, p, tau_s, cell):
             while hi - lo > LIMITER_MIN_INTERVAL * tau_s and (
                     hi - lo > LIMITER_RESOLUTION * tau_s or np.any(Y_lo[bad] > LIMITER_LEFT * Y[bad])):
                 mid = 0.5 * (lo + hi)
-                Ym, bad_m = attempt(Y, mid)
+                Ym, bad_m = attempt(Y_lo, mid - lo)      # on from the last good point: a short integration
                 if Ym is not None and not bad_m.any():
                     lo, Y_lo = mid, Ym
                 else:

@@ -24,40 +24,41 @@ Two criteria (``criterion``), both with the tolerance ``steady_tol``
 ``WINDOW_STEPS`` steps, relative to what flowed through over those steps
 (:func:`reduced.gasifier1d.ledger.window_residual`: C, H, O, N, energy, ash,
 the largest), below the tolerance; judged once ``WINDOW_STEPS`` steps have
-been marched. This is a statistically steady state. The shaft does not repeat
-itself exactly: melt leaves a cell in discrete events (a cohort is removed
-whole when it melts or burns out, a layer spread over two cells piece by
-piece), so a step books the hold-up of the melt that happened to be removed
-in it, and the next steps book its return. The inventory fluctuates about
-its mean while the sum of its changes over a window (the inventory at the
-end minus that at the start) stays bounded, so the per-step accumulation is
-noise and its windowed mean measures the drift. Measured (scene, 40 cells,
-400 steps = 8000 s after the swept start had settled, steps 300-700), per
-step, signed, relative: mean C -1.9e-4, H 3.7e-5, O 1.8e-5, N 0, energy
--5.9e-5, ash +9.5e-4; standard deviation C 1.2e-3, H 1.1e-3, O 5.0e-4,
-energy 2.2e-3, ash 1.7e-3: half the steps lie above 1e-3. The standard
-deviation of the window mean falls with the window, for energy (the
-noisiest) 9.5e-4, 6.2e-4, 4.8e-4 and 3.8e-4 at 10, 20, 30 and 50 steps
-(C 3.0e-4, 1.7e-4, 1.2e-4, 7.8e-5). ``WINDOW_STEPS`` = 30 is the shortest
-window whose noise (energy) is at most half the tolerance, so a state that
-is steady in the mean passes at two standard deviations. The ash is the
-exception: its per-step accumulation is correlated over many steps (lag-1
-autocorrelation 0.88) and has a mean of 9.5e-4 per step, a slow real drift
-(the slag particles' hold-up rose 52.6 -> 52.9 kg over those 8000 s), so its
-window mean (median 9.4e-4 at 30 steps) lies at the tolerance and decides
-when the window criterion is met: on the scene it is met after 196 steps of
-the march from the swept start (consecutive: 214) and 1217 from the start-up
-(consecutive: 1157), at the same state (tap, gas and tapping rate within
-0.3 K, 2.1 K and 0.1 %; benchmarks/bench_gasifier1d.py).
+been marched: the state is steady in the mean over 600 s. It was made for
+a march that did not repeat itself: before the kinetics limiter located an
+exhaustion by what was left of the reactant (:mod:`.gas`, commit 23d9c54),
+a trace of a species could switch a cell's O2 between burnt and half left,
+and the per-step accumulation scattered (measured then, 400 steps after the
+swept start: standard deviation C 1.2e-3, energy 2.2e-3, ash 1.7e-3 of the
+throughput, half the steps above 1e-3; the window mean of 30 steps 4.8e-4 for
+energy). Since then the march converges to a state that repeats itself
+exactly: from the swept start the step residual is 7e-4 at 600 steps, 5e-5
+at 1000, 9e-7 at 1650 and 1.5e-9 at 3000 (``benchmarks/bench_gasifier1d.py
+converge``, results/gasifier1d_converged.csv: the slag particles' hold-up
+52.9293 kg, coal 57.3221 kg, tap 1488.272 K), with a slowest time constant
+of about 170 steps; the inventories that drift longest are the coke bed
+(its oldest particles about 11 900 s old) and the slag melting slowly just
+above its solidus in the cell above the tuyeres (how they couple was not
+examined).
+Both criteria now measure the distance from that state; the window one needs
+30 steps, the consecutive one 10.
 
-``start="sweep"`` starts the march instead from a state built by a few
-steady sweeps (:mod:`.steady`: the feed layer's life through the gas, the
-gas through that column) rather than from the start-up bed; the march and
-its ledger (fresh from the swept state) are the same, so the steady state is
-the same; only the relaxation from the start-up is cut (scene, 40 cells:
-benchmarks/results/gasifier1d_timing.csv). What is left of the march is the
-bed's ash settling (+5.5 kg in the slag particles and the liquid hold-up over
-the first ~150 steps), then the wait for the criterion.
+The starts (``start``, :func:`starting_shaft`): ``"startup"`` marches from
+the ASSUMED start-up bed (the reference: the coke bed of the start-up burns
+out over ~20 000 s); ``"sweep"`` from a state built by a few steady sweeps
+(:mod:`.steady`: the feed layer's life through the gas, the gas through that
+column), which cuts the start-up but leaves the slow coupled mode where the
+sweeps happen to stop: from 1 to 12 sweeps the window criterion took 187 to
+909 steps (``benchmarks/bench_gasifier1d.py spread``); ``"relaxed"`` from the
+swept state relaxed by :func:`reduced.gasifier1d.steady.relax` (short
+marches, each followed by the older layers' life in their mean gas) and
+marched on without the freeboard, at half the cost of a step, until the bed's
+window residual is half the tolerance; then the full march judges it: from 1
+to 12 sweeps 191-305 steps of start and the 30 judged, 2.97-4.27 s (median
+3.58 s, one thread; ``spread``), the slag particles' hold-up within 0.025 kg
+of the converged 52.929 kg (the swept start's states: 52.52-53.16 kg). The
+march and its ledger (fresh from the start) are the same for all, so the
+steady state is the same; only the path to it is shorter.
 """
 
 from __future__ import annotations

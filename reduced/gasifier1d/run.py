@@ -162,17 +162,21 @@ def run_params(params: GasifierParams, t_end_s: float, window_s: float = 600.0, 
 def run_steady(params: GasifierParams, shaft: Shaft | None = None, scene=None, start: str = "startup",
                criterion: str = "consecutive") -> tuple[Result, SteadyState]:
     """March ``shaft`` (default: a new one, :func:`reduced.gasifier1d.model.starting_shaft` with ``start``) to
-    the steady state (``criterion`` with ``params.steady_tol``, until ``params.steady_t_max_s``); metrics over
-    the steps the criterion judged (``SETTLE_STEPS`` or ``WINDOW_STEPS``)."""
+    the steady state (``criterion`` with ``params.steady_tol``, for at most ``params.steady_t_max_s`` of
+    marching, as :func:`reduced.gasifier1d.model.solve_steady`); metrics over the steps the criterion judged
+    (``SETTLE_STEPS`` or ``WINDOW_STEPS``); the wall time includes the start."""
     t0 = time.perf_counter()
     sh = shaft if shaft is not None else starting_shaft(params, start)
+    start_steps = sh.steps if shaft is None else 0
     series = Series()
-    st = run_to_steady(sh, params.steady_t_max_s, params.steady_tol, on_step=series.record, criterion=criterion)
+    st = run_to_steady(sh, sh.t_s + params.steady_t_max_s, params.steady_tol, on_step=series.record,
+                       criterion=criterion)
+    st = st._replace(wall_time_s=time.perf_counter() - t0, start_steps=start_steps)
     warnings = [] if st.converged else [f"no steady state by {sh.t_s:.0f} s: relative accumulation up to "
                                         f"{st.residual:.3g} ({criterion}; tolerance {params.steady_tol:.1g})"]
     r = _result(sh, series, st.settle_steps * params.dt_s * (1.0 - 1e-9), scene, t0, warnings)
     r.metrics.update(steady_converged=st.converged, steady_t_s=st.t_steady_s, steady_steps=st.steps,
-                     steady_wall_s=st.wall_time_s, steady_criterion=criterion)
+                     steady_start_steps=start_steps, steady_wall_s=st.wall_time_s, steady_criterion=criterion)
     return r, st
 
 

@@ -35,12 +35,18 @@ uptake consistent with the moles arriving at each cell cured it. So the
 sweeps are only a start: :func:`.model.solve_steady` (``start="sweep"``)
 marches the transient from the swept state, with a fresh ledger, to the
 unchanged criterion of the time march. The steady state is the transient's
-by construction; only the path to it is shorter. How much shorter is partly
-chance: near the steady state the step's accumulation is not smooth but
-scattered by the discrete melt removals (1e-4 to 4e-3 of the throughput per
-step in 8000 s marched on past the criterion), so the march ends when ten
-consecutive steps happen to fall below 1e-3; the window criterion of
-:mod:`.model` (``criterion="window"``) judges the mean instead.
+by construction; only the path to it is shorter. How much shorter depends
+on where the hovering sweeps happen to stop: from 1 to 12 sweeps the march
+took 187 to 909 steps (``benchmarks/bench_gasifier1d.py spread``; the 8 of
+``START_SWEEPS`` is the shortest). (Before commit 23d9c54 the step's
+accumulation also scattered, from the kinetics limiter; the march now
+converges to a state that repeats itself, :mod:`.model`.)
+
+:func:`relax` takes the swept state on (``start="relaxed"``): short marches
+without the freeboard, each followed by the life of the layers older than
+the march in the gas it averaged, so the march keeps the top of the bed and
+the life clears what only time would otherwise clear from below (the coke
+bed, the slag melting slowly above its solidus).
 """
 
 from __future__ import annotations
@@ -61,9 +67,8 @@ from reduced.gasifier1d.transient import Shaft
 LIQUID_STEADY_DT_S = 1e9
 """Liquid step of the gas half-sweep [s]: the old hold-up weighs 1e-9 s^-1 against the melt arriving."""
 START_SWEEPS = 8
-"""Sweeps of the start. The scene's march (40 cells) from the swept state took 550, 592 and 214 steps after 3,
-5 and 8 sweeps (1157 from the start-up): the sweeps hover about the steady state rather than converge, so
-how far the march has to go is partly chance."""
+"""Sweeps of the start (module docstring: how far the march from the swept state has to go depends on where the
+sweeps stop; the relaxed start does not)."""
 
 
 class SweepResult(NamedTuple):
@@ -141,13 +146,23 @@ def _set_life(sh: Shaft, V_total_m3: float) -> float:
 
 def sweep(sh: Shaft, sweeps: int = START_SWEEPS) -> SweepResult:
     """``sweeps`` alternations of the solids' life and the gas half-sweep from the shaft's present state
-    (module docstring); the shaft is left with the last life as its column and that sweep's gas."""
+    (module docstring); the shaft is left with the last life as its column and that sweep's gas. Where no
+    life ends in the gas field (a layer still in the bed after ``steady_t_max_s``, or above the shaft top), the
+    sweeps stop there and the shaft keeps its last state (``SweepResult.sweeps``: the sweeps done)."""
     t0 = time.perf_counter()
     V = _total_bulk_m3(sh)
     change = []
+    done = 0
     for _ in range(sweeps):
         before = (sh.gas.T_K.copy(), V)
-        V = _set_life(sh, V)
+        try:
+            V = _set_life(sh, V)
+        except SolverDivergedError:
+            # no life ends in this gas field (a gas far from the steady one: a cold start-up cell where a coal
+            # particle never burns out, on some of the assumptions' ranges): the shaft keeps its last state,
+            # which the march then takes on
+            break
+        done += 1
         try:
             sh.step(liquid_dt_s=LIQUID_STEADY_DT_S)
         except ClogError:
@@ -156,7 +171,7 @@ def sweep(sh: Shaft, sweeps: int = START_SWEEPS) -> SweepResult:
             _set_life(sh, before[1])
             sh.step()
         change.append((float(np.max(np.abs(sh.gas.T_K - before[0]))), abs(V - before[1])))
-    return SweepResult(sh, sweeps, np.array(change).reshape(-1, 2), V, time.perf_counter() - t0)
+    return SweepResult(sh, done, np.array(change).reshape(-1, 2), V, time.perf_counter() - t0)
 
 
 RELAX_ROUNDS = 10
@@ -165,10 +180,11 @@ RELAX_STEPS = 15
 """Steps (without the freeboard) of a round of :func:`relax`."""
 RELAX_MEAN_STEPS = 8
 """Last steps of a round whose gas, averaged, the older layers' life is taken in. Rounds, steps and mean
-chosen on the scene (benchmarks/bench_gasifier1d.py relax): from swept starts of 1 to 12 sweeps, 10 rounds of 15
-steps (mean over 8) reached the window criterion in 191-305 steps of the start and the 30 of the window, the
-slag particles' hold-up within 0.02 kg of the fully converged 52.929 kg; 2 rounds of 60 took 227-687 steps,
-6 of 30 262-269 (hold-up 52.904-52.911 kg), 15 of 10 once 989."""
+chosen on the scene (benchmarks/bench_gasifier1d.py relax, results/gasifier1d_relax_study.csv): from swept
+starts of 1 to 12 sweeps, 10 rounds of 15 steps (mean over 8) met the window criterion after 221-335 steps in
+all (start and the 30 judged), the slag particles' hold-up 52.904-52.928 kg against the fully converged
+52.929 kg; 2 rounds of 60 (mean 20): 267-742 steps, 52.676-52.885 kg; 6 of 30 (15): 290-356, 52.812-52.916;
+15 of 10 (5): 279-1019, 52.856-52.929."""
 
 
 def relax(sh: Shaft, rounds: int = RELAX_ROUNDS, steps: int = RELAX_STEPS, mean_steps: int = RELAX_MEAN_STEPS):
@@ -179,8 +195,9 @@ def relax(sh: Shaft, rounds: int = RELAX_ROUNDS, steps: int = RELAX_STEPS, mean_
     The march's own layers keep the top of the bed, which the sweeps cannot settle (module docstring); the
     life replaces what only time would otherwise clear from below: the coke bed, whose oldest particles are
     11 900 s old at the steady state (590 steps), and the slag melting slowly just above its solidus. The gas
-    is averaged because a single step's gas carries the discrete melt removals of that step. Returns the
-    accumulation rows of the steps (:meth:`.ledger.Ledger.accumulation_row`)."""
+    is averaged over the round's last steps (a single step's gas instead was not tried with these rounds); a
+    round in whose gas no life ends (as in :func:`sweep`) is a march only. Returns the accumulation rows of the steps
+    (:meth:`.ledger.Ledger.accumulation_row`)."""
     rows = []
     for _ in range(rounds):
         fields = []
@@ -188,7 +205,10 @@ def relax(sh: Shaft, rounds: int = RELAX_ROUNDS, steps: int = RELAX_STEPS, mean_
             rows.append(sh.step(freeboard=False))
             if k >= steps - mean_steps:
                 fields.append(GasField.of(sh))
-        states, cnt, age, _V = _life(sh, _total_bulk_m3(sh), GasField.mean(fields))
+        try:
+            states, cnt, age, _V = _life(sh, _total_bulk_m3(sh), GasField.mean(fields))
+        except SolverDivergedError:
+            continue            # no life ends in this gas (as in sweep): the round is a march only
         _replace_older(sh, states, cnt, age, steps)
     return rows
 
