@@ -52,10 +52,10 @@ sweeps happen to stop: from 1 to 12 sweeps the window criterion took 187 to
 909 steps (``benchmarks/bench_gasifier1d.py spread``); ``"relaxed"`` from the
 swept state relaxed by :func:`reduced.gasifier1d.steady.relax` (short
 marches, each followed by the older layers' life in their mean gas) and
-marched on without the freeboard, at half the cost of a step, until the bed's
+marched on without the freeboard (0.4 of the cost of a step), until the bed's
 window residual is half the tolerance; then the full march judges it: from 1
-to 12 sweeps 191-305 steps of start and the 30 judged, 2.97-4.27 s (median
-3.58 s, one thread; ``spread``), the slag particles' hold-up within 0.025 kg
+to 12 sweeps 191-305 steps of start and the 30 judged, 2.87-3.87 s (median
+3.29 s, one thread; ``spread``), the slag particles' hold-up within 0.025 kg
 of the converged 52.929 kg (the swept start's states: 52.52-53.16 kg). The
 march and its ledger (fresh from the start) are the same for all, so the
 steady state is the same; only the path to it is shorter.

@@ -184,12 +184,12 @@ chosen on the scene (benchmarks/bench_gasifier1d.py relax, results/gasifier1d_re
 starts of 1 to 12 sweeps, 10 rounds of 15 steps (mean over 8) met the window criterion after 221-335 steps in
 all (start and the 30 judged), the slag particles' hold-up 52.904-52.928 kg against the fully converged
 52.929 kg; 2 rounds of 60 (mean 20): 267-742 steps, 52.676-52.885 kg; 6 of 30 (15): 290-356, 52.812-52.916;
-15 of 10 (5): 279-1019, 52.856-52.929."""
+15 of 10 (5): 279-1019, 52.856-52.930."""
 
 
 def relax(sh: Shaft, rounds: int = RELAX_ROUNDS, steps: int = RELAX_STEPS, mean_steps: int = RELAX_MEAN_STEPS):
     """Let the bed relax from a swept state: ``rounds`` times, ``steps`` transient steps without the freeboard
-    (:meth:`.transient.Shaft.step`: the bed steps exactly, at about half the cost), then the layers fed before
+    (:meth:`.transient.Shaft.step`: the bed steps exactly, at 0.4 of the cost), then the layers fed before
     those steps replaced by the feed layer's life in the gas of the last ``mean_steps`` steps (means).
 
     The march's own layers keep the top of the bed, which the sweeps cannot settle (module docstring); the

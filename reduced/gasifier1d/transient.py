@@ -29,9 +29,9 @@ below depends on them (the gas marches up, the solids see their own cells,
 the liquid and the conduction live in the bed), so the column, the liquid
 and the gas of the bed cells step exactly as in a full step; but the exit gas
 and the freeboard's wall loss are not known, so such a step books nothing in
-the ledger. The steady solver's start (:mod:`.steady`) takes such steps: the
-bed's relaxation costs half a full step each (on the scene 37 of the 40
-cells are freeboard).
+the ledger. The steady solver's start (:mod:`.steady`) takes such steps: on
+the scene (37 of the 40 cells are freeboard at the steady state) one takes
+8.2 ms against 21.4 ms for a full step.
 """
 
 from __future__ import annotations
