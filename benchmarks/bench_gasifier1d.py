@@ -15,13 +15,15 @@
 
 Usage::
 
-    PYTHONPATH=. NUMBA_NUM_THREADS=1 python benchmarks/bench_gasifier1d.py [spread | relax | converge | grid]
+    PYTHONPATH=. NUMBA_NUM_THREADS=1 python benchmarks/bench_gasifier1d.py [spread | relax | converge | gridsteady | grid]
 
 writes benchmarks/results/gasifier1d_timing.csv and prints it; ``spread`` instead solves the steady state
 (window criterion) from the swept and the relaxed start after 1 to 12 sweeps, the distribution rather than one
 draw (benchmarks/results/gasifier1d_steady_spread.csv); ``relax`` compares the relaxed start's rounds
 (benchmarks/results/gasifier1d_relax_study.csv); ``converge`` marches 3000 steps from the swept start to show
-the march converging (benchmarks/results/gasifier1d_converged.csv); ``grid`` instead runs the grid study: 40, 80
+the march converging (benchmarks/results/gasifier1d_converged.csv); ``gridsteady`` solves the steady state at
+40, 80 and 160 cells from the relaxed start (benchmarks/results/gasifier1d_grid_steady.csv); ``grid`` instead runs
+the grid study of the start-up: 40, 80
 and 160 cells, without and with the bed conduction (reduced.gasifier1d.conduction); start-up with recycling to
 5600 s, means +- std over 5000-5600 s (the thesis's window), and with the conduction each run then continued to
 its steady state; into benchmarks/results/gasifier1d_grid.csv (one process, one run at a time).
@@ -128,11 +130,11 @@ def _steady_from(params, start, sweeps, relax=None):
                 wall_s=round(st.wall_time_s, 2), **{q: round(m[q][0], 3) for q in STATE})
 
 
-def _write(rows, name, note):
+def _write(rows, name, note, cells="40 cells"):
     RESULTS.mkdir(parents=True, exist_ok=True)
     path = RESULTS / name
     with open(path, "w", newline="") as fh:
-        fh.write(f"# {platform.processor() or platform.machine()}, one thread, dt 20 s, 40 cells; {note}\n")
+        fh.write(f"# {platform.processor() or platform.machine()}, one thread, dt 20 s, {cells}; {note}\n")
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
@@ -239,6 +241,34 @@ def _grid_row(sh, series, window_s, n_cells, conduction, state, wall):
                 closure_max=float(f"{max(max(el.values()), en):.2g}"), wall_s=round(wall, 1))
 
 
+def grid_steady() -> None:
+    """The steady state (relaxed start, window criterion) at 40, 80 and 160 cells, with the grid-independent views
+    of the combustion zone (:func:`_zone_views`: gas over the lowest 0.1 m, the hottest gas and its height) beside
+    the cell values."""
+    rows = []
+    for n_cells in (40, 80, 160):
+        params = base_params(n_cells=n_cells)
+        Shaft(params).step()
+        r, st = run_steady(params, start="relaxed", criterion="window")
+        m = r.metrics
+        k = st.settle_steps
+        low, peak, z_peak = _zone_views(r.shaft.grid, np.array(r.series.profiles_T[-k:]))
+        rows.append(dict(n_cells=n_cells, converged=st.converged, window_residual=float(f"{st.residual:.3g}"),
+                         start_steps=st.start_steps, march_steps=st.steps, wall_s=round(st.wall_time_s, 1),
+                         tap_T_K=round(m["slag_tap_T_K"][0], 1), gas_T_lowest_10cm_K=low, gas_T_peak_K=peak,
+                         z_peak_m=z_peak, gas_T_bottom_cell_K=round(m["gas_T_bottom_K"][0], 1),
+                         gas_T_bed_surface_K=round(m["gas_T_bed_surface_K"][0], 1),
+                         gas_T_freeboard_K=round(m["gas_T_freeboard_K"][0], 1),
+                         gas_T_exit_K=round(m["gas_T_exit_K"][0], 1), tap_kg_h=round(m["slag_tap_kg_h"][0], 1),
+                         holdup_liquid_kg=round(m["holdup_liquid_kg"][0], 1),
+                         holdup_coal_kg=round(m["holdup_coal_kg"][0], 2),
+                         bed_surface_m=round(m["bed_surface_m"][0], 3)))
+        print(rows[-1], flush=True)
+    _write(rows, "gasifier1d_grid_steady.csv", "steady state from the relaxed start, window criterion; means over the "
+           "30 judged steps; gas_T_lowest_10cm_K, gas_T_peak_K, z_peak_m: grid-independent views (bench _zone_views)",
+           cells="40, 80 and 160 cells")
+
+
 def grid_study() -> None:
     rows = []
     for conduction in (True, False):
@@ -269,5 +299,6 @@ def grid_study() -> None:
 
 
 if __name__ == "__main__":
-    {"grid": grid_study, "spread": spread, "relax": relax_study, "converge": converge}.get(
+    {"grid": grid_study, "gridsteady": grid_steady, "spread": spread, "relax": relax_study,
+     "converge": converge}.get(
         sys.argv[1] if sys.argv[1:] else "", main)()
