@@ -216,7 +216,7 @@ def test_step_without_the_freeboard_steps_the_bed_exactly():
 
 def test_relaxed_start_reaches_a_state_that_stays():
     """The relaxed start (sweeps, relax rounds, steps without the freeboard) and the window criterion on the
-    scene; then 300 more full steps (6000 s, over two slag residence times): the mean tap temperature moves by
+    scene; then 300 more full steps (6000 s, over two slag residence times): the tap temperature moves by
     less than 0.5 K, the slag particles' and the coal hold-ups by less than 0.1 %, and no step accumulates more
     than the tolerance; the ledger of the judged steps closes. (Measured: 0.016 K, 7.8e-5, 3.0e-5, steps up to
     1.7e-4. From the swept start the criterion is met by chance after 187 steps with the slag hold-up 0.8 %

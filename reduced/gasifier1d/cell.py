@@ -48,7 +48,7 @@ from scipy.optimize import brentq
 from toolkit import particle_laws as pl
 from toolkit.errors import CdmeltError, SolverDivergedError
 from reduced.gasifier1d import gas as gasmod
-from reduced.gasifier1d.cohorts import char_conductance_nb, step_cohorts_nb, take_char_gas_nb
+from reduced.gasifier1d.cohorts import char_conductance_nb, step_cohorts_nb, char_takers_nb
 
 O2, CO2, CO, H2O, H2 = (gasmod.SPECIES.index(s) for s in ("O2", "CO2", "CO", "H2O", "H2"))
 
@@ -194,7 +194,7 @@ class CellSolver:
         bed-conduction heat over the cell's solid heat capacity [K/s] (:mod:`.conduction`)."""
         split = []
         for states, counts, sel in cohorts:
-            takes = take_char_gas_nb(states, sel)
+            takes = char_takers_nb(states, sel)
             split.append((states, counts, sel[~takes], sel[takes]))
         cohorts = split
         count = [0]
@@ -252,9 +252,11 @@ def secant_root(f, T0, slope, lo_K=255.0, hi_K=5800.0):
 
     Each step is -f(T) / s with s the secant slope of the last two evaluations, at most ROOT_MAX_STEP_K long;
     once f has taken both signs, a step that leaves the bracket is replaced by its midpoint. Converged when
-    the next step is below ROOT_XTOL_K + ROOT_RTOL T: the last point evaluated is returned, so its evaluation
-    is the root's (superlinear convergence: its error is well below that step). Returns (T, slope), or
-    (None, None) after ROOT_MAX_EVALUATIONS evaluations.
+    the next step, with a slope measured on this root (not the last step's alone), is below ROOT_XTOL_K +
+    ROOT_RTOL T: the last point evaluated is returned, so its evaluation is the root's (superlinear
+    convergence: its error is well below that step). Returns (T, slope), or (None, None) after
+    ROOT_MAX_EVALUATIONS evaluations or where the walk is held at a bound of [lo_K, hi_K] with f != 0 (the
+    caller's bracket then raises, naming the cell).
 
     The root need not be unique: where char burns, the solids' heat release can grow with T faster than
     the gas takes it, and f has three roots (found in the start-up bed: 1830.9 and 2330.8 K in one cell, both
@@ -266,6 +268,7 @@ def secant_root(f, T0, slope, lo_K=255.0, hi_K=5800.0):
     lo, hi = -np.inf, np.inf             # f(lo) > 0 > f(hi) once found
     T, fT = T0, f(T0)
     s = slope if slope < 0.0 else -1.0
+    measured = False                     # s from two evaluations of this root, not the last step's
     for _ in range(ROOT_MAX_EVALUATIONS):
         if fT == 0.0:
             return T, s
@@ -277,13 +280,16 @@ def secant_root(f, T0, slope, lo_K=255.0, hi_K=5800.0):
         T_next = min(max(T + step, lo_K), hi_K)
         if not lo < T_next < hi:
             T_next = 0.5 * (lo + hi) if np.isfinite(lo) and np.isfinite(hi) else T_next
-        if abs(T_next - T) <= ROOT_XTOL_K + ROOT_RTOL * abs(T):
+        if T_next == T:
+            return None, None            # held at a bound of the range with f != 0: no root the walk can reach
+        if abs(T_next - T) <= ROOT_XTOL_K + ROOT_RTOL * abs(T) and measured:
             return T, s
         f_next = f(T_next)
         if f_next != fT:
             s_new = (f_next - fT) / (T_next - T)
             if s_new < 0.0:
                 s = s_new
+                measured = True
         T, fT = T_next, f_next
     return None, None
 

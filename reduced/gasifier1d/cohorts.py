@@ -75,7 +75,7 @@ def takes_char_gas_nb(state):
 
 
 @nb.njit(cache=True)
-def take_char_gas_nb(states, select):
+def char_takers_nb(states, select):
     """:func:`takes_char_gas_nb` of the cohorts ``select`` of ``states``, (len(select),) bool."""
     out = np.empty(select.size, dtype=np.bool_)
     for q in range(select.size):

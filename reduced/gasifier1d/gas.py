@@ -117,8 +117,8 @@ def set_HP(g, h_J_kg, F, p, cell):
 
 LIMITER_RESOLUTION = 1e-4
 """A reactant's exhaustion is located (bisection) to this fraction of the residence time at least, and further
-until what is left of it is below ``LIMITER_LEFT`` (:func:`_limited_batch`)."""
-LIMITER_LEFT = 1e-6
+until what is left of it is below ``LIMITER_LEFT_FRACTION`` (:func:`_limited_batch`)."""
+LIMITER_LEFT_FRACTION = 1e-6
 """Share of an exhausted reactant (of its mass fraction where the interval started) that may be left when the
 reactions consuming it are switched off."""
 LIMITER_MIN_INTERVAL = 1e-14
@@ -168,7 +168,7 @@ def _limited_batch(g, Y0, h_J_kg, p, tau_s, cell):
     eddy-dissipation limit the thesis couples to these rates, §6.3). So the
     reactions stop where the reactant runs out, and the result depends
     continuously on the inflow. The bisection goes on until the interval is
-    ``LIMITER_RESOLUTION`` of the residence time AND less than ``LIMITER_LEFT``
+    ``LIMITER_RESOLUTION`` of the residence time AND less than ``LIMITER_LEFT_FRACTION``
     of the reactant is left at its start (or the interval is
     ``LIMITER_MIN_INTERVAL``): a fast burn can take half the O2 within the last
     1e-4 of the residence time. Each bisection integrates on from the last
@@ -205,7 +205,7 @@ def _limited_batch(g, Y0, h_J_kg, p, tau_s, cell):
                 return Yb
             lo, hi, Y_lo = 0.0, tau_s - t, Y
             while hi - lo > LIMITER_MIN_INTERVAL * tau_s and (
-                    hi - lo > LIMITER_RESOLUTION * tau_s or np.any(Y_lo[bad] > LIMITER_LEFT * Y[bad])):
+                    hi - lo > LIMITER_RESOLUTION * tau_s or np.any(Y_lo[bad] > LIMITER_LEFT_FRACTION * Y[bad])):
                 mid = 0.5 * (lo + hi)
                 Ym, bad_m = attempt(Y_lo, mid - lo)      # on from the last good point: a short integration
                 if Ym is not None and not bad_m.any():

@@ -116,7 +116,8 @@ class Ledger:
         """The accumulations of a step taken without the freeboard (:meth:`.transient.Shaft.step`), in the fields
         :func:`window_residual` reads: the inventory (bed, melt handed over, liquid) is the bed's, so its change
         is exact; what flowed in is the feed and the tuyere gas; the heat scale, which needs the exit gas and the
-        freeboard's wall loss, is ``heat_scale_W`` (that of the last full step). Nothing is booked."""
+        freeboard's wall loss, is ``heat_scale_W`` (that of the last full step; nan before any, and
+        :func:`window_residual` then leaves the energy out). Nothing is booked."""
         s = self.shaft
         dt = s.params.dt_s
         el_feed, H_feed, ash_in = feed if feed is not None else (np.zeros(4), 0.0, 0.0)

@@ -33,7 +33,7 @@ swept start: standard deviation C 1.2e-3, energy 2.2e-3, ash 1.7e-3 of the
 throughput, half the steps above 1e-3; the window mean of 30 steps 4.8e-4 for
 energy). Since then the march converges to a state that repeats itself
 exactly: from the swept start the step residual is 7e-4 at 600 steps, 5e-5
-at 1000, 9e-7 at 1650 and 1.5e-9 at 3000 (``benchmarks/bench_gasifier1d.py
+at 1000, 9e-7 at 1650 and 1e-9 at 3000 (``benchmarks/bench_gasifier1d.py
 converge``, results/gasifier1d_converged.csv: the slag particles' hold-up
 52.9293 kg, coal 57.3221 kg, tap 1488.272 K), with a slowest time constant
 of about 170 steps; the inventories that drift longest are the coke bed
@@ -52,7 +52,7 @@ sweeps happen to stop: from 1 to 12 sweeps the window criterion took 187 to
 909 steps (``benchmarks/bench_gasifier1d.py spread``); ``"relaxed"`` from the
 swept state relaxed by :func:`reduced.gasifier1d.steady.relax` (short
 marches, each followed by the older layers' life in their mean gas) and
-marched on without the freeboard (0.4 of the cost of a step), until the bed's
+marched on without the freeboard (0.4-0.5 of the cost of a step), until the bed's
 window residual is half the tolerance; then the full march judges it: from 1
 to 12 sweeps 191-305 steps of start and the 30 judged, 2.87-3.87 s (median
 3.29 s, one thread; ``spread``), the slag particles' hold-up within 0.025 kg
@@ -189,7 +189,8 @@ def starting_shaft(params: GasifierParams, start: str = "startup") -> Shaft:
 def solve_steady(params: GasifierParams, strict: bool = False, on_step=None, start: str = "startup",
                  criterion: str = "consecutive") -> SteadyState:
     """Steady state by the time march from :func:`starting_shaft` (``criterion`` with the tolerance
-    ``params.steady_tol``; limit: ``params.steady_t_max_s`` of marching); the wall time includes the start."""
+    ``params.steady_tol``; limit: ``params.steady_t_max_s`` of marching, after the relaxed start's own steps,
+    which have as much again); the wall time includes the start."""
     _check_criterion(criterion)
     t0 = time.perf_counter()
     sh = starting_shaft(params, start)

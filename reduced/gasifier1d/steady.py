@@ -98,6 +98,7 @@ class GasField(NamedTuple):
 
     @classmethod
     def mean(cls, fields) -> "GasField":
+        """The field of the means over ``fields`` (at least one), cell by cell."""
         return cls(*(np.mean([f[k] for f in fields], axis=0) for k in range(len(cls._fields))))
 
 
@@ -189,7 +190,7 @@ all (start and the 30 judged), the slag particles' hold-up 52.904-52.928 kg agai
 
 def relax(sh: Shaft, rounds: int = RELAX_ROUNDS, steps: int = RELAX_STEPS, mean_steps: int = RELAX_MEAN_STEPS):
     """Let the bed relax from a swept state: ``rounds`` times, ``steps`` transient steps without the freeboard
-    (:meth:`.transient.Shaft.step`: the bed steps exactly, at 0.4 of the cost), then the layers fed before
+    (:meth:`.transient.Shaft.step`: the bed steps exactly, at 0.4-0.5 of the cost), then the layers fed before
     those steps replaced by the feed layer's life in the gas of the last ``mean_steps`` steps (means).
 
     The march's own layers keep the top of the bed, which the sweeps cannot settle (module docstring); the

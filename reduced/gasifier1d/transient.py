@@ -31,7 +31,7 @@ and the gas of the bed cells step exactly as in a full step; but the exit gas
 and the freeboard's wall loss are not known, so such a step books nothing in
 the ledger. The steady solver's start (:mod:`.steady`) takes such steps: on
 the scene (37 of the 40 cells are freeboard at the steady state) one takes
-8.2 ms against 21.4 ms for a full step.
+0.4-0.5 of a full step (8.2 against 21.4 ms, 7.4 against 15.4 ms).
 """
 
 from __future__ import annotations
@@ -255,4 +255,5 @@ def branch(shaft: Shaft, **changes) -> Shaft:
     new.t_s, new.steps = shaft.t_s, shaft.steps
     new.bed_surface_m = shaft.bed_surface_m
     new.heat_scale_W = shaft.heat_scale_W
+    new.solver.slope = shaft.solver.slope.copy()
     return new
