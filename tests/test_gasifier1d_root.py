@@ -114,3 +114,16 @@ def test_limiter_burns_the_same_oxygen_with_or_without_a_trace_of_tar(C6H6_kg_s)
     CO2, O2 = gasmod.SPECIES.index("CO2"), gasmod.SPECIES.index("O2")
     assert Y[CO2] == pytest.approx(reference[CO2], rel=1e-6 if C6H6_kg_s < 1e-6 else 1e-2)
     assert abs(Y[O2]) < 1e-9
+
+
+def test_secant_root_held_at_a_bound_is_no_root_and_the_bracket_names_the_cell():
+    """A residual that stays positive (T_mix always 10 K above T) has no root in [255, 5800] K: the walk reaches
+    the upper bound and gives up instead of returning it as a root (the clamp made its step zero), and the
+    caller's bracket then raises naming the cell, as before the secant."""
+    from toolkit.errors import SolverDivergedError
+
+    f, calls = _counted(lambda T: 10.0)
+    assert cellmod.secant_root(f, 5790.0, -1.0) == (None, None)
+    assert calls[-1] == 5800.0
+    with pytest.raises(SolverDivergedError, match="cell 7"):
+        cellmod._bracket(lambda T: 10.0, 5790.0, 7)
