@@ -54,8 +54,9 @@ swept state relaxed by :func:`reduced.gasifier1d.steady.relax` (short
 marches, each followed by the older layers' life in their mean gas) and
 marched on without the freeboard (0.4-0.5 of the cost of a step), until the bed's
 window residual is half the tolerance; then the full march judges it: from 1
-to 12 sweeps 191-305 steps of start and the 30 judged, 2.87-3.87 s (median
-3.29 s, one thread; ``spread``), the slag particles' hold-up within 0.025 kg
+to 12 sweeps 191-305 steps of start and the 30 judged, 2.85-4.54 s (median
+3.55 s, one thread; ``spread``; 2.87-3.87 s in another run of the same
+steps), the slag particles' hold-up within 0.025 kg
 of the converged 52.929 kg (the swept start's states: 52.52-53.16 kg). The
 march and its ledger (fresh from the start) are the same for all, so the
 steady state is the same; only the path to it is shorter.
