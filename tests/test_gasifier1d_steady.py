@@ -254,3 +254,32 @@ def test_sweep_stops_where_no_life_ends_and_keeps_the_shaft():
     assert result.sweeps == 0
     np.testing.assert_array_equal(sh.column.counts, counts)
     np.testing.assert_array_equal(sh.column.fed_t_s, fed)
+
+
+def test_older_layers_are_replaced_by_the_life_oldest_first_and_the_young_kept():
+    """steady._replace_older with a life of ages 1, 2, 2, 3, 5 (steps; two sub-layers at age 2) and a column of
+    layers 1-4 steps old: the layers older than 2 steps are replaced by the life's sub-layers of ages 5 and 3,
+    oldest (bottom) first, fed at t - age dt; the life's young ages are dropped and the column's layers of 1 and 2
+    steps kept in their order above them; 0 replaces the whole column by the life."""
+    sh = Shaft(GasifierParams())
+    for _ in range(4):
+        sh.step()
+    dt, t = sh.params.dt_s, sh.t_s
+    ages_col = (t - sh.column.fed_t_s) / dt
+    young = ages_col <= 2.0 + 1e-9
+    kept = [s[young].copy() for s in sh.column.states]
+    age = np.array([1, 2, 2, 3, 5])
+    states = np.arange(5 * 3 * pl.N_STATE, dtype=float).reshape(5, 3, pl.N_STATE)
+    cnt = np.arange(15, dtype=float).reshape(5, 3) + 1.0
+    steady._replace_older(sh, states, cnt, age, 2)
+    col = sh.column
+    n_old = 2
+    np.testing.assert_array_equal(col.fed_t_s[:n_old], [t - 5 * dt, t - 3 * dt])
+    np.testing.assert_array_equal(col.counts[:n_old], cnt[[4, 3]])
+    for c in range(3):
+        np.testing.assert_array_equal(col.states[c][:n_old], states[[4, 3], c])
+        np.testing.assert_array_equal(col.states[c][n_old:], kept[c])
+    assert np.all(np.diff(col.fed_t_s) >= 0.0)                       # bottom (oldest) first
+    steady._replace_older(sh, states, cnt, age, 0)
+    np.testing.assert_array_equal(col.fed_t_s, t - np.array([5, 3, 2, 2, 1]) * dt)
+    np.testing.assert_array_equal(col.counts, cnt[[4, 3, 1, 2, 0]])  # an age's sub-layers keep their order
