@@ -8,11 +8,11 @@ residence time). Its temperature T is the root of
 
 where T_mix is the temperature of inflow + exact particle-law sources of the
 step taken against T - wall loss U A (T - T_amb). Where the solids only take
-heat, their uptake grows with T, T_mix falls with T and the root is unique;
-where char burns it need not be (:func:`secant_root`). The root is walked to
-by secant steps from the cell's last temperature and slope
-(:func:`secant_root`), or, where that walk does not arrive, bracketed outward
-from there and found by Brent.
+heat, their uptake grows with T, T_mix falls with T and the root is unique
+(where char burns that argument does not hold; no second root has been
+found). The root is walked to by secant steps from the cell's last
+temperature and slope (:func:`secant_root`), or, where that walk does not
+arrive, bracketed outward from there and found by Brent.
 
 Char exchange, implicit in the same solve: the cohorts whose law takes gas
 from their char do so linearly in the mole fractions,
@@ -244,7 +244,7 @@ ROOT_XTOL_K, ROOT_RTOL = 1e-9, 1e-12
 ROOT_MAX_EVALUATIONS = 12
 """Secant evaluations before :func:`secant_root` gives up (the caller then brackets and takes Brent)."""
 ROOT_MAX_STEP_K = 50.0
-"""Longest secant step [K]: the root taken is the first one met walking from the last temperature."""
+"""Longest secant step [K] (:func:`secant_root`: the first root met walking from the last temperature)."""
 
 
 def secant_root(f, T0, slope, lo_K=255.0, hi_K=5800.0):
@@ -258,12 +258,11 @@ def secant_root(f, T0, slope, lo_K=255.0, hi_K=5800.0):
     ROOT_MAX_EVALUATIONS evaluations or where the walk is held at a bound of [lo_K, hi_K] with f != 0 (the
     caller's bracket then raises, naming the cell).
 
-    The root need not be unique: where char burns, the solids' heat release can grow with T faster than
-    the gas takes it, and f has three roots (found in the start-up bed: 1830.9 and 2330.8 K in one cell, both
-    within the first bracket). The short steps make this walk stop at the first root from the last
-    temperature, the state the cell continues from; a root farther than the walk reaches is left to the
-    caller's bracket and Brent, as before. On the scene's steady march the root moves by about a kelvin a
-    step, and this takes 3-4 evaluations where bracketing and Brent took 6-8.
+    The steps are short so that, should f have more than one root (where char burns the uniqueness argument
+    of the module docstring does not hold), the walk stops at the first one from the last temperature, the
+    state the cell continues from; a root farther than the walk reaches is left to the caller's bracket and
+    Brent, as before. On the scene's steady march this takes 3-4 evaluations where bracketing and Brent took
+    6-8 (cProfile of 30 steps of the scene at its steady state, before and after).
     """
     lo, hi = -np.inf, np.inf             # f(lo) > 0 > f(hi) once found
     T, fT = T0, f(T0)
