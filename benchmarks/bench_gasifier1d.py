@@ -94,14 +94,16 @@ def main() -> None:
     for key, (st, _m) in states.items():
         el, en = st.shaft.ledger.run_closure()
         print(f"{key}: ledger closure elements {max(el.values()):.2g}, energy {en:.2g}")
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    path = RESULTS / "gasifier1d_timing.csv"
-    with open(path, "w", newline="") as fh:
-        fh.write(f"# {platform.processor() or platform.machine()}, {os.cpu_count()} cores, dt 20 s, 40 cells\n")
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    print(path.read_text())
+    relaxed = states["relaxed", "window"][0].shaft    # the cost of a step at the steady state, with and without
+    for freeboard in (True, False):                  # the freeboard (reduced.gasifier1d.transient)
+        n0, t0 = relaxed.steps, time.perf_counter()
+        for _ in range(30):
+            relaxed.step(freeboard=freeboard)
+        wall = time.perf_counter() - t0
+        rows.append(dict(run=f"30 steps at the steady state {'with' if freeboard else 'without'} the freeboard",
+                         simulated_s=relaxed.t_s, steps=relaxed.steps - n0, wall_s=round(wall, 3),
+                         ms_per_step=round(1e3 * wall / 30, 2), layers_at_end=relaxed.column.n_layers))
+    _write(rows, "gasifier1d_timing.csv", f"{os.cpu_count()} cores on the machine")
 
 
 SPREAD_SWEEPS = (1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12)
@@ -113,17 +115,9 @@ STATE = ("slag_tap_T_K", "gas_T_bottom_K", "gas_T_exit_K", "slag_tap_kg_h", "bed
 def _steady_from(params, start, sweeps, relax=None):
     """solve_steady (window criterion) from ``start`` with ``sweeps`` sweeps (and the relax rounds, steps and mean
     ``relax``): a row of steps, wall time and the state (means over the judged window)."""
-    from reduced.gasifier1d import steady
-
-    defaults = steady.sweep.__defaults__, steady.relax.__defaults__
-    steady.sweep.__defaults__ = (sweeps,)
-    if relax is not None:
-        steady.relax.__defaults__ = tuple(relax)
-    try:
-        series = Series()
-        st = solve_steady(params, start=start, criterion="window", on_step=series.record)
-    finally:
-        steady.sweep.__defaults__, steady.relax.__defaults__ = defaults
+    series = Series()
+    options = {} if relax is None else {"relax": tuple(relax)}
+    st = solve_steady(params, start=start, criterion="window", on_step=series.record, sweeps=sweeps, **options)
     m = window_metrics(series, st.settle_steps * params.dt_s * (1.0 - 1e-9))
     return dict(start=start, sweeps=sweeps, relax="" if relax is None else "x".join(map(str, relax)),
                 converged=st.converged, start_steps=st.start_steps, march_steps=st.steps,

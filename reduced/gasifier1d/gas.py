@@ -46,12 +46,17 @@ def _element_matrix():
     return np.array([[g.n_atoms(s, el) for s in SPECIES] for el in ("C", "H", "O", "N")], dtype=float)
 
 
+@lru_cache(maxsize=1)
+def _carried_elements():
+    """(4,) bool: the elements some species carries."""
+    return np.abs(_element_matrix()).sum(axis=1) > 0.0
+
+
 def conserve_elements(n0, n):
     """Species moles n corrected to carry exactly the elements of n0 (the integrator conserves them only to
     its tolerance): the least change weighted by the amounts, n - W E^T (E W E^T)^-1 E (n - n0), W = diag(n),
     so a species that is nearly absent is not pushed negative."""
-    E = _element_matrix()
-    return _conserve_elements_nb(E, np.abs(E).sum(axis=1) > 0.0, np.asarray(n0, dtype=float),
+    return _conserve_elements_nb(_element_matrix(), _carried_elements(), np.asarray(n0, dtype=float),
                                  np.asarray(n, dtype=float))
 
 

@@ -68,8 +68,7 @@ class Ledger:
         s = self.shaft
         dt = s.params.dt_s
         g = gasmod.solution()
-        el_feed, H_feed, ash_in = feed if feed is not None else (np.zeros(4), 0.0, 0.0)
-        el_in = el_feed + pl.species_elements_kmol(s.inj_F.sum(axis=0)) * dt
+        el_in, H_feed, ash_in = self._inflow(feed)
         H_in = H_feed + float(s.inj_H.sum()) * dt
         F_out, H_out_gas = s.gas.mass_flow_kg_s[-1], float(s.gas.enthalpy_flow_W[-1])
         liq = s.liquid
@@ -79,7 +78,7 @@ class Ledger:
         el_after, H_after, ash_after = self.inventory()
         el_acc, H_acc, ash_acc = el_after - inv_before[0], H_after - inv_before[1], ash_after - inv_before[2]
         ash_out = liq.tap_ash_kg_s * dt
-        ash_scale = ash_in if ash_in > 0.0 else max(ash_out, 1.0)
+        ash_scale = self._ash_scale_kg(ash_in)
         g.TPY = T_REF_K, s.params.pressure_Pa, np.maximum(F_out, 0.0)
         gas_sensible = H_out_gas - F_out.sum() * g.enthalpy_mass
         h_ref = pl.component_enthalpy_J_kg(T_REF_K, s.data)
@@ -120,13 +119,21 @@ class Ledger:
         :func:`window_residual` then leaves the energy out). Nothing is booked."""
         s = self.shaft
         dt = s.params.dt_s
-        el_feed, H_feed, ash_in = feed if feed is not None else (np.zeros(4), 0.0, 0.0)
-        el_in = el_feed + pl.species_elements_kmol(s.inj_F.sum(axis=0)) * dt
+        el_in, _H_feed, ash_in = self._inflow(feed)
         el_after, H_after, ash_after = self.inventory()
-        ash_out = s.liquid.tap_ash_kg_s * dt
         return dict(t_s=s.t_s, elements_acc_kmol_s=(el_after - inv_before[0]) / dt, elements_in_kmol_s=el_in / dt,
                     energy_acc_W=(H_after - inv_before[1]) / dt, heat_scale_W=heat_scale_W,
-                    ash_acc_kg=ash_after - inv_before[2], ash_scale_kg=ash_in if ash_in > 0.0 else max(ash_out, 1.0))
+                    ash_acc_kg=ash_after - inv_before[2], ash_scale_kg=self._ash_scale_kg(ash_in))
+
+    def _inflow(self, feed):
+        """Elements [kmol] of the step's feed and tuyere gas, the feed's enthalpy [J] and ash [kg]."""
+        s = self.shaft
+        el_feed, H_feed, ash_in = feed if feed is not None else (np.zeros(4), 0.0, 0.0)
+        return el_feed + pl.species_elements_kmol(s.inj_F.sum(axis=0)) * s.params.dt_s, H_feed, ash_in
+
+    def _ash_scale_kg(self, ash_in):
+        """What the step's ash accumulation is relative to: the ash fed, or (nothing fed) the ash tapped, >= 1 kg."""
+        return ash_in if ash_in > 0.0 else max(self.shaft.liquid.tap_ash_kg_s * self.shaft.params.dt_s, 1.0)
 
     def run_closure(self):
         """Closure over all steps booked: element errors (4,) and the energy error (relative)."""

@@ -161,21 +161,23 @@ RELAXED_TOL_FRACTION = 0.5
 below this share of the tolerance; the full march then judges it (the heat scale of those steps is borrowed)."""
 
 
-def starting_shaft(params: GasifierParams, start: str = "startup") -> Shaft:
+def starting_shaft(params: GasifierParams, start: str = "startup", sweeps: int = steady.START_SWEEPS,
+                   relax: tuple = (steady.RELAX_ROUNDS, steady.RELAX_STEPS, steady.RELAX_MEAN_STEPS)) -> Shaft:
     """A shaft to march to the steady state (``shaft.steps``: the steps its start took): the ASSUMED start-up bed
     (``"startup"``), or the state of :func:`reduced.gasifier1d.steady.sweep` from it (``"sweep"``: after the
     start-up's first step, which gives the sweeps their first gas field), or that state relaxed
     (``"relaxed"``: :func:`reduced.gasifier1d.steady.relax`, then steps without the freeboard until the bed
     accumulates less than ``RELAXED_TOL_FRACTION`` of the tolerance over a window of ``WINDOW_STEPS``, or
-    until ``params.steady_t_max_s``), each with a fresh ledger."""
+    until ``params.steady_t_max_s``), each with a fresh ledger. ``sweeps``: of the swept and relaxed starts;
+    ``relax``: the rounds, steps and averaged steps of the relaxed one."""
     if start not in STARTS:
         raise ConfigError(f"gasifier1d: steady start {start!r} unknown; choose from {STARTS}")
     sh = Shaft(params)
     if start in ("sweep", "relaxed"):
         sh.step()
-        steady.sweep(sh)
+        steady.sweep(sh, sweeps)
     if start == "relaxed":
-        steady.relax(sh)
+        steady.relax(sh, *relax)
         t_end = sh.t_s + params.steady_t_max_s
         rows = []
         while (len(rows) < WINDOW_STEPS or window_residual(rows[-WINDOW_STEPS:])
@@ -188,13 +190,14 @@ def starting_shaft(params: GasifierParams, start: str = "startup") -> Shaft:
 
 
 def solve_steady(params: GasifierParams, strict: bool = False, on_step=None, start: str = "startup",
-                 criterion: str = "consecutive") -> SteadyState:
+                 criterion: str = "consecutive", **start_options) -> SteadyState:
     """Steady state by the time march from :func:`starting_shaft` (``criterion`` with the tolerance
     ``params.steady_tol``; limit: ``params.steady_t_max_s`` of marching, after the relaxed start's own steps,
-    which have as much again); the wall time includes the start."""
+    which have as much again); the wall time includes the start; ``start_options`` (``sweeps``, ``relax``) go to
+    :func:`starting_shaft`."""
     _check_criterion(criterion)
     t0 = time.perf_counter()
-    sh = starting_shaft(params, start)
+    sh = starting_shaft(params, start, **start_options)
     start_steps = sh.steps
     st = run_to_steady(sh, sh.t_s + params.steady_t_max_s, params.steady_tol, strict, on_step, criterion)
     return st._replace(wall_time_s=time.perf_counter() - t0, start_steps=start_steps)

@@ -197,13 +197,11 @@ def relax(sh: Shaft, rounds: int = RELAX_ROUNDS, steps: int = RELAX_STEPS, mean_
     life replaces what only time would otherwise clear from below: the coke bed, whose oldest particles are
     11 900 s old at the steady state (590 steps), and the slag melting slowly just above its solidus. The gas
     is averaged over the round's last steps (a single step's gas instead was not tried with these rounds); a
-    round in whose gas no life ends (as in :func:`sweep`) is a march only. Returns the accumulation rows of the steps
-    (:meth:`.ledger.Ledger.accumulation_row`)."""
-    rows = []
+    round in whose gas no life ends (as in :func:`sweep`) is a march only."""
     for _ in range(rounds):
         fields = []
         for k in range(steps):
-            rows.append(sh.step(freeboard=False))
+            sh.step(freeboard=False)
             if k >= steps - mean_steps:
                 fields.append(GasField.of(sh))
         try:
@@ -211,7 +209,6 @@ def relax(sh: Shaft, rounds: int = RELAX_ROUNDS, steps: int = RELAX_STEPS, mean_
         except SolverDivergedError:
             continue            # no life ends in this gas (as in sweep): the round is a march only
         _replace_older(sh, states, cnt, age, steps)
-    return rows
 
 
 def _total_bulk_m3(sh: Shaft) -> float:
