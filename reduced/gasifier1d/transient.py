@@ -31,7 +31,8 @@ and the gas of the bed cells step exactly as in a full step; but the exit gas
 and the freeboard's wall loss are not known, so such a step books nothing in
 the ledger. The steady solver's start (:mod:`.steady`) takes such steps: on
 the scene (37 of the 40 cells are freeboard at the steady state) one takes
-0.4-0.5 of a full step (8.2 against 21.4 ms, 7.4 against 15.4 ms).
+0.4-0.5 of a full step (8.45 against 17.0 ms, benchmarks/results/gasifier1d_timing.csv;
+8.2 against 21.4 ms in an earlier probe).
 """
 
 from __future__ import annotations
