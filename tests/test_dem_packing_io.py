@@ -157,3 +157,59 @@ def test_packing_saved_without_coupling_arrays_loads_with_zero_fluid(tmp_path):
     np.savez(tmp_path / "broken.npz", **kept)
     with pytest.raises(ConfigError, match="'d_m'"):
         pk.load_packing(tmp_path / "broken.npz")
+
+
+@pytest.mark.parametrize("n_p, count", [(1.0, 12), (8.0, 6)])
+def test_stack_under_its_weight_compresses_parcels_l_squared_less(n_p, count):
+    # Why coarse-grained beds on soft springs pack looser than particle beds (benchmarks/results/
+    # dem_packing_study.md §7). A vertical stack 0.12 m tall rests on a plane: 12 glass spheres of
+    # 10 mm, or 6 parcels of N_p = 8 of them (contact diameter l d, l = 2). With the Sakai scale
+    # K_pa = N_p K (thesis §5.3) the static overlap under k spheres' weight is k m g / K for both, as
+    # for one particle (a parcel's N_p m g over N_p K): the same absolute overlap, so relative to
+    # the parcel's radius l times smaller, and with l times fewer contacts in the height the stack
+    # shortens l^2 = 4 times less. Exact static solution: contact j (0 = the plane) carries
+    # (count - j) weights.
+    from fullmodel.dem import Engine, PairTable, Particles, Plane
+    numba.set_num_threads(1)
+    d, K, rho, g = 0.01, 6000.0, 2500.0, 9.81
+    r_contact = 0.5 * d * n_p ** (1.0 / 3.0)
+    p = Particles()
+    p.add([[0.0, 0.0, r_contact * (1 + 2 * j)] for j in range(count)], d, rho, 0, n_p=n_p)
+    table = PairTable(1)
+    for b in (0, table.wall):
+        table.set(0, b, K, 0.1, friction=0.0)   # no tangential load in a straight stack
+    engine = Engine(p, table, 5e-6, walls=[Plane((0, 0, 0), (0, 0, 1))])
+    engine.run(400_000)     # 2 s: the stack's slowest mode (eta 0.1) rings down to 1e-9
+    z = np.sort(p.x[:, 2])
+    m = rho * math.pi * d**3 / 6.0                       # one constituent [kg]
+    overlaps = np.concatenate([[r_contact - z[0]], 2 * r_contact - np.diff(z)])
+    exact = (count - np.arange(count)) * m * g / K       # [m], the same for particles and parcels
+    assert overlaps == pytest.approx(exact, rel=1e-6)
+    shortening = overlaps.sum() / (2 * r_contact * count)
+    # relative shortening: particles 13 m g / (2 K d), parcels 7 m g / (2 K 2 d): 3.7 times less
+    assert shortening == pytest.approx((count + 1) * m * g / (2 * K * 2 * r_contact), rel=1e-6)
+
+
+def test_stiffened_scene_scales_every_spring_and_refuses_bad_factors():
+    base = load_scene(CASES / "packing_S1.toml")
+    stiff = pk.load_stiffened_scene(CASES / "packing_S1.toml", 8.0)
+    assert [c.spring_N_m for c in stiff.contacts] == [8.0 * c.spring_N_m for c in base.contacts]
+    assert [c.restitution for c in stiff.contacts] == [c.restitution for c in base.contacts]
+    assert stiff.dem.dt_s == base.dem.dt_s
+    with pytest.raises(ConfigError, match="spring_factor = 0"):
+        pk.load_stiffened_scene(CASES / "packing_S1.toml", 0)
+    # 40 x glass-glass 6000 N/m leaves 3.6 steps of 1e-4 s per collision: the scene's own check refuses it
+    with pytest.raises(ConfigError, match=r"dem.dt_s = 0.0001 is too large for contacts\[0\]"):
+        pk.load_stiffened_scene(CASES / "packing_S1.toml", 40.0)
+
+
+def test_contact_statistics_by_hand():
+    # Three spheres of r = 0.01 m on a line: centres 0.019 m apart (overlap 0.001 m = 0.1 r) and
+    # 0.0205 m apart (a gap); a fourth far away. One contact: coordination 2/4, overlap 0.1 r.
+    from fullmodel.dem import Particles
+    p = Particles()
+    p.add([[0, 0, 0], [0.019, 0, 0], [0.0395, 0, 0], [1.0, 0, 0]], 0.02, 2500.0, 0)
+    stats = pk.contact_statistics(p)
+    assert stats["contacts"] == 1 and stats["coordination"] == 0.5
+    assert stats["mean_overlap_over_radius"] == pytest.approx(0.1, rel=1e-9)
+    assert stats["max_overlap_over_radius"] == pytest.approx(0.1, rel=1e-9)

@@ -139,6 +139,28 @@ def solid_centroid_height_m(particles):
     return float(np.sum(vol * particles.x[:, 2]) / np.sum(vol))
 
 
+def contact_statistics(particles):
+    """Overlaps and coordination of a packing (particle-particle contacts only).
+
+    Returns a dict: `contacts` (pairs that overlap), `coordination` (2 contacts / N [-]),
+    `mean_overlap_over_radius` and `max_overlap_over_radius` (overlap over the smaller
+    contact radius of the pair [-]). How far a bed is compressed by its own weight:
+    under Sakai scaling (thesis §5.3) the parcels' relative overlap is N_p^(2/3) times
+    smaller than the particles' (tests/test_dem_packing_io.py, the stack test).
+    """
+    from scipy.spatial import cKDTree
+
+    r = particles.radius_m
+    pairs = cKDTree(particles.x).query_pairs(2.0 * float(r.max()), output_type="ndarray")
+    i, j = pairs[:, 0], pairs[:, 1]
+    overlap = r[i] + r[j] - np.linalg.norm(particles.x[i] - particles.x[j], axis=1)
+    touching = overlap > 0
+    relative = overlap[touching] / np.minimum(r[i], r[j])[touching]
+    return {"contacts": int(touching.sum()), "coordination": 2.0 * float(touching.sum()) / len(r),
+            "mean_overlap_over_radius": float(relative.mean()) if relative.size else 0.0,
+            "max_overlap_over_radius": float(relative.max()) if relative.size else 0.0}
+
+
 def compact(engine, until_s, window_s=10.0, rel_change=1e-3, check_every_s=1.0, log=None):
     """Run the settled bed on until `until_s` simulated seconds, or until it stops compacting.
 
@@ -308,30 +330,49 @@ def layer_structure(particles, layer_of_particle, column_area_m2, bin_m=0.002):
             "solid_fraction": [solid[k] / (column_area_m2 * (bounds[k + 1] - bounds[k])) for k in range(n_layers)]}
 
 
-def run_s123(out_json=None, seed=0, ke_ratio=1e-4, log=print, compact_until_s=70.0, packing_dir=None):
+def load_stiffened_scene(path, spring_factor=1.0):
+    """A scene with every [[contacts]] spring constant times `spring_factor` (checked as loaded).
+
+    The DEM step is kept, so the scene's own check refuses a factor that leaves fewer
+    than `toolkit.contact.MIN_STEPS_PER_COLLISION` steps in a collision.
+    """
+    from toolkit.scene import load_scene
+
+    if not (isinstance(spring_factor, (int, float)) and spring_factor > 0 and math.isfinite(spring_factor)):
+        raise ConfigError(f"spring_factor = {spring_factor!r} is outside the allowed range (0, inf)")
+    scene = load_scene(path)
+    if spring_factor == 1.0:
+        return scene
+    return load_scene(path, [f"contacts.{i}.spring_N_m={c.spring_N_m * spring_factor!r}"
+                             for i, c in enumerate(scene.contacts)])
+
+
+def run_s123(out_json=None, seed=0, ke_ratio=1e-4, log=print, compact_until_s=70.0, packing_dir=None,
+             spring_factor=1.0):
     """Pour and settle the thesis set-ups S1, S2, S3 (§5.3, Table 5.3) and measure them.
 
     Each bed is compacted to the thesis's 70 s (or until it stops compacting), see `compact`.
     With `packing_dir`, each settled bed is saved there as NAME.npz (`save_packing`, with
-    the layer of each particle as the extra array 'layer').
+    the layer of each particle as the extra array 'layer'). `spring_factor` multiplies
+    every spring constant of the scenes (`load_stiffened_scene`): with the thesis's springs
+    (1) the weight of the column compresses the particle bed N_p^(2/3) times more, relative
+    to the diameter, than the Sakai-scaled parcel bed (dem_packing_study.md §7).
 
     Returns {scene name: layer_structure(...) plus counts and simulated time}; with
     `out_json`, also writes it there.
     """
     from pathlib import Path
 
-    from toolkit.scene import load_scene
-
     cases = Path(__file__).resolve().parents[2] / "validation" / "cases"
     results = {}
     for name in ("packing_S3", "packing_S2", "packing_S1"):
-        scene = load_scene(cases / f"{name}.toml")
+        scene = load_stiffened_scene(cases / f"{name}.toml", spring_factor)
         engine, layer_of_pid = pour_and_settle(scene, seed=seed, ke_ratio=ke_ratio, log=log,
                                                compact_until_s=compact_until_s)
         p = engine.p
         res = layer_structure(p, layer_of_pid[p.pid], math.pi * (0.5 * scene.bed.diameter_m) ** 2)
         res.update({"particles": len(p), "simulated_s": engine.time_s, "dt_s": engine.dt_s,
-                    "steps": engine.step_count})
+                    "steps": engine.step_count, "spring_factor": spring_factor, **contact_statistics(p)})
         results[name] = res
         if packing_dir is not None:
             save_packing(Path(packing_dir) / f"{name}.npz", p, metadata={"scene": name, **res},
