@@ -113,12 +113,17 @@ def _compare_s123(results):
 
 @pytest.mark.slow
 def test_coarse_graining_equivalence_s1_s2_s3():
-    # Thesis §5.3, Table 5.3 / Fig. 5.7: layer interfaces and solid volume of S1, S2, S3
-    # within 5 %. Regenerates benchmarks/results/dem_packing_S123.json.
+    # Thesis §5.3, Table 5.3 / Fig. 5.7: layer interfaces and solid volume of S1, S2, S3 within 5 %,
+    # with every spring 8 x Table 5.1's (the stiffest the 1e-4 s step allows), so that the column's
+    # weight compresses neither bed (mean overlap < 0.7 % of the radius). With Table 5.1's springs S3
+    # is 8.2 % above S1 (dem_packing_study.md §7: the particle bed is compressed N_p^(2/3) times more).
+    # About 40 min on one thread. Regenerates benchmarks/results/dem_packing_S123_springs8.json.
     from fullmodel.dem.packing import run_s123
-    results = run_s123(Path(__file__).resolve().parents[1] / "benchmarks" / "results" / "dem_packing_S123.json")
+    numba.set_num_threads(1)
+    out = Path(__file__).resolve().parents[1] / "benchmarks" / "results" / "dem_packing_S123_springs8.json"
+    results = run_s123(out, spring_factor=8.0)
     _compare_s123(results)
-    assert json.dumps(results)
+    assert all(r["mean_overlap_over_radius"] < 0.01 for r in results.values())
 
 
 def test_compact_runs_while_the_bed_moves_and_stops_at_rest():
@@ -213,3 +218,25 @@ def test_contact_statistics_by_hand():
     assert stats["contacts"] == 1 and stats["coordination"] == 0.5
     assert stats["mean_overlap_over_radius"] == pytest.approx(0.1, rel=1e-9)
     assert stats["max_overlap_over_radius"] == pytest.approx(0.1, rel=1e-9)
+
+
+def test_interface_is_the_equal_volume_dividing_surface():
+    # Unit spheres (r = 1 m, in a column of area 100 m2 so that the top is found), layer 0 at z = 0,
+    # layer 1 at z = 1. One of each: by symmetry the dividing surface is z = 0.5. Two spheres in
+    # layer 0: the layer-0 cap above z*, 2 pi (1 - z*)^2 (2 + z*) / 3, equals the layer-1 cap below it,
+    # pi z*^2 (3 - z*) / 3 (spherical caps): z* = 0.6527 by brentq. The profiles (sections
+    # 2 pi (1 - z^2) and pi (1 - (z - 1)^2)) cross elsewhere, at z = sqrt(3) - 1 = 0.732.
+    from scipy.optimize import brentq
+
+    from fullmodel.dem import Particles
+
+    def structure(n_bottom):
+        p = Particles()
+        p.add([[3.0 * i, 0.0, 0.0] for i in range(n_bottom)] + [[0.0, 3.0, 1.0]], 2.0, 1000.0, 0)
+        return pk.layer_structure(p, np.array([0] * n_bottom + [1]), 100.0, bin_m=0.001)
+
+    assert structure(1)["interfaces_m"][0] == pytest.approx(0.5, abs=1e-9)
+    z_star = brentq(lambda z: 2 * (1 - z) ** 2 * (2 + z) - z**2 * (3 - z), 0.0, 1.0)   # 0.6527
+    two = structure(2)
+    assert two["interfaces_m"][0] == pytest.approx(z_star, abs=1e-6)
+    assert two["crossings_m"][0] == pytest.approx(math.sqrt(3.0) - 1.0, abs=1e-6)

@@ -69,6 +69,11 @@ def dem_engine(out: Path) -> CaseResult:
     return res
 
 
+#: Springs of the S1-S3 comparison over Table 5.1's: the stiffest the 1e-4 s DEM step allows (5.07 steps
+#: per wax-wax collision), so that the beds are not compressed by their weight (dem_packing_study.md §7).
+SPRING_FACTOR = 8.0
+
+
 @case("packing_s123", "Coarse-graining equivalence of the layered packings S1, S2, S3 (thesis §5.3, Table 5.3)",
       suite="full", scenes=("packing_S1", "packing_S2", "packing_S3"), models=("fullmodel.dem",))
 def packing_s123(out: Path) -> CaseResult:
@@ -78,9 +83,13 @@ def packing_s123(out: Path) -> CaseResult:
     res.setup = ("S1: 9273 glass (17 mm) + 4107 wax (11 mm) particles; S2: glass as parcels (N_p 4.47), wax as "
                  "particles; S3: 2074 glass + 937 wax parcels (N_p 4.47, 4.38); 0.3 m cylinder, poured layer by "
                  "layer (glass 0.15 m, wax, glass 0.35 m), Coulomb friction (Eq. 26), DEM step 1e-4 s, then run "
-                 "on to 70 s (the thesis's settling time) or until the solid centroid sinks < 0.1 % in 10 s.")
+                 "on to 70 s (the thesis's settling time) or until the solid centroid sinks < 0.1 % in 10 s. "
+                 f"Every spring {SPRING_FACTOR:g} x Table 5.1's, so that the column's weight compresses neither bed: "
+                 "with Table 5.1's springs the particle bed S1 is compressed N_p^(2/3) times more than the Sakai-"
+                 "scaled parcel beds and S3 stands 8.2 % above S1 (benchmarks/results/dem_packing_study.md §7). "
+                 "Interfaces are the layers' equal-volume dividing surfaces.")
     t0 = time.perf_counter()
-    results = run_s123(out / "packing_S123.json", log=None, packing_dir=out)
+    results = run_s123(out / "packing_S123.json", log=None, packing_dir=out, spring_factor=SPRING_FACTOR)
     res.wall_s["S1-S3 pour, settle and compact"] = time.perf_counter() - t0
     ref = results["packing_S1"]
     why = "issue 5: interfaces and solid volume within 5 % between S1, S2, S3"

@@ -296,12 +296,20 @@ def slab_volumes(z_centre_m, radius_m, edges_m):
 def layer_structure(particles, layer_of_particle, column_area_m2, bin_m=0.002):
     """Interface heights and solid fractions of a layered bed.
 
-    The interface between layers k and k+1 is the height where the solid volume
-    profile of layer k + 1 first exceeds that of layer k (linear interpolation
-    between bins); the bed top is where the total solid fraction falls below half
-    its mean over the bed. Returns a dict with `interfaces_m`, `top_m`,
-    `solid_volume_m3` per layer and `solid_fraction` per layer (its solid volume
-    over the column volume between its interfaces).
+    The interface between layers k and k+1 is their equal-volume dividing surface:
+    the height z* at which the solid volume of layer k above z* equals that of
+    layer k + 1 below it (linear interpolation of the exact cumulative volumes
+    between bins). For a sharp interface it is where one layer ends and the next
+    begins; where the layers mix (thesis set-up S2: 11 mm wax sifts into the voids
+    of 28 mm glass parcels) it is the height of the sharp interface that holds the
+    same volumes, whatever the shape of the mixed zone. `crossings_m` gives, for
+    comparison, the height where the profile of layer k + 1 first exceeds that of
+    layer k, which depends on that shape. The bed top is where the total solid
+    fraction falls below half its mean over the bed.
+
+    Returns a dict with `interfaces_m`, `crossings_m`, `top_m`, `solid_volume_m3`
+    per layer and `solid_fraction` per layer (its solid volume over the column
+    volume between its interfaces).
     """
     z = particles.x[:, 2]
     r = particles.radius_m
@@ -311,14 +319,18 @@ def layer_structure(particles, layer_of_particle, column_area_m2, bin_m=0.002):
     profile = np.stack([vol[layer_of_particle == k].sum(axis=0) for k in range(n_layers)])
     centres = 0.5 * (edges[1:] + edges[:-1])
     fraction = profile.sum(axis=0) / (column_area_m2 * bin_m)
-    interfaces = []
+    interfaces, crossings = [], []
     for k in range(n_layers - 1):
+        below_next = np.concatenate([[0.0], np.cumsum(profile[k + 1])])  # layer k+1 below each edge
+        above_this = profile[k].sum() - np.concatenate([[0.0], np.cumsum(profile[k])])  # layer k above
+        excess = below_next - above_this  # non-decreasing, from -V_k to +V_(k+1)
+        b = int(np.argmax(excess > 0))
+        interfaces.append(float(edges[b - 1] + bin_m * (-excess[b - 1]) / (excess[b] - excess[b - 1])))
         diff = profile[k + 1] - profile[k]
         start = int(np.argmax(profile[k] > 0))
-        above = np.flatnonzero(diff[start:] > 0) + start
-        b = int(above[0])
-        z0, z1, d0, d1 = centres[b - 1], centres[b], diff[b - 1], diff[b]
-        interfaces.append(float(z0 + (z1 - z0) * (-d0) / (d1 - d0)))
+        c = int(np.flatnonzero(diff[start:] > 0)[0]) + start
+        z0, z1, d0, d1 = centres[c - 1], centres[c], diff[c - 1], diff[c]
+        crossings.append(float(z0 + (z1 - z0) * (-d0) / (d1 - d0)))
     bulk = fraction[(centres > 0.02) & (centres < (interfaces[-1] if interfaces else centres[-1] / 2))].mean() \
         if interfaces else fraction.max()
     top_bin = int(np.flatnonzero(fraction > 0.5 * bulk)[-1])
@@ -326,7 +338,7 @@ def layer_structure(particles, layer_of_particle, column_area_m2, bin_m=0.002):
     top = float(z0 + (z1 - z0) * (f0 - 0.5 * bulk) / (f0 - f1))
     bounds = [0.0] + interfaces + [top]
     solid = [float(profile[k].sum()) for k in range(n_layers)]
-    return {"interfaces_m": interfaces, "top_m": top, "solid_volume_m3": solid,
+    return {"interfaces_m": interfaces, "crossings_m": crossings, "top_m": top, "solid_volume_m3": solid,
             "solid_fraction": [solid[k] / (column_area_m2 * (bounds[k + 1] - bounds[k])) for k in range(n_layers)]}
 
 
@@ -372,7 +384,8 @@ def run_s123(out_json=None, seed=0, ke_ratio=1e-4, log=print, compact_until_s=70
         p = engine.p
         res = layer_structure(p, layer_of_pid[p.pid], math.pi * (0.5 * scene.bed.diameter_m) ** 2)
         res.update({"particles": len(p), "simulated_s": engine.time_s, "dt_s": engine.dt_s,
-                    "steps": engine.step_count, "spring_factor": spring_factor, **contact_statistics(p)})
+                    "steps": engine.step_count, "spring_factor": spring_factor, "seed": seed,
+                    **contact_statistics(p)})
         results[name] = res
         if packing_dir is not None:
             save_packing(Path(packing_dir) / f"{name}.npz", p, metadata={"scene": name, **res},
