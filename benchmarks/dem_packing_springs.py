@@ -14,11 +14,12 @@ contact statistics in OUT/packing_S123.json; S1 takes 20-60 min on one thread):
 
     PYTHONPATH=. python benchmarks/dem_packing_springs.py run 8 OUT [--seed 0]
 
-Analyse saved beds (any number of OUT folders, each with packing_S1/S2/S3.npz), print
+Analyse saved beds (any number of OUT folders, each with packing_S1.npz and S2/S3), print
 a table of heights and deviations, write a CSV and a plot:
 
     PYTHONPATH=. python benchmarks/dem_packing_springs.py analyse OUT1 OUT8 ... \
-        --csv benchmarks/results/dem_packing_springs.csv --png benchmarks/results/dem_packing_springs.png
+        --csv benchmarks/results/dem_packing_springs.csv --png benchmarks/results/dem_packing_springs.png \
+        --json benchmarks/results/dem_packing_springs.json
 """
 
 from __future__ import annotations
@@ -41,14 +42,18 @@ def analyse(folder):
     """Layer structure and contact statistics of the three saved beds of one folder."""
     rows = {}
     for name in SCENES:
-        p, meta, extra = pk.load_packing(Path(folder) / f"{name}.npz")
+        path = Path(folder) / f"{name}.npz"
+        if name != "packing_S1" and not path.exists():  # a folder may hold S1 and only one of S2/S3
+            continue
+        p, meta, extra = pk.load_packing(path)
         layer = extra["layer"]
         res = pk.layer_structure(p, layer, math.pi * 0.15**2)
         res.update(pk.contact_statistics(p))
         # beds saved by run_s123 before it recorded them (and by the study's probe, which named the factor
-        # 'factor') were made with seed 0 and the thesis's springs unless their metadata says otherwise
+        # 'factor') were made with seed 0, the thesis's springs and the scenes' 1e-4 s step unless their
+        # metadata says otherwise
         res.update({"spring_factor": meta.get("spring_factor", meta.get("factor", 1.0)), "seed": meta.get("seed", 0),
-                    "simulated_s": meta["simulated_s"]})
+                    "dt_s": meta.get("dt_s", 1e-4), "law": meta.get("law", "coulomb"), "simulated_s": meta["simulated_s"]})
         rows[name] = res
     return rows
 
@@ -60,11 +65,11 @@ def table(folders):
         rows = analyse(folder)
         ref = rows["packing_S1"]
         ref_h = ref["interfaces_m"] + [ref["top_m"]]
-        for name in SCENES:
+        for name in rows:
             r = rows[name]
             h = r["interfaces_m"] + [r["top_m"]]
             row = {"folder": str(folder), "scene": name, "spring_factor": r["spring_factor"], "seed": r["seed"],
-                   "simulated_s": r["simulated_s"]}
+                   "dt_s": r["dt_s"], "law": r["law"], "simulated_s": r["simulated_s"]}
             for label, v, v1 in zip(HEIGHTS, h, ref_h):
                 row[f"{label}_m"] = v
                 row[f"{label}_vs_S1_pct"] = 100.0 * (v / v1 - 1.0)
@@ -91,6 +96,7 @@ def main():
     ana.add_argument("folders", nargs="+", type=Path)
     ana.add_argument("--csv", type=Path)
     ana.add_argument("--png", type=Path)
+    ana.add_argument("--json", type=Path, help="write {folder: {scene: layer structure and contacts}} here")
     args = parser.parse_args()
     if args.mode == "run":
         numba.set_num_threads(1)
@@ -98,8 +104,10 @@ def main():
         pk.run_s123(args.out / "packing_S123.json", seed=args.seed, packing_dir=args.out, spring_factor=args.factor)
         return
     rows = table(args.folders)
+    if args.json:
+        args.json.write_text(json.dumps({str(f): analyse(f) for f in args.folders}, indent=1))
     for r in rows:
-        print(f"x{r['spring_factor']:g} seed {r['seed']} {r['scene']}: "
+        print(f"x{r['spring_factor']:g} seed {r['seed']} dt {r['dt_s']:g} s {r['law']} {r['scene']}: "
               + " / ".join(f"{r[f'{h}_m']:.4f} m ({r[f'{h}_vs_S1_pct']:+.1f} %)" for h in HEIGHTS)
               + f"; phi {r['phi_layer0']:.3f}/{r['phi_layer1']:.3f}/{r['phi_layer2']:.3f}"
               + f"; overlap mean {r['mean_overlap_over_radius_pct']:.2f} % max {r['max_overlap_over_radius_pct']:.1f} %"
@@ -116,14 +124,18 @@ def main():
         fig, axes = plt.subplots(1, 3, figsize=(11, 3.4), sharey=True)
         for ax, h in zip(axes, HEIGHTS):
             for name, marker in (("packing_S2", "s"), ("packing_S3", "o")):
-                pts = sorted((r["spring_factor"], r[f"{h}_vs_S1_pct"], r["seed"]) for r in rows if r["scene"] == name)
-                ax.plot([p[0] for p in pts], [p[1] for p in pts], marker, ls="none", label=name[-2:])
+                for law, fill in (("coulomb", None), ("history", "none")):  # hollow: the history law
+                    pts = [(r["spring_factor"], r[f"{h}_vs_S1_pct"]) for r in rows if r["scene"] == name and r["law"] == law]
+                    if pts:
+                        ax.plot([p[0] for p in pts], [p[1] for p in pts], marker, ls="none", mfc=fill,
+                                color="C0" if name == "packing_S2" else "C1", label=f"{name[-2:]}, {law}")
             ax.axhline(5.0, color="r", lw=0.8, ls="--")
             ax.axhline(-5.0, color="r", lw=0.8, ls="--")
             ax.set_xscale("log", base=2)
             ax.set_xlabel("spring factor (x Table 5.1)")
             ax.set_title(f"{h} height vs S1")
         axes[0].set_ylabel("deviation from S1 [%]")
+        fig.suptitle("S2, S3 against S1: interfaces as equal-volume dividing surfaces, all seeds", fontsize=10)
         axes[0].legend()
         fig.tight_layout()
         fig.savefig(args.png, dpi=120)
