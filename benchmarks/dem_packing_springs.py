@@ -2,12 +2,12 @@
 
 With the thesis's springs (Table 5.1: glass 6000, wax 1500, glass-wall 2000 N/m) the
 weight of the 0.56 m column compresses the particle bed S1 more, relative to the
-particle size, than the parcel beds S2/S3 (Sakai scale K_pa = N_p K: the same
-absolute overlap per constituent weight, N_p^(2/3) less relative shortening;
+particle size, than the parcel bed S3 (Sakai scale K_pa = N_p K: the same overlap
+per constituent weight, about N_p^(2/3) less relative shortening in a deep bed;
 tests/test_dem_packing_io.py, the stack test). This script measures how the S2/S3
 deviations from S1 shrink when every spring is multiplied by a factor at the same
-DEM step (1e-4 s; the scenes' own check allows up to 8x: 5.07 steps per wax-wax
-collision).
+DEM step (1e-4 s; the scenes' own check allows up to 8.3x: at 8x, 5.09 steps per
+wax-wax collision).
 
 Run one factor (each bed is saved as NAME.npz in OUT, with its layer structure and
 contact statistics in OUT/packing_S123.json; S1 takes 20-60 min on one thread):

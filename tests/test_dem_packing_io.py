@@ -103,20 +103,25 @@ def test_vtu_and_pvd_are_readable_xml_with_the_data(tmp_path):
 
 
 def _compare_s123(results):
+    # Issue 5: interfaces and bed top within 5 % of S1. The solid volumes come from the same counts
+    # (Table 5.3), so they must agree far closer than 5 %: 1e-3 (measured 3e-4).
     ref = results["packing_S1"]
     for name in ("packing_S2", "packing_S3"):
-        for k in range(2):
-            assert results[name]["interfaces_m"][k] == pytest.approx(ref["interfaces_m"][k], rel=0.05)
-        assert results[name]["top_m"] == pytest.approx(ref["top_m"], rel=0.05)
-        assert sum(results[name]["solid_volume_m3"]) == pytest.approx(sum(ref["solid_volume_m3"]), rel=0.05)
+        for k, label in enumerate(("glass/wax", "wax/glass")):
+            assert results[name]["interfaces_m"][k] == pytest.approx(ref["interfaces_m"][k], rel=0.05), \
+                f"{name} {label} interface"
+        assert results[name]["top_m"] == pytest.approx(ref["top_m"], rel=0.05), f"{name} bed top"
+        assert sum(results[name]["solid_volume_m3"]) == pytest.approx(sum(ref["solid_volume_m3"]), rel=1e-3), \
+            f"{name} solid volume"
 
 
 @pytest.mark.slow
 def test_coarse_graining_equivalence_s1_s2_s3():
-    # Thesis §5.3, Table 5.3 / Fig. 5.7: layer interfaces and solid volume of S1, S2, S3 within 5 %,
-    # with every spring 8 x Table 5.1's (the stiffest the 1e-4 s step allows), so that the column's
-    # weight compresses neither bed (mean overlap < 0.7 % of the radius). With Table 5.1's springs S3
-    # is 8.2 % above S1 (dem_packing_study.md §7: the particle bed is compressed N_p^(2/3) times more).
+    # Thesis §5.3, Table 5.3 / Fig. 5.7: layer interfaces (equal-volume dividing surfaces) and solid
+    # volume of S1, S2, S3 within 5 %, with every spring 8 x Table 5.1's (the 1e-4 s step allows up to
+    # 8.3 x), so that the column's weight hardly compresses the beds (mean overlap < 0.7 % of the
+    # radius). With Table 5.1's springs S3 is 8.2 % above S1 (dem_packing_study.md §7: the particle bed
+    # is compressed about N_p^(2/3) times more, relative to the size, than the parcel bed).
     # About 40 min on one thread. Regenerates benchmarks/results/dem_packing_S123_springs8.json.
     from fullmodel.dem.packing import run_s123
     numba.set_num_threads(1)
@@ -164,35 +169,36 @@ def test_packing_saved_without_coupling_arrays_loads_with_zero_fluid(tmp_path):
         pk.load_packing(tmp_path / "broken.npz")
 
 
-@pytest.mark.parametrize("n_p, count", [(1.0, 12), (8.0, 6)])
-def test_stack_under_its_weight_compresses_parcels_l_squared_less(n_p, count):
+def test_stack_under_its_weight_compresses_parcels_about_l_squared_less():
     # Why coarse-grained beds on soft springs pack looser than particle beds (benchmarks/results/
-    # dem_packing_study.md §7). A vertical stack 0.12 m tall rests on a plane: 12 glass spheres of
-    # 10 mm, or 6 parcels of N_p = 8 of them (contact diameter l d, l = 2). With the Sakai scale
-    # K_pa = N_p K (thesis §5.3) the static overlap under k spheres' weight is k m g / K for both, as
-    # for one particle (a parcel's N_p m g over N_p K): the same absolute overlap, so relative to
-    # the parcel's radius l times smaller, and with l times fewer contacts in the height the stack
-    # shortens l^2 = 4 times less. Exact static solution: contact j (0 = the plane) carries
-    # (count - j) weights.
+    # dem_packing_study.md §7). A vertical stack 0.12 m tall rests on a plane: n = 12 glass spheres of
+    # 10 mm, or n / l = 6 parcels of N_p = 8 of them (contact diameter l d, l = 2). With the Sakai scale
+    # K_pa = N_p K (thesis §5.3) contact j (0 = the plane) of either stack carries (count - j) spheres'
+    # weight and its overlap is (count - j) m g / K: a parcel's N_p m g over N_p K, as for one
+    # particle. At the same depth a parcel contact has l times fewer spheres above it, so its overlap
+    # is l times smaller in metres and l^2 times smaller relative to its radius; the stack shortens
+    # (n + 1) / (2 n) n m g / K / H against (n/l + 1) / 2 m g / K / H, a ratio l^2 (n + 1) / (n + l)
+    # = 3.71 (l^2 = 4 for a deep bed).
     from fullmodel.dem import Engine, PairTable, Particles, Plane
     numba.set_num_threads(1)
     d, K, rho, g = 0.01, 6000.0, 2500.0, 9.81
-    r_contact = 0.5 * d * n_p ** (1.0 / 3.0)
-    p = Particles()
-    p.add([[0.0, 0.0, r_contact * (1 + 2 * j)] for j in range(count)], d, rho, 0, n_p=n_p)
-    table = PairTable(1)
-    for b in (0, table.wall):
-        table.set(0, b, K, 0.1, friction=0.0)   # no tangential load in a straight stack
-    engine = Engine(p, table, 5e-6, walls=[Plane((0, 0, 0), (0, 0, 1))])
-    engine.run(400_000)     # 2 s: the stack's slowest mode (eta 0.1) rings down to 1e-9
-    z = np.sort(p.x[:, 2])
     m = rho * math.pi * d**3 / 6.0                       # one constituent [kg]
-    overlaps = np.concatenate([[r_contact - z[0]], 2 * r_contact - np.diff(z)])
-    exact = (count - np.arange(count)) * m * g / K       # [m], the same for particles and parcels
-    assert overlaps == pytest.approx(exact, rel=1e-6)
-    shortening = overlaps.sum() / (2 * r_contact * count)
-    # relative shortening: particles 13 m g / (2 K d), parcels 7 m g / (2 K 2 d): 3.7 times less
-    assert shortening == pytest.approx((count + 1) * m * g / (2 * K * 2 * r_contact), rel=1e-6)
+    shortening = {}
+    for n_p, count in ((1.0, 12), (8.0, 6)):
+        r_contact = 0.5 * d * n_p ** (1.0 / 3.0)
+        p = Particles()
+        p.add([[0.0, 0.0, r_contact * (1 + 2 * j)] for j in range(count)], d, rho, 0, n_p=n_p)
+        table = PairTable(1)
+        for b in (0, table.wall):
+            table.set(0, b, K, 0.1, friction=0.0)   # no tangential load in a straight stack
+        engine = Engine(p, table, 5e-6, walls=[Plane((0, 0, 0), (0, 0, 1))])
+        engine.run(400_000)     # 2 s: the stack's slowest mode (eta 0.1) rings down to 1e-9
+        z = np.sort(p.x[:, 2])
+        overlaps = np.concatenate([[r_contact - z[0]], 2 * r_contact - np.diff(z)])
+        exact = (count - np.arange(count)) * m * g / K   # [m], the same law for particles and parcels
+        assert overlaps == pytest.approx(exact, rel=1e-6), f"N_p = {n_p}"
+        shortening[n_p] = overlaps.sum() / (2 * r_contact * count)
+    assert shortening[1.0] / shortening[8.0] == pytest.approx(4.0 * 13 / 14, rel=1e-6)
 
 
 def test_stiffened_scene_scales_every_spring_and_refuses_bad_factors():
@@ -201,8 +207,10 @@ def test_stiffened_scene_scales_every_spring_and_refuses_bad_factors():
     assert [c.spring_N_m for c in stiff.contacts] == [8.0 * c.spring_N_m for c in base.contacts]
     assert [c.restitution for c in stiff.contacts] == [c.restitution for c in base.contacts]
     assert stiff.dem.dt_s == base.dem.dt_s
-    with pytest.raises(ConfigError, match="spring_factor = 0"):
-        pk.load_stiffened_scene(CASES / "packing_S1.toml", 0)
+    assert pk.load_stiffened_scene(CASES / "packing_S1.toml", np.int64(2)).contacts[0].spring_N_m == 12000.0
+    for bad in (0, True, float("nan")):
+        with pytest.raises(ConfigError, match=f"spring_factor = {bad!r}"):
+            pk.load_stiffened_scene(CASES / "packing_S1.toml", bad)
     # 40 x glass-glass 6000 N/m leaves 3.6 steps of 1e-4 s per collision: the scene's own check refuses it
     with pytest.raises(ConfigError, match=r"dem.dt_s = 0.0001 is too large for contacts\[0\]"):
         pk.load_stiffened_scene(CASES / "packing_S1.toml", 40.0)
@@ -210,14 +218,19 @@ def test_stiffened_scene_scales_every_spring_and_refuses_bad_factors():
 
 def test_contact_statistics_by_hand():
     # Three spheres of r = 0.01 m on a line: centres 0.019 m apart (overlap 0.001 m = 0.1 r) and
-    # 0.0205 m apart (a gap); a fourth far away. One contact: coordination 2/4, overlap 0.1 r.
+    # 0.0205 m apart (a gap); far away a parcel of N_p = 8 of 0.01 m spheres (contact radius 0.01 m)
+    # touching a sphere of r = 0.005 m with centres 0.014 m apart: overlap 0.001 m, 0.2 of the smaller
+    # radius (0.1 of the larger). Two contacts in six bodies: coordination 2/3; mean 0.15, max 0.2.
     from fullmodel.dem import Particles
     p = Particles()
-    p.add([[0, 0, 0], [0.019, 0, 0], [0.0395, 0, 0], [1.0, 0, 0]], 0.02, 2500.0, 0)
+    p.add([[0, 0, 0], [0.019, 0, 0], [0.0395, 0, 0]], 0.02, 2500.0, 0)
+    p.add([[1.0, 0, 0]], 0.01, 2500.0, 0, n_p=8.0)
+    p.add([[1.014, 0, 0]], 0.01, 2500.0, 0)
+    p.add([[2.0, 0, 0]], 0.02, 2500.0, 0)
     stats = pk.contact_statistics(p)
-    assert stats["contacts"] == 1 and stats["coordination"] == 0.5
-    assert stats["mean_overlap_over_radius"] == pytest.approx(0.1, rel=1e-9)
-    assert stats["max_overlap_over_radius"] == pytest.approx(0.1, rel=1e-9)
+    assert stats["contacts"] == 2 and stats["coordination"] == pytest.approx(2.0 / 3.0)
+    assert stats["mean_overlap_over_radius"] == pytest.approx(0.15, rel=1e-9)
+    assert stats["max_overlap_over_radius"] == pytest.approx(0.2, rel=1e-9)
 
 
 def test_interface_is_the_equal_volume_dividing_surface():
@@ -240,3 +253,7 @@ def test_interface_is_the_equal_volume_dividing_surface():
     two = structure(2)
     assert two["interfaces_m"][0] == pytest.approx(z_star, abs=1e-6)
     assert two["crossings_m"][0] == pytest.approx(math.sqrt(3.0) - 1.0, abs=1e-6)
+    p = Particles()
+    p.add([[0.0, 0.0, 0.0], [0.0, 3.0, 1.0]], 2.0, 1000.0, 0)
+    with pytest.raises(ConfigError, match=r"layers \[1\] hold no particle"):
+        pk.layer_structure(p, np.array([0, 2]), 100.0)

@@ -69,8 +69,8 @@ def dem_engine(out: Path) -> CaseResult:
     return res
 
 
-#: Springs of the S1-S3 comparison over Table 5.1's: the stiffest the 1e-4 s DEM step allows (5.07 steps
-#: per wax-wax collision), so that the beds are not compressed by their weight (dem_packing_study.md §7).
+#: Springs of the S1-S3 comparison over Table 5.1's: close to the stiffest the 1e-4 s DEM step allows (8.3;
+#: 5.09 steps per wax-wax collision), so that the weight hardly compresses the beds (dem_packing_study.md §7).
 SPRING_FACTOR = 8.0
 
 
@@ -84,9 +84,10 @@ def packing_s123(out: Path) -> CaseResult:
                  "particles; S3: 2074 glass + 937 wax parcels (N_p 4.47, 4.38); 0.3 m cylinder, poured layer by "
                  "layer (glass 0.15 m, wax, glass 0.35 m), Coulomb friction (Eq. 26), DEM step 1e-4 s, then run "
                  "on to 70 s (the thesis's settling time) or until the solid centroid sinks < 0.1 % in 10 s. "
-                 f"Every spring {SPRING_FACTOR:g} x Table 5.1's, so that the column's weight compresses neither bed: "
-                 "with Table 5.1's springs the particle bed S1 is compressed N_p^(2/3) times more than the Sakai-"
-                 "scaled parcel beds and S3 stands 8.2 % above S1 (benchmarks/results/dem_packing_study.md §7). "
+                 f"Every spring {SPRING_FACTOR:g} x Table 5.1's, so that the column's weight hardly compresses the "
+                 "beds: with Table 5.1's springs the particle bed S1 is compressed about N_p^(2/3) times more than "
+                 "the Sakai-scaled parcel bed S3, which stands 8.2 % above S1 (benchmarks/results/"
+                 "dem_packing_study.md §7). "
                  "Interfaces are the layers' equal-volume dividing surfaces.")
     t0 = time.perf_counter()
     results = run_s123(out / "packing_S123.json", log=None, packing_dir=out, spring_factor=SPRING_FACTOR)

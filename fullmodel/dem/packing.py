@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import json
 import math
+import numbers
 
 import numpy as np
 
@@ -145,8 +146,9 @@ def contact_statistics(particles):
     Returns a dict: `contacts` (pairs that overlap), `coordination` (2 contacts / N [-]),
     `mean_overlap_over_radius` and `max_overlap_over_radius` (overlap over the smaller
     contact radius of the pair [-]). How far a bed is compressed by its own weight:
-    under Sakai scaling (thesis §5.3) the parcels' relative overlap is N_p^(2/3) times
-    smaller than the particles' (tests/test_dem_packing_io.py, the stack test).
+    under Sakai scaling (thesis §5.3) a bed of equal parcels has a relative overlap about
+    N_p^(2/3) times smaller than the same bed of particles (tests/test_dem_packing_io.py,
+    the stack test; measured S1/S3 2.1-2.4, dem_packing_study.md §7).
     """
     from scipy.spatial import cKDTree
 
@@ -298,14 +300,16 @@ def layer_structure(particles, layer_of_particle, column_area_m2, bin_m=0.002):
 
     The interface between layers k and k+1 is their equal-volume dividing surface:
     the height z* at which the solid volume of layer k above z* equals that of
-    layer k + 1 below it (linear interpolation of the exact cumulative volumes
+    layer k + 1 below it, i.e. at which layers k and k + 1 together hold the volume
+    of layer k below z* (linear interpolation of the exact cumulative volumes
     between bins). For a sharp interface it is where one layer ends and the next
     begins; where the layers mix (thesis set-up S2: 11 mm wax sifts into the voids
-    of 28 mm glass parcels) it is the height of the sharp interface that holds the
-    same volumes, whatever the shape of the mixed zone. `crossings_m` gives, for
-    comparison, the height where the profile of layer k + 1 first exceeds that of
-    layer k, which depends on that shape. The bed top is where the total solid
-    fraction falls below half its mean over the bed.
+    of 28 mm glass parcels) the upper layer's volume below the crossing of the
+    profiles counts too, so z* depends on how much of it is there, not on where the
+    profiles cross. Across an empty gap between the layers z* is the bin edge at
+    or below the upper layer's bottom. `crossings_m` gives, for comparison, the
+    height where the profile of layer k + 1 first exceeds that of layer k. The bed
+    top is where the total solid fraction falls below half its mean over the bed.
 
     Returns a dict with `interfaces_m`, `crossings_m`, `top_m`, `solid_volume_m3`
     per layer and `solid_fraction` per layer (its solid volume over the column
@@ -316,6 +320,9 @@ def layer_structure(particles, layer_of_particle, column_area_m2, bin_m=0.002):
     edges = np.arange(math.floor(float(np.min(z - r)) / bin_m) * bin_m, float(np.max(z + r)) + 2 * bin_m, bin_m)
     vol = slab_volumes(z, r, edges)  # a parcel's sphere holds its N_p constituents' volume
     n_layers = int(layer_of_particle.max()) + 1
+    empty = [k for k in range(n_layers) if not np.any(layer_of_particle == k)]
+    if empty:
+        raise ConfigError(f"layer_of_particle: layers {empty} hold no particle (layers 0..{n_layers - 1})")
     profile = np.stack([vol[layer_of_particle == k].sum(axis=0) for k in range(n_layers)])
     centres = 0.5 * (edges[1:] + edges[:-1])
     fraction = profile.sum(axis=0) / (column_area_m2 * bin_m)
@@ -350,12 +357,13 @@ def load_stiffened_scene(path, spring_factor=1.0):
     """
     from toolkit.scene import load_scene
 
-    if not (isinstance(spring_factor, (int, float)) and spring_factor > 0 and math.isfinite(spring_factor)):
+    if isinstance(spring_factor, bool) or not (isinstance(spring_factor, numbers.Real) and spring_factor > 0
+                                                and math.isfinite(spring_factor)):
         raise ConfigError(f"spring_factor = {spring_factor!r} is outside the allowed range (0, inf)")
     scene = load_scene(path)
     if spring_factor == 1.0:
         return scene
-    return load_scene(path, [f"contacts.{i}.spring_N_m={c.spring_N_m * spring_factor!r}"
+    return load_scene(path, [f"contacts.{i}.spring_N_m={float(c.spring_N_m * spring_factor)!r}"
                              for i, c in enumerate(scene.contacts)])
 
 
@@ -367,8 +375,9 @@ def run_s123(out_json=None, seed=0, ke_ratio=1e-4, log=print, compact_until_s=70
     With `packing_dir`, each settled bed is saved there as NAME.npz (`save_packing`, with
     the layer of each particle as the extra array 'layer'). `spring_factor` multiplies
     every spring constant of the scenes (`load_stiffened_scene`): with the thesis's springs
-    (1) the weight of the column compresses the particle bed N_p^(2/3) times more, relative
-    to the diameter, than the Sakai-scaled parcel bed (dem_packing_study.md §7).
+    (1) the weight of the column compresses the particle bed S1 about N_p^(2/3) times more,
+    relative to the size, than the Sakai-scaled parcel bed S3 (measured 2.1-2.4) and S3
+    stands 8.2 % above S1; at 8 it is within 5 % (dem_packing_study.md §7).
 
     Returns {scene name: layer_structure(...) plus counts and simulated time}; with
     `out_json`, also writes it there.
