@@ -2,7 +2,6 @@
 VTK output of the DEM (issue 5). The full S1-S3 comparison is marked slow."""
 
 import base64
-import json
 import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -119,8 +118,8 @@ def _compare_s123(results):
 def test_coarse_graining_equivalence_s1_s2_s3():
     # Thesis §5.3, Table 5.3 / Fig. 5.7: layer interfaces (equal-volume dividing surfaces) and solid
     # volume of S1, S2, S3 within 5 %, with every spring 8 x Table 5.1's (the 1e-4 s step allows up to
-    # 8.3 x), so that the column's weight hardly compresses the beds (mean overlap < 0.7 % of the
-    # radius). With Table 5.1's springs S3 is 8.2 % above S1 (dem_packing_study.md §7: the particle bed
+    # 8.3 x), so that the column's weight hardly compresses the beds (mean overlap below 1 % of the
+    # radius, measured 0.18-0.67 %). With Table 5.1's springs S3 is 8.2 % above S1 (dem_packing_study.md §7: the particle bed
     # is compressed about N_p^(2/3) times more, relative to the size, than the parcel bed).
     # About 40 min on one thread. Regenerates benchmarks/results/dem_packing_S123_springs8.json.
     from fullmodel.dem.packing import run_s123
@@ -176,9 +175,9 @@ def test_stack_under_its_weight_compresses_parcels_about_l_squared_less():
     # K_pa = N_p K (thesis §5.3) contact j (0 = the plane) of either stack carries (count - j) spheres'
     # weight and its overlap is (count - j) m g / K: a parcel's N_p m g over N_p K, as for one
     # particle. At the same depth a parcel contact has l times fewer spheres above it, so its overlap
-    # is l times smaller in metres and l^2 times smaller relative to its radius; the stack shortens
-    # (n + 1) / (2 n) n m g / K / H against (n/l + 1) / 2 m g / K / H, a ratio l^2 (n + 1) / (n + l)
-    # = 3.71 (l^2 = 4 for a deep bed).
+    # is l times smaller in metres and l^2 times smaller relative to its radius. The stacks shorten by
+    # n (n + 1) / 2 and (n / l) (n / l + 1) / 2 times m g / K, a ratio l^2 (n + 1) / (n + l) = 3.71
+    # (l^2 = 4 for a deep bed).
     from fullmodel.dem import Engine, PairTable, Particles, Plane
     numba.set_num_threads(1)
     d, K, rho, g = 0.01, 6000.0, 2500.0, 9.81
