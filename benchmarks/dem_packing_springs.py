@@ -58,11 +58,11 @@ def analyse(folder):
     return rows
 
 
-def table(folders):
-    """One row per folder and set-up: heights [m], deviation from S1 [%], solid fractions, overlaps."""
+def table(analysed):
+    """One row per folder and set-up of {folder: analyse(folder)}: heights [m], deviation from S1 [%],
+    solid fractions, overlaps."""
     out = []
-    for folder in folders:
-        rows = analyse(folder)
+    for folder, rows in analysed.items():
         ref = rows["packing_S1"]
         ref_h = ref["interfaces_m"] + [ref["top_m"]]
         for name in rows:
@@ -103,9 +103,10 @@ def main():
         args.out.mkdir(parents=True, exist_ok=True)
         pk.run_s123(args.out / "packing_S123.json", seed=args.seed, packing_dir=args.out, spring_factor=args.factor)
         return
-    rows = table(args.folders)
+    analysed = {str(f): analyse(f) for f in args.folders}
+    rows = table(analysed)
     if args.json:
-        args.json.write_text(json.dumps({str(f): analyse(f) for f in args.folders}, indent=1))
+        args.json.write_text(json.dumps(analysed, indent=1))
     for r in rows:
         print(f"x{r['spring_factor']:g} seed {r['seed']} dt {r['dt_s']:g} s {r['law']} {r['scene']}: "
               + " / ".join(f"{r[f'{h}_m']:.4f} m ({r[f'{h}_vs_S1_pct']:+.1f} %)" for h in HEIGHTS)
