@@ -102,22 +102,38 @@ def cmd_validate(args) -> int:
     return 0 if report.all_passed else EXIT_CHECKS_FAILED
 
 
+def _add_global_options(parser: argparse.ArgumentParser, after_command: bool) -> None:
+    """``--threads``, ``--quiet``, ``--verbose`` on ``parser``.
+
+    On a sub-command's parser (``after_command``) an option not given leaves the namespace alone
+    (``argparse.SUPPRESS``), so a value given before the sub-command is kept.
+    """
+    def default(value):
+        return argparse.SUPPRESS if after_command else value
+
+    parser.add_argument("--threads", type=int, default=default(None), help="numba threads (default: all cores)")
+    g = parser.add_mutually_exclusive_group()
+    g.add_argument("--quiet", action="store_true", default=default(False), help="only errors")
+    g.add_argument("--verbose", action="store_true", default=default(False), help="more detail")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="cdmelt", description="Melting in packed beds: reduced models, "
-                                "validation report, and (later) the three-fluid CFD-DEM solver.")
+    p = argparse.ArgumentParser(prog="cdmelt", description="Melting in packed beds: reduced models (single "
+                                "particle, 1D bed, 1D gasifier), the three-fluid CFD-DEM solver and the "
+                                "validation report.")
     p.add_argument("--version", action="version", version=f"cdmelt {toolkit.__version__}")
-    p.add_argument("--threads", type=int, default=None, help="numba threads (default: all cores)")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--quiet", action="store_true", help="only errors")
-    g.add_argument("--verbose", action="store_true", help="more detail")
+    _add_global_options(p, after_command=False)
+    common = argparse.ArgumentParser(add_help=False)  # the same options, accepted after the sub-command
+    _add_global_options(common, after_command=True)
     sub = p.add_subparsers(dest="command", required=True)
 
-    sp = sub.add_parser("plan", help="show the physics a scene switches on, the model and the steps")
+    sp = sub.add_parser("plan", parents=[common],
+                        help="show the physics a scene switches on, the model and the steps")
     sp.add_argument("scene", help="scene file (TOML)")
     sp.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE", help="override a scene value")
     sp.set_defaults(func=cmd_plan)
 
-    sr = sub.add_parser("run", help="run a scene and write its results folder")
+    sr = sub.add_parser("run", parents=[common], help="run a scene and write its results folder")
     sr.add_argument("scene", help="scene file (TOML)")
     sr.add_argument("--out", default=None, help="results folder (default results/<scene name>)")
     sr.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE", help="override a scene value")
@@ -126,7 +142,7 @@ def build_parser() -> argparse.ArgumentParser:
     sr.add_argument("--restart", action="store_true", help="continue from the checkpoint in --out")
     sr.set_defaults(func=cmd_run)
 
-    sv = sub.add_parser("validate", help="run the validation suite and write the HTML report")
+    sv = sub.add_parser("validate", parents=[common], help="run the validation suite and write the HTML report")
     sv.add_argument("--suite", default="quick", choices=("quick", "full"))
     sv.add_argument("--out", default="report", help="report folder (default ./report)")
     sv.add_argument("--jobs", type=int, default=None, help="parallel cases (default: cores)")
@@ -137,6 +153,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.quiet and args.verbose:
+        parser.error("--quiet and --verbose exclude each other")
     level = logging.ERROR if args.quiet else logging.DEBUG if args.verbose else logging.INFO
     handler = logging.StreamHandler(sys.stderr)
     handler.setFormatter(logging.Formatter("%(message)s"))
