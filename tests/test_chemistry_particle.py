@@ -458,7 +458,7 @@ def test_film_conductance_is_sherwood_diffusivity_over_diameter_per_carbon_pasca
 
 
 def test_film_limit_is_in_series_with_the_kinetic_rate():
-    masses, T, p, dt = np.array([0.0, 0.0, 0.05, 0.0]), 1500.0, ATM_Pa, 1.0
+    T, p, dt = 1500.0, ATM_Pa, 1.0
     X = SYNGAS_X
     film = np.array([2e-8, 3e-8, 4e-8])
     burnt, dm_gas = pl.char_consumption_nb(DATA, 0.05, 1e-2, T, X, p, dt, COAL.char_A, COAL.char_E_J_mol, film)

@@ -102,7 +102,7 @@ def compare(results: dict) -> dict:
     for dt_dem in sorted({k[1] for k in results}):
         a, b = results[("particles", dt_dem)]["rows"], results[("parcel", dt_dem)]["rows"]
         n = min(len(a), len(b))
-        t, m_a, m_b = a[:n, 0], a[:n, -3], b[:n, -3]
+        m_a, m_b = a[:n, -3], b[:n, -3]
         m0 = m_a[0]
         out[f"{dt_dem:g}"] = {
             "initial_solid_kg": {"particles": float(m_a[0]), "parcel": float(m_b[0])},
