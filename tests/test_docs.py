@@ -3,10 +3,14 @@
 import doctest
 import importlib
 import pkgutil
+from pathlib import Path
 
 import pytest
 
 import cdmelt
+from cdmelt.docs import scene_keys, scene_reference, write_scene_reference
+from toolkit.scene import Scene
+from toolkit.schema import describe
 
 CDMELT_MODULES = ["cdmelt"] + [f"cdmelt.{m.name}" for m in pkgutil.iter_modules(cdmelt.__path__)]
 
@@ -24,3 +28,35 @@ def test_the_public_api_has_examples():
         tests = finder.find(getattr(cdmelt, name), name)
         assert tests and tests[0].examples, f"cdmelt.{name} has no docstring example"
     assert set(cdmelt.__all__) >= {"load_scene", "plan", "run", "validate"}
+
+
+REPO = Path(__file__).resolve().parents[1]
+SCENE_REFERENCE = REPO / "docs" / "scene_reference.md"
+
+
+def test_committed_scene_reference_is_current():
+    assert SCENE_REFERENCE.read_text(encoding="utf-8") == scene_reference(), (
+        "docs/scene_reference.md is out of date: run `python -m cdmelt.docs`")
+
+
+def test_scene_reference_covers_every_key_of_the_schema():
+    text = SCENE_REFERENCE.read_text(encoding="utf-8")
+    schema_keys = [row[0] for row in describe(Scene)]  # the schema's own walk, not the generator's
+    assert len(schema_keys) > 90
+    missing = [k for k in schema_keys if f"| `{k}` |" not in text]
+    assert not missing, f"keys missing from docs/scene_reference.md: {missing}"
+    assert [k.key for k in scene_keys()] == schema_keys
+
+
+def test_scene_reference_rows_carry_unit_default_and_range():
+    rows = {k.key: k for k in scene_keys()}
+    assert (rows["fluid.T_K"].unit, rows["fluid.T_K"].default, rows["fluid.T_K"].allowed) == (
+        "K", "**required**", "[200.0, 3000.0]")
+    assert rows["numerics.t_end_s"].allowed == "(0.0, inf]"
+    assert rows["gasifier.wall_htc_W_m2K"].unit == "W/(m2 K)"
+    assert rows["physics.nusselt"].default == '"ranz_marshall"' and '"wakao_kaguei"' in rows["physics.nusselt"].allowed
+
+
+def test_scene_reference_writer(tmp_path):
+    out = write_scene_reference(tmp_path / "ref.md")
+    assert out.read_text(encoding="utf-8") == scene_reference()
