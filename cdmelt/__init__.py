@@ -126,7 +126,8 @@ def validate(suite: str = "quick", out: str | Path = "report", jobs: int | None 
     """Run the validation suite (``quick`` or ``full``); writes ``OUT/index.html`` and ``OUT/results.csv``.
 
     Returns the :class:`validation.suite.SuiteReport` (``.all_passed``, ``.summary_line()``).
-    The quick suite takes a minute or two:
+    The cases run in worker processes that import the calling script, so a script calls this under
+    ``if __name__ == "__main__":``. The quick suite takes a minute or two:
 
     >>> report = validate("quick", "report")  # doctest: +SKIP
     >>> report.all_passed  # doctest: +SKIP
