@@ -3,6 +3,7 @@
 import doctest
 import importlib
 import pkgutil
+import re
 from pathlib import Path
 
 import pytest
@@ -60,3 +61,23 @@ def test_scene_reference_rows_carry_unit_default_and_range():
 def test_scene_reference_writer(tmp_path):
     out = write_scene_reference(tmp_path / "ref.md")
     assert out.read_text(encoding="utf-8") == scene_reference()
+
+
+DOC_PAGES = [REPO / "README.md", *sorted((REPO / "docs").rglob("*.md"))]
+
+
+@pytest.mark.parametrize("page", DOC_PAGES, ids=lambda p: str(p.relative_to(REPO)))
+def test_doc_links_resolve_inside_the_repository(page):
+    text = page.read_text(encoding="utf-8")
+    for target in re.findall(r"\]\(([^)#\s]+)\)", text):
+        if "://" in target:
+            continue
+        assert (page.parent / target).exists(), f"{page.name} links to {target}, which does not exist"
+    for outside in ("/work/", "shared/seed", "../shared", "DESIGN.md"):
+        assert outside not in text, f"{page.name} cites {outside!r}, a path outside the repository"
+
+
+def test_every_model_has_a_theory_page_with_its_assumptions():
+    for name in ("single_particle", "bed1d", "gasifier1d", "fullmodel"):
+        text = (REPO / "docs" / "theory" / f"{name}.md").read_text(encoding="utf-8")
+        assert "## Assumptions" in text and "Eq. " in text, name
