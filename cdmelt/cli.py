@@ -24,8 +24,8 @@ EXIT_CHECKS_FAILED = 1
 def _set_threads(n: int | None) -> None:
     if n is None:
         return
-    if n < 1:
-        raise CdmeltError(f"--threads = {n} is out of range; allowed [1, {os.cpu_count()}]")
+    if n < 1 or n > (os.cpu_count() or 1):
+        raise CdmeltError(f"--threads = {n} is out of range; allowed [1, {os.cpu_count()}] (the cores here)")
     os.environ["NUMBA_NUM_THREADS"] = str(n)
     import numba
 
@@ -42,7 +42,7 @@ def cmd_plan(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from toolkit.errors import ModelNotAvailableError
+    from toolkit import outdir
     from toolkit.plan import make_plan
     from toolkit.scene import load_scene
 
@@ -52,6 +52,16 @@ def cmd_run(args) -> int:
         log.warning("warning: %s", w)
     out = Path(args.out or Path("results") / scene.scene.name)
     model = args.model or plan.model
+    with outdir.open_run_folder(out) as out:
+        _run_model(args, scene, plan, model, out)
+        outdir.mark_complete(out)
+    log.info("results in %s", out)
+    return 0
+
+
+def _run_model(args, scene, plan, model, out) -> None:
+    from toolkit.errors import ModelNotAvailableError
+
     if model == "full":
         from fullmodel.driver import run_scene as full_run
 
@@ -64,18 +74,8 @@ def cmd_run(args) -> int:
     elif scene.scene.kind == "single_particle":
         from reduced import single
 
-        if args.restart:
-            import pandas as pd
-
-            from toolkit import results
-
-            earlier = pd.read_csv(out / results.TIMESERIES)
-            run = single.restart_scene(scene, out)
-            single.write_run(run, scene, out, plan.text(), earlier={k: earlier[k].to_numpy() for k in earlier},
-                             earlier_wall_s=results.read_summary(out)["wall_time_s"])
-        else:
-            run = single.run_scene(scene, model)
-            single.write_run(run, scene, out, plan.text())
+        run = single.run_with_checkpoints(scene, out, args.model, restart=args.restart, log=log.info)
+        single.write_run(run, scene, out, plan.text())
         for name, m in single.metrics(run).items():
             log.info("%s: melting starts at %.4g s, removed at %.4g s, heat %.4g J, ledger error %.2g",
                      name, m["t_melt_start_s"], m["t_removed_s"], m["heat_in_J"], m["ledger_error"])
@@ -84,20 +84,21 @@ def cmd_run(args) -> int:
             from reduced.bed1d import run as bed_run
         except ImportError:
             raise ModelNotAvailableError("the 1D bed model is not in this version of cdmelt") from None
-        result = bed_run.run_scene(scene)
+        result = bed_run.run_scene(scene, out_dir=out, restart=args.restart, log=log.info)
         bed_run.write_results(result, out)
     else:
         raise ModelNotAvailableError(
             f"scene {scene.scene.name!r} needs the {model!r} model, which is not in this version of cdmelt; "
             "`cdmelt plan` shows what it would switch on")
-    log.info("results in %s", out)
-    return 0
 
 
 def cmd_validate(args) -> int:
+    from toolkit import outdir
     from validation.suite import run_suite
 
-    report = run_suite(args.suite, Path(args.out), jobs=args.jobs)
+    with outdir.open_run_folder(args.out) as out:
+        report = run_suite(args.suite, out, jobs=args.jobs)
+        outdir.mark_complete(out)
     print(report.summary_line())
     return 0 if report.all_passed else EXIT_CHECKS_FAILED
 
@@ -148,6 +149,11 @@ def main(argv: list[str] | None = None) -> int:
         return args.func(args)
     except CdmeltError as exc:
         print(f"cdmelt: error: {exc}", file=sys.stderr)
+        return EXIT_ERROR
+    except OSError as exc:
+        # a file-system error no module turned into a CdmeltError: still one line, naming the file
+        where = f"{exc.filename!r}: " if exc.filename else ""
+        print(f"cdmelt: error: {where}{exc.strerror or exc}; check the path and the free space", file=sys.stderr)
         return EXIT_ERROR
     except KeyboardInterrupt:
         print("cdmelt: interrupted", file=sys.stderr)

@@ -62,7 +62,7 @@ from pathlib import Path
 
 import numpy as np
 
-from toolkit import derived, melting
+from toolkit import checkpoint, derived, melting, results
 from toolkit.errors import CdmeltError, ConfigError, SolverDivergedError
 from toolkit.plan import make_plan
 
@@ -532,8 +532,9 @@ def _metrics(rows: list[list[float]], run: FullRun) -> dict:
     m0 = mass[0]
     half = np.flatnonzero(mass <= 0.5 * m0)
     return {"packed_bed_mass_initial_kg": float(m0), "packed_bed_mass_final_kg": float(mass[-1]),
-            "half_mass_time_s": float(t[half[0]]) if len(half) else math.nan,
-            "first_removal_s": run.events["first_removal_s"], "melt_time_s": run.events["all_melted_s"],
+            "half_mass_time_s": float(t[half[0]]) if len(half) else None,
+            "first_removal_s": results.not_reached(run.events["first_removal_s"]),
+            "melt_time_s": results.not_reached(run.events["all_melted_s"]),
             "particles_initial": int(data[0, 2]), "particles_final": int(data[-1, 2])}
 
 
@@ -570,6 +571,9 @@ def run_scene(scene, out_dir, restart_from=None, progress=True, stop_when_melted
     frames = output.FrameWriter(out_dir) if scene.outputs.fields else None
     if restart_from is not None:
         arrays, info = output.load_checkpoint(restart_from)
+        for note in checkpoint.check_restart(info.get("scene"), scene, str(Path(restart_from) / output.CHECKPOINT),
+                                             info.get("time_s")):
+            (log or print)(note)
         wall_before = _restore(run, arrays, info)
         rows = [list(r) for r in arrays["rows"]]
         if frames is not None:
@@ -582,6 +586,7 @@ def run_scene(scene, out_dir, restart_from=None, progress=True, stop_when_melted
             on_output(run)
     bar = Progress(progress, scene.numerics.t_end_s, dt)
     chk_time = run.s.state.time_s
+    chk_written = restart_from is not None
     try:
         while run.s.state.step < n_steps:
             try:
@@ -590,8 +595,10 @@ def run_scene(scene, out_dir, restart_from=None, progress=True, stop_when_melted
                 # a state the step cannot take (divergence, a cell overfilled by particles, a particle
                 # outside the grid) stops the run with where and when, keeping the last good checkpoint
                 kind = SolverDivergedError if isinstance(exc, np.linalg.LinAlgError) else type(exc)
-                raise kind(f"fluid step {run.s.state.step + 1} (t = {run.s.state.time_s:g} s): {exc}; the last "
-                           f"good checkpoint is {out_dir / output.CHECKPOINT} (t = {chk_time:g} s)") from exc
+                where = (f"the last good checkpoint is {out_dir / output.CHECKPOINT} (t = {chk_time:g} s)"
+                         if chk_written else "no checkpoint was written yet (the run stopped before its first output)")
+                raise kind(f"fluid step {run.s.state.step + 1} (t = {run.s.state.time_s:g} s): {exc}; "
+                           f"{where}") from exc
             step = run.s.state.step
             done = stop_when_melted and run.finished()
             if step % out_every == 0 or step == n_steps or done:
@@ -604,6 +611,7 @@ def run_scene(scene, out_dir, restart_from=None, progress=True, stop_when_melted
                 if on_output is not None:
                     on_output(run)
                 chk_time = run.s.state.time_s
+                chk_written = True
                 run.timers["output"] += time.perf_counter() - t_out
             bar.update(run.s.state.time_s, step, len(run.particles))
             if done:
@@ -633,7 +641,8 @@ def _save(run: FullRun, out_dir: Path, rows, frames, wall_s: float):
     meta = {"wall_time_s": wall_s, "events": run.events, "max_closure": run.max_closure, "timers": run.timers,
             "unconverged": run.unconverged, "halved": run.halved, "defects": run.defects, "dem_steps": run.dem_steps,
             "last": run.last, "liquid_removed": run.removed, "fluid_frames": frames.entries if frames else [],
-            "particle_frames": frames.particles.frames if frames else []}
+            "particle_frames": frames.particles.frames if frames else [],
+            "scene": checkpoint.scene_record(run.scene)}
     output.save_checkpoint(out_dir, state=run.s.state, particles=run.particles, engine=run.s.engine,
                            melt_state=run.melt_state, queues=run.queues(), ledger=run.ledger, meta=meta,
                            rows=rows, columns=run.columns)

@@ -12,12 +12,12 @@
 from __future__ import annotations
 
 import json
-import os
+import zipfile
 from pathlib import Path
 
 import numpy as np
 
-from toolkit import results
+from toolkit import checkpoint, outdir, results
 from toolkit.errors import ConfigError
 
 from .dem.particles import STATE_ARRAYS
@@ -99,23 +99,38 @@ def save_checkpoint(out_dir: Path, *, state, particles, engine, melt_state, queu
             "ledger": {"stores": ledger.stores, "initial": ledger.initial, "flows": ledger.flows,
                        "steps": ledger.steps}, **meta}
     data["info"] = np.array(json.dumps(info))
+    data["sha256"] = np.array(checkpoint.array_digest(data))
     path = Path(out_dir) / CHECKPOINT
-    tmp = path.with_name(path.stem + ".tmp.npz")
-    np.savez(tmp, **data)
-    os.replace(tmp, path)
+    with outdir.atomic_writer(path, "wb") as fh:
+        np.savez(fh, **data)
     return path
 
 
 def load_checkpoint(folder: Path) -> tuple[dict, dict]:
-    """The arrays and the info dict of ``folder/checkpoint.npz``."""
+    """The arrays and the info dict of ``folder/checkpoint.npz``, its content hash checked first."""
     path = Path(folder) / CHECKPOINT
-    if not path.exists():
-        raise ConfigError(f"--restart: no full-model checkpoint at {path}")
-    with np.load(path, allow_pickle=False) as z:
-        arrays = {k: z[k].copy() for k in z.files if k != "info"}
-        info = json.loads(str(z["info"]))
+    advice = "start a fresh run without --restart"
+    if not path.is_file():
+        raise checkpoint.CheckpointError(f"--restart: there is no full-model checkpoint {str(path)!r} to continue "
+                                         f"from (no earlier run wrote one there); {advice}")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            arrays = {k: z[k].copy() for k in z.files}
+    except OSError as exc:
+        if exc.errno is not None:
+            raise checkpoint.CheckpointError(f"--restart: cannot read {str(path)!r}: {exc.strerror}") from None
+        raise checkpoint.CheckpointError(f"--restart: {str(path)!r} is empty, truncated or not a checkpoint; "
+                                         f"{advice}") from None
+    except (ValueError, EOFError, KeyError, zipfile.BadZipFile):
+        raise checkpoint.CheckpointError(f"--restart: {str(path)!r} is empty, truncated or not a checkpoint; "
+                                         f"{advice}") from None
+    digest = str(arrays.pop("sha256", ""))
+    if "info" not in arrays or checkpoint.array_digest(arrays) != digest:
+        raise checkpoint.CheckpointError(f"--restart: {str(path)!r} fails its content hash (corrupted); {advice}")
+    info = json.loads(str(arrays.pop("info")))
     if info.get("format") != CHECKPOINT_FORMAT:
-        raise ConfigError(f"{path}: format {info.get('format')!r} is not {CHECKPOINT_FORMAT!r}")
+        raise checkpoint.CheckpointError(f"--restart: {str(path)!r}: format {info.get('format')!r} is not "
+                                         f"{CHECKPOINT_FORMAT!r}; {advice}")
     return arrays, info
 
 

@@ -11,6 +11,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from toolkit.errors import ConfigError
+from toolkit.outdir import atomic_write_text
 
 from .grid import Grid
 
@@ -40,7 +41,7 @@ def write_vtr(path: str | Path, grid: Grid, cell_fields: dict[str, np.ndarray]) 
             f'<RectilinearGrid WholeExtent="{extent}">\n<Piece Extent="{extent}">\n'
             f'<CellData>\n' + "\n".join(arrays) + '\n</CellData>\n'
             f'<Coordinates>\n{coords}\n</Coordinates>\n</Piece>\n</RectilinearGrid>\n</VTKFile>\n')
-    path.write_text(text)
+    atomic_write_text(path, text)
     return path
 
 
@@ -49,7 +50,7 @@ def write_pvd(path: str | Path, entries: list[tuple[float, str | Path]]) -> Path
     path = Path(path)
     rows = "\n".join(f'<DataSet timestep="{t:.9g}" group="" part="0" file={quoteattr(str(Path(f)))}/>'
                      for t, f in entries)
-    path.write_text('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n<Collection>\n'
+    atomic_write_text(path, '<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n<Collection>\n'
                     f'{rows}\n</Collection>\n</VTKFile>\n')
     return path
 

@@ -105,7 +105,7 @@ def _fluid_T(t, sched_t, sched_T):
 #: Layout of the integrator state vector (what a checkpoint holds).
 STATE = ("t_s", "mass_kg", "T_K", "account_J", "d_solidus_m", "mass_at_melt_start_kg", "reached",
          "t_solidus_s", "t_removed_s", "H_initial_J", "heat_in_J", "latent_J", "melt_mass_kg",
-         "melt_enthalpy_J", "handover_mass_kg", "handover_enthalpy_J")
+         "melt_enthalpy_J", "handover_mass_kg", "handover_enthalpy_J", "heat_rate_W", "next_output_s")
 
 
 def initial_state(setup: "LumpedSetup") -> np.ndarray:
@@ -115,7 +115,8 @@ def initial_state(setup: "LumpedSetup") -> np.ndarray:
     reached = s.law != "inert" and s.T_initial_K >= s.T_solidus_K
     H0 = m * s.cp_J_kgK * (s.T_initial_K - melting.T_REF_K)
     return np.array([0.0, m, s.T_initial_K, 0.0, s.diameter_m if reached else 0.0, m, float(reached),
-                     0.0 if reached else np.nan, np.nan, H0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+                     0.0 if reached else np.nan, np.nan, H0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                     s.output_interval_s])
 
 
 @nb.njit(cache=True)
@@ -128,19 +129,17 @@ def _cell_temperature(T_in, T_p, hA_total, conductance):
 
 @nb.njit(cache=True)
 def _integrate(state, rho, cp, L, T_s, T_l, law, rho_f, cp_f, k_f, mu_f, slip, sched_t, sched_T,
-               nu_id, nu_const, nu_factor, mode, beta_rm, dt, t_end, out_dt, conductance, n_in_cell):
+               nu_id, nu_const, nu_factor, mode, beta_rm, dt, t_end, out_dt, conductance, n_in_cell, t_pause):
     (t, m, T, account, d_s, m_start, reached_f, t_reached, t_removed, H0, heat, latent, melt_m, melt_H,
-     hand_m, hand_H) = state
+     hand_m, hand_H, q_last, next_out) = state
     reached = reached_f > 0.5
-    n_out = int(math.floor((t_end - t) / out_dt + 1e-9)) + 2
+    n_out = int(math.floor((t_end - t) / out_dt + 1e-9)) + 3
     out = np.full((n_out, 11), np.nan)
-    q_last = 0.0
     k = 0
     beta0 = 1.0 - m / m_start if reached else 0.0
-    out[k] = (t, melting.sphere_diameter_m(rho, m), m, T, beta0, 0.0, heat, latent, heat - latent,
+    out[k] = (t, melting.sphere_diameter_m(rho, m), m, T, beta0, q_last, heat, latent, heat - latent,
               melt_m, account)
     k += 1
-    next_out = t + out_dt
     while t < t_end - 1e-12 * t_end and m > 0.0:
         step = min(dt, t_end - t)
         d = melting.sphere_diameter_m(rho, m)
@@ -188,12 +187,12 @@ def _integrate(state, rho, cp, L, T_s, T_l, law, rho_f, cp_f, k_f, mu_f, slip, s
             k += 1
             while next_out <= t + 1e-9 * out_dt:
                 next_out += out_dt
-            if k >= n_out:
+            if k >= n_out or t >= t_pause:
                 break
         if removed:
             break
     final = np.array([t, m, T, account, d_s, m_start, 1.0 if reached else 0.0, t_reached, t_removed, H0,
-                      heat, latent, melt_m, melt_H, hand_m, hand_H])
+                      heat, latent, melt_m, melt_H, hand_m, hand_H, q_last, next_out])
     return out[:k], final
 
 
@@ -203,6 +202,41 @@ def ledger_error(state: np.ndarray, cp_J_kgK: float) -> float:
     H_end = st["mass_kg"] * cp_J_kgK * (st["T_K"] - melting.T_REF_K)
     stored = (H_end - st["H_initial_J"]) + st["melt_enthalpy_J"] + st["handover_enthalpy_J"] + st["account_J"]
     return abs(st["heat_in_J"] - stored) / max(abs(st["heat_in_J"]), 1e-300)
+
+
+def finished(setup: LumpedSetup, state: np.ndarray) -> bool:
+    """True when ``state`` is the end of a run: removed, melted or at ``setup.t_end_s``."""
+    st = dict(zip(STATE, state))
+    return st["mass_kg"] <= 0.0 or st["t_s"] >= setup.t_end_s - 1e-12 * setup.t_end_s
+
+
+def advance(setup: LumpedSetup, state: np.ndarray, t_pause: float = math.inf) -> tuple[np.ndarray, np.ndarray]:
+    """Step ``state`` on to the first output row at or after ``t_pause`` (or the end).
+
+    Returns the output rows (the first is ``state``'s own row) in particle units (not
+    scaled by N_p) and the new state. The state holds everything the loop carries
+    (last heat rate, next output time), so a run paused and continued any number of
+    times gives the uninterrupted run's rows bit for bit.
+    """
+    s = setup
+    return _integrate(
+        np.asarray(state, dtype=float), s.density_kg_m3, s.cp_J_kgK, s.latent_J_kg, s.T_solidus_K,
+        s.T_liquidus_K, LAWS[s.law], s.fluid_density_kg_m3, s.fluid_cp_J_kgK, s.fluid_conductivity_W_mK,
+        s.fluid_viscosity_Pa_s, s.slip_m_s, np.asarray(s.schedule_t_s, dtype=float),
+        np.asarray(s.schedule_T_K, dtype=float), s.nusselt_id, s.nusselt_constant, s.nusselt_factor,
+        s.noniso_mode, s.removal_beta, s.dt_s, s.t_end_s, s.output_interval_s, s.cell_conductance_W_K,
+        s.parcel_factor, float(t_pause))
+
+
+def result_from_rows(setup: LumpedSetup, rows: np.ndarray, final: np.ndarray) -> LumpedResult:
+    """The :class:`LumpedResult` of output rows (particle units) and the final state."""
+    s = setup
+    st = dict(zip(STATE, final))
+    cols = {n: rows[:, j] * (s.parcel_factor if n in EXTENSIVE else 1.0) for j, n in enumerate(COLUMNS)}
+    return LumpedResult(columns=cols, t_solidus_s=st["t_solidus_s"], t_removed_s=st["t_removed_s"],
+                        handover_mass_kg=st["handover_mass_kg"] * s.parcel_factor,
+                        handover_enthalpy_J=st["handover_enthalpy_J"] * s.parcel_factor,
+                        ledger_error=ledger_error(final, s.cp_J_kgK), state=final)
 
 
 def integrate(setup: LumpedSetup, state: np.ndarray | None = None) -> LumpedResult:
@@ -216,17 +250,6 @@ def integrate(setup: LumpedSetup, state: np.ndarray | None = None) -> LumpedResu
         melt, plus the unspent account), melt_mass_kg, account_J. ``state`` of
         the result continues the run (``cdmelt run --restart``).
     """
-    s = setup
-    state0 = initial_state(s) if state is None else np.asarray(state, dtype=float)
-    out, final = _integrate(
-        state0, s.density_kg_m3, s.cp_J_kgK, s.latent_J_kg, s.T_solidus_K, s.T_liquidus_K, LAWS[s.law],
-        s.fluid_density_kg_m3, s.fluid_cp_J_kgK, s.fluid_conductivity_W_mK, s.fluid_viscosity_Pa_s,
-        s.slip_m_s, np.asarray(s.schedule_t_s, dtype=float), np.asarray(s.schedule_T_K, dtype=float),
-        s.nusselt_id, s.nusselt_constant, s.nusselt_factor, s.noniso_mode, s.removal_beta, s.dt_s, s.t_end_s,
-        s.output_interval_s, s.cell_conductance_W_K, s.parcel_factor)
-    st = dict(zip(STATE, final))
-    cols = {n: out[:, j] * (s.parcel_factor if n in EXTENSIVE else 1.0) for j, n in enumerate(COLUMNS)}
-    return LumpedResult(columns=cols, t_solidus_s=st["t_solidus_s"], t_removed_s=st["t_removed_s"],
-                        handover_mass_kg=st["handover_mass_kg"] * s.parcel_factor,
-                        handover_enthalpy_J=st["handover_enthalpy_J"] * s.parcel_factor,
-                        ledger_error=ledger_error(final, s.cp_J_kgK), state=final)
+    state0 = initial_state(setup) if state is None else np.asarray(state, dtype=float)
+    out, final = advance(setup, state0)
+    return result_from_rows(setup, out, final)

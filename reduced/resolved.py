@@ -564,6 +564,98 @@ class _Run:
         return abs(balance) / max(abs(self.heat), 1e-300)
 
 
+#: Scalars of a run that a snapshot holds (with the nodal temperatures ``T``).
+_RUN_FLOATS = ("R", "R_start", "R_target", "E0", "stefan_tol_J", "heat", "melt_m", "melt_H", "hand_m", "hand_H",
+               "t", "last_rate", "t_solidus", "t_removed")
+
+
+class Stepper:
+    """A resolved run that can pause at an output row and continue from a snapshot.
+
+    ``advance(t_pause)`` steps on to the first output row at or after ``t_pause``;
+    ``snapshot()`` is a JSON-able dict of everything the loop carries (floats as
+    ``float.hex``), ``Stepper(setup, snapshot)`` continues from it. Paused and
+    continued any number of times, the rows equal the uninterrupted run's bit for bit;
+    the setup may end later than the snapshot's (steps stay on the grid i dt).
+    """
+
+    def __init__(self, setup: ResolvedSetup, snapshot: dict | None = None):
+        from toolkit.checkpoint import unpack_floats
+
+        _validate(setup)
+        self.s = setup
+        self.run = _Run(setup)
+        self.t_sched = np.asarray(setup.schedule_t_s, dtype=float)
+        self.T_sched = np.asarray(setup.schedule_T_K, dtype=float)
+        self.rows = [self.run.row()]
+        self.next_out = setup.output_interval_s
+        self.i = self.steps = 0
+        self.stopped = False
+        if snapshot is not None:
+            r = self.run
+            for name, v in zip(_RUN_FLOATS, unpack_floats(snapshot["floats"], "resolved checkpoint")):
+                setattr(r, name, float(v))
+            r.T = unpack_floats(snapshot["T"], "resolved checkpoint")
+            r.last_dV = None if snapshot["last_dV"] is None else float(unpack_floats([snapshot["last_dV"]])[0])
+            r.removed, r.shedding = bool(snapshot["removed"]), bool(snapshot["shedding"])
+            self.rows = [tuple(row) for row in unpack_floats(snapshot["rows"]).reshape(-1, len(COLUMNS))]
+            self.next_out = float(unpack_floats([snapshot["next_out"]])[0])
+            self.i, self.steps, self.stopped = int(snapshot["i"]), int(snapshot["steps"]), bool(snapshot["stopped"])
+            if not r.removed and self.i < self.n_steps:
+                self.stopped = False
+
+    @property
+    def n_steps(self) -> int:
+        return int(math.ceil(self.s.t_end_s / self.s.dt_s - 1e-9))
+
+    @property
+    def done(self) -> bool:
+        return self.stopped or self.run.removed or self.i >= self.n_steps
+
+    def advance(self, t_pause: float = math.inf) -> None:
+        s, run = self.s, self.run
+        while self.i < self.n_steps and not self.run.removed:
+            i = self.i
+            t_next = min((i + 1) * s.dt_s, s.t_end_s)
+            T_f = float(np.interp(t_next, self.t_sched, self.T_sched))
+            run.advance(t_next - run.t, T_f)
+            self.steps += 1
+            self.i += 1
+            wrote = False
+            if run.t >= self.next_out - 1e-9 * s.output_interval_s or run.removed or i == self.n_steps - 1:
+                self.rows.append(run.row())
+                wrote = True
+                while self.next_out <= run.t + 1e-9 * s.output_interval_s:
+                    self.next_out += s.output_interval_s
+            if run.removed:
+                self.stopped = True
+                break
+            if wrote and run.t >= t_pause:
+                return
+        self.stopped = True
+
+    def snapshot(self) -> dict:
+        from toolkit.checkpoint import pack_floats
+
+        r = self.run
+        return {"floats": pack_floats([getattr(r, n) for n in _RUN_FLOATS]), "T": pack_floats(r.T),
+                "last_dV": None if r.last_dV is None else pack_floats([r.last_dV])[0],
+                "removed": bool(r.removed), "shedding": bool(r.shedding), "rows": pack_floats(np.array(self.rows)),
+                "next_out": pack_floats([self.next_out])[0], "i": self.i, "steps": self.steps,
+                "stopped": self.stopped}
+
+    @property
+    def time_s(self) -> float:
+        return self.run.t
+
+    def result(self) -> ResolvedResult:
+        s, run = self.s, self.run
+        out = np.array(self.rows)
+        cols = {n: out[:, j] * (s.parcel_factor if n in EXTENSIVE else 1.0) for j, n in enumerate(COLUMNS)}
+        return ResolvedResult(cols, run.t_solidus, run.t_removed, run.hand_m * s.parcel_factor,
+                              run.hand_H * s.parcel_factor, run.ledger_error(), self.steps)
+
+
 def integrate(setup: ResolvedSetup) -> ResolvedResult:
     """Integrate one resolved particle; see the module docstring and :class:`ResolvedSetup`.
 
@@ -575,27 +667,6 @@ def integrate(setup: ResolvedSetup) -> ResolvedResult:
         the mushy latent held inside, part of sensible_J = heat_in - latent_J),
         plus T_surface_K and T_center_K.
     """
-    s = setup
-    _validate(s)
-    run = _Run(s)
-    t_sched = np.asarray(s.schedule_t_s, dtype=float)
-    T_sched = np.asarray(s.schedule_T_K, dtype=float)
-    rows = [run.row()]
-    next_out = s.output_interval_s
-    n_steps = int(math.ceil(s.t_end_s / s.dt_s - 1e-9))
-    steps = 0
-    for i in range(n_steps):
-        t_next = min((i + 1) * s.dt_s, s.t_end_s)
-        T_f = float(np.interp(t_next, t_sched, T_sched))
-        run.advance(t_next - run.t, T_f)
-        steps += 1
-        if run.t >= next_out - 1e-9 * s.output_interval_s or run.removed or i == n_steps - 1:
-            rows.append(run.row())
-            while next_out <= run.t + 1e-9 * s.output_interval_s:
-                next_out += s.output_interval_s
-        if run.removed:
-            break
-    out = np.array(rows)
-    cols = {n: out[:, j] * (s.parcel_factor if n in EXTENSIVE else 1.0) for j, n in enumerate(COLUMNS)}
-    return ResolvedResult(cols, run.t_solidus, run.t_removed, run.hand_m * s.parcel_factor,
-                          run.hand_H * s.parcel_factor, run.ledger_error(), steps)
+    stepper = Stepper(setup)
+    stepper.advance()
+    return stepper.result()

@@ -14,12 +14,14 @@ from pathlib import Path
 
 import numpy as np
 
-from toolkit import derived, melting, results
+from toolkit import checkpoint, derived, melting, results
+from toolkit.checkpoint import CheckpointError, pack_floats, unpack_floats
 from toolkit.convection import NU_CONSTANT
 from toolkit.correlations import NUSSELT_ID
 from toolkit.errors import ConfigError, ModelNotAvailableError
 from toolkit.plan import make_plan, melting_law
 
+from . import lumped
 from .lumped import LumpedSetup, integrate
 
 #: What each model needs beyond the lumped setup.
@@ -73,9 +75,7 @@ def lumped_setup(scene, solid_class) -> LumpedSetup:
     )
 
 
-def _run_one(model: str, setup: LumpedSetup, scene, solid_class):
-    if model == "lumped":
-        return integrate(setup)
+def _resolved_setup(setup: LumpedSetup, scene, solid_class):
     try:
         from . import resolved
     except ImportError as exc:  # pragma: no cover - depends on the build
@@ -84,9 +84,66 @@ def _run_one(model: str, setup: LumpedSetup, scene, solid_class):
     if not mat.conductivity_W_mK:
         raise ConfigError(f"solids {solid_class.name!r}: the resolved model needs the solid conductivity; "
                           f"material {solid_class.material!r} has none")
-    return resolved.integrate(resolved.ResolvedSetup.from_lumped(
+    return resolved, resolved.ResolvedSetup.from_lumped(
         setup, conductivity_W_mK=mat.conductivity_W_mK, n_cells=scene.numerics.resolved_cells,
-        dt_s=scene.numerics.resolved_dt_s))
+        dt_s=scene.numerics.resolved_dt_s)
+
+
+class _ClassRun:
+    """One class's particle run that pauses at output rows and continues from a snapshot."""
+
+    def __init__(self, model: str, scene, solid_class, snapshot: dict | None = None):
+        self.model = model
+        setup = lumped_setup(scene, solid_class)
+        if model == "lumped":
+            self.setup = setup
+            if snapshot is None:
+                self.state = lumped.initial_state(setup)
+                self.rows = []
+            else:
+                self.state = unpack_floats(snapshot["state"], "lumped checkpoint")
+                if self.state.size != len(lumped.STATE):
+                    raise CheckpointError(f"lumped checkpoint: {self.state.size} state values, this version has "
+                                          f"{len(lumped.STATE)}; start a fresh run without --restart")
+                self.rows = list(unpack_floats(snapshot["rows"]).reshape(-1, len(lumped.COLUMNS)))
+        else:
+            resolved, rsetup = _resolved_setup(setup, scene, solid_class)
+            self.setup = rsetup
+            self.stepper = resolved.Stepper(rsetup, None if snapshot is None else snapshot["stepper"])
+
+    @property
+    def done(self) -> bool:
+        if self.model == "lumped":
+            return bool(self.rows) and lumped.finished(self.setup, self.state)
+        return self.stepper.done
+
+    @property
+    def time_s(self) -> float:
+        return float(self.state[0]) if self.model == "lumped" else self.stepper.time_s
+
+    def advance(self, t_pause: float) -> None:
+        if self.model == "lumped":
+            out, self.state = lumped.advance(self.setup, self.state, t_pause)
+            self.rows.extend(out if not self.rows else out[1:])
+        else:
+            self.stepper.advance(t_pause)
+
+    def snapshot(self) -> dict:
+        if self.model == "lumped":
+            return {"state": pack_floats(self.state), "rows": pack_floats(np.array(self.rows))}
+        return {"stepper": self.stepper.snapshot()}
+
+    def result(self):
+        if self.model == "lumped":
+            return lumped.result_from_rows(self.setup, np.array(self.rows), self.state)
+        return self.stepper.result()
+
+
+def _run_one(model: str, setup: LumpedSetup, scene, solid_class):
+    if model == "lumped":
+        return integrate(setup)
+    resolved, rsetup = _resolved_setup(setup, scene, solid_class)
+    return resolved.integrate(rsetup)
 
 
 @dataclass
@@ -132,17 +189,91 @@ def hold_last(t_src, values, t):
 
 def run_scene(scene, model: str | None = None) -> SingleRun:
     """Run every class of a single-particle scene with the planned (or the given) model."""
-    if scene.scene.kind != "single_particle":
-        raise ConfigError(f"scene.kind = {scene.scene.kind!r}: reduced.single runs 'single_particle' scenes")
-    model = model or make_plan(scene).model
-    if model not in MODELS:
-        raise ConfigError(f"model {model!r} cannot run a single-particle scene; use one of {MODELS}")
+    model = _check_model(scene, model)
     start = time.perf_counter()
     per_class, counts = {}, {}
     for s in scene.solids:
         per_class[s.name] = _run_one(model, lumped_setup(scene, s), scene, s)
         counts[s.name] = s.count
     return SingleRun(model, per_class, counts, time.perf_counter() - start)
+
+
+def _check_model(scene, model):
+    if scene.scene.kind != "single_particle":
+        raise ConfigError(f"scene.kind = {scene.scene.kind!r}: reduced.single runs 'single_particle' scenes")
+    model = model or make_plan(scene).model
+    if model not in MODELS:
+        raise ConfigError(f"model {model!r} cannot run a single-particle scene; use one of {MODELS}")
+    return model
+
+
+#: Format of a single-particle checkpoint (checkpoint.json).
+CHECKPOINT_FORMAT = "cdmelt-single-checkpoint-1"
+#: Wall time between checkpoints [s]: one is written at the first output row after it, and at the end.
+CHECKPOINT_WALL_S = 1.0
+
+
+def run_with_checkpoints(scene, out_dir, model: str | None = None, restart: bool = False, log=None,
+                         checkpoint_wall_s: float = CHECKPOINT_WALL_S) -> SingleRun:
+    """Run (or with ``restart`` continue) a single-particle scene, checkpointing into ``out_dir``.
+
+    The classes run one after the other; each pauses at output rows and, once
+    ``checkpoint_wall_s`` of wall time has passed, ``checkpoint.json`` is written
+    atomically with every class's state and rows so far, the scene's canonical form and
+    its physics hash (toolkit.checkpoint). A restart refuses a checkpoint whose scene
+    differs in a physics key and continues the classes where they stopped; the rows
+    equal the uninterrupted run's bit for bit, the end time being the same or longer
+    (longer: bit for bit when the old end is on the step grid).
+    """
+    out_dir = Path(out_dir)
+    path = out_dir / results.CHECKPOINT
+    snapshots, wall_before = {}, 0.0
+    if restart:
+        chk = checkpoint.read_json(path, CHECKPOINT_FORMAT)
+        try:
+            old_model, record, snapshots = chk["model"], chk["scene"], chk["classes"]
+            wall_before = float(chk["wall_time_s"])
+            t_reached = min((float(unpack_floats(v["state"])[0]) if "state" in v else
+                             float(unpack_floats(v["stepper"]["floats"])[10])) for v in snapshots.values()) \
+                if snapshots else None
+        except (KeyError, TypeError, ValueError, IndexError, AttributeError):
+            raise CheckpointError(f"--restart: {str(path)!r} lacks the entries of a {CHECKPOINT_FORMAT} checkpoint; "
+                                  "start a fresh run without --restart") from None
+        if model is not None and model != old_model:
+            raise CheckpointError(f"--restart: the checkpoint {str(path)!r} is of the {old_model!r} model, not "
+                                  f"{model!r}")
+        model = old_model
+        for note in checkpoint.check_restart(record, scene, str(path), None if t_reached is None else
+                                             max(0.0, t_reached)):
+            if log:
+                log(note)
+    model = _check_model(scene, model)
+    record = checkpoint.scene_record(scene)
+    start = time.perf_counter()
+    runs = {s.name: _ClassRun(model, scene, s, snapshots.get(s.name)) for s in scene.solids}
+    last = time.perf_counter()
+
+    def save():
+        checkpoint.write_json(path, CHECKPOINT_FORMAT, {
+            "model": model, "scene": record, "wall_time_s": wall_before + time.perf_counter() - start,
+            "classes": {name: r.snapshot() for name, r in runs.items() if r.time_s > 0.0 or r.done}})
+
+    out_dt = scene.numerics.output_interval_s
+    for name, r in runs.items():
+        span = out_dt
+        while not r.done:
+            t0 = time.perf_counter()
+            r.advance(r.time_s + span)
+            took = time.perf_counter() - t0
+            if took < 0.1 * checkpoint_wall_s:
+                span *= 2.0
+            if time.perf_counter() - last >= checkpoint_wall_s:
+                save()
+                last = time.perf_counter()
+    save()
+    per_class = {name: r.result() for name, r in runs.items()}
+    counts = {s.name: s.count for s in scene.solids}
+    return SingleRun(model, per_class, counts, wall_before + time.perf_counter() - start)
 
 
 def metrics(run: SingleRun) -> dict:
@@ -163,48 +294,24 @@ def metrics(run: SingleRun) -> dict:
     return out
 
 
-def write_run(run: SingleRun, scene, out_dir: Path, plan_text: str = "", earlier: dict | None = None,
-              earlier_wall_s: float = 0.0) -> None:
-    """Write the results folder (DESIGN.md §7) of a single-particle run.
+def write_run(run: SingleRun, scene, out_dir: Path, plan_text: str = "") -> None:
+    """Write ``timeseries.csv`` and ``summary.json`` (DESIGN.md §7) of a single-particle run.
 
-    ``earlier`` holds the time-series columns written before a restart: its rows
-    before this run's first time are kept, and ``earlier_wall_s`` is added to the
-    wall time, so a restarted folder reads as one run.
+    Event times that did not happen are null ("not reached"); the checkpoint is written
+    by :func:`run_with_checkpoints`.
     """
     out_dir = Path(out_dir)
     ts = run.timeseries()
-    if earlier is not None:
-        keep = np.asarray(earlier["t_s"]) < ts["t_s"][0] - 1e-12
-        ts = {k: np.concatenate([np.asarray(earlier[k])[keep], v]) if k in earlier else v for k, v in ts.items()}
     results.write_timeseries(out_dir, ts)
     m = metrics(run)
+    for v in m.values():
+        v["t_melt_start_s"] = results.not_reached(v["t_melt_start_s"])
+        v["t_removed_s"] = results.not_reached(v["t_removed_s"])
     results.write_summary(
-        out_dir, scene=scene, model=run.model, wall_time_s=earlier_wall_s + run.wall_time_s,
+        out_dir, scene=scene, model=run.model, wall_time_s=run.wall_time_s,
         sim_time_s=float(ts["t_s"][-1]),
         ledger={name: {"energy_rel_error": v["ledger_error"]} for name, v in m.items()},
         metrics=m, plan_text=plan_text)
-    if run.model == "lumped":
-        results.write_checkpoint(out_dir, {
-            "model": run.model,
-            "t_end_s": scene.numerics.t_end_s,
-            "states": {name: r.state for name, r in run.per_class.items()},
-        })
 
 
-def restart_scene(scene, out_dir: Path) -> SingleRun:
-    """Continue a lumped run from its checkpoint up to the scene's (possibly longer) t_end_s."""
-    chk = results.read_checkpoint(out_dir)
-    if chk.get("model") != "lumped":
-        raise ConfigError(f"--restart: only lumped particle runs restart; the checkpoint is {chk.get('model')!r}")
-    start = time.perf_counter()
-    per_class, counts = {}, {}
-    for s in scene.solids:
-        if s.name not in chk["states"]:
-            raise ConfigError(f"--restart: class {s.name!r} is not in the checkpoint")
-        state = np.array([np.nan if v is None else v for v in chk["states"][s.name]], dtype=float)
-        per_class[s.name] = integrate(lumped_setup(scene, s), state)
-        counts[s.name] = s.count
-    return SingleRun("lumped", per_class, counts, time.perf_counter() - start)
-
-
-__all__ = ["run_scene", "write_run", "restart_scene", "lumped_setup", "metrics", "SingleRun"]
+__all__ = ["run_scene", "run_with_checkpoints", "write_run", "lumped_setup", "metrics", "SingleRun"]

@@ -11,47 +11,60 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from . import outdir
 
 SUMMARY = "summary.json"
 TIMESERIES = "timeseries.csv"
 CHECKPOINT = "checkpoint.json"
 
 
-def _jsonable(value):
+def not_reached(t_s):
+    """An event time for summary.json: None ("not reached", written null) when it is NaN."""
+    return None if t_s is None or (isinstance(t_s, (float, np.floating)) and math.isnan(t_s)) else float(t_s)
+
+
+def _jsonable(value, path: str = "", non_finite: list | None = None):
+    """Plain JSON values; a non-finite float becomes the string "nan", "inf" or "-inf" and its
+    key path is appended to ``non_finite`` (None stays null: "not reached")."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {k: _jsonable(v) for k, v in dataclasses.asdict(value).items()}
+        value = dataclasses.asdict(value)
     if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
+        return {str(k): _jsonable(v, f"{path}.{k}" if path else str(k), non_finite) for k, v in value.items()}
     if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
+        value = value.tolist()
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v, f"{path}[{i}]", non_finite) for i, v in enumerate(value)]
     if isinstance(value, (np.floating, float)):
         v = float(value)
-        return v if math.isfinite(v) else None
+        if math.isfinite(v):
+            return v
+        if non_finite is not None:
+            non_finite.append(path)
+        return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf")
     if isinstance(value, np.integer):
         return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
     return value
 
 
 def atomic_write_text(path: Path, text: str) -> None:
-    """Write a file so that a crash never leaves it half written."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
+    """Write a file so that a crash never leaves it half written (toolkit.outdir)."""
+    outdir.atomic_write_text(path, text)
 
 
 def write_summary(out_dir: Path, *, scene, model: str, wall_time_s: float, sim_time_s: float,
                   ledger: dict, metrics: dict, plan_text: str = "", extra: dict | None = None) -> Path:
-    """Write ``summary.json``; non-finite numbers become null."""
+    """Write ``summary.json``.
+
+    Non-finite numbers are written as the strings "nan", "inf", "-inf" and their key
+    paths listed in ``non_finite_keys`` (``has_non_finite`` true); null means "not
+    reached" (an event that did not happen, :func:`not_reached`).
+    """
     summary = {
         "scene": _jsonable(scene),
         "model": model,
@@ -64,7 +77,11 @@ def write_summary(out_dir: Path, *, scene, model: str, wall_time_s: float, sim_t
     if extra:
         summary.update(extra)
     path = Path(out_dir) / SUMMARY
-    atomic_write_text(path, json.dumps(_jsonable(summary), indent=2))
+    bad: list[str] = []
+    doc = _jsonable(summary, "", bad)
+    doc["has_non_finite"] = bool(bad)
+    doc["non_finite_keys"] = bad
+    atomic_write_text(path, json.dumps(doc, indent=2))
     return path
 
 
@@ -79,22 +96,6 @@ def write_timeseries(out_dir: Path, columns: dict[str, np.ndarray]) -> Path:
     path = Path(out_dir) / TIMESERIES
     atomic_write_text(path, "\n".join(lines) + "\n")
     return path
-
-
-def write_checkpoint(out_dir: Path, state: dict) -> Path:
-    """Write the state a run continues from with ``--restart``."""
-    path = Path(out_dir) / CHECKPOINT
-    atomic_write_text(path, json.dumps(_jsonable(state), indent=2))
-    return path
-
-
-def read_checkpoint(out_dir: Path) -> dict:
-    from .errors import ConfigError
-
-    path = Path(out_dir) / CHECKPOINT
-    if not path.exists():
-        raise ConfigError(f"--restart: no checkpoint at {path}")
-    return json.loads(path.read_text())
 
 
 def read_summary(out_dir: Path) -> dict:

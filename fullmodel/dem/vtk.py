@@ -10,6 +10,8 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from toolkit.outdir import atomic_write_text
+
 _VTK_TYPES = {np.dtype(np.float64): "Float64", np.dtype(np.int64): "Int64", np.dtype(np.int32): "Int32",
               np.dtype(np.uint8): "UInt8"}
 
@@ -44,7 +46,7 @@ def write_vtu(path, particles):
             f'<Points>{_data_array("points", p.x)}</Points>\n'
             f'<Cells>{cells}</Cells>\n'
             '</Piece></UnstructuredGrid>\n</VTKFile>\n')
-    Path(path).write_text(text)
+    atomic_write_text(path, text)
 
 
 class PvdSeries:
@@ -62,7 +64,7 @@ class PvdSeries:
         write_vtu(path, particles)
         self.frames.append((float(time_s), path.name))
         entries = "".join(f'<DataSet timestep="{t!r}" part="0" file={quoteattr(f)}/>\n' for t, f in self.frames)
-        (self.folder / f"{self.name}.pvd").write_text(
+        atomic_write_text(self.folder / f"{self.name}.pvd",
             '<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">\n'
             f'<Collection>\n{entries}</Collection>\n</VTKFile>\n')
         return path

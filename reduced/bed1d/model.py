@@ -43,16 +43,13 @@ solve_ivp events on the states (run.py).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
 import scipy.sparse as sp
-from scipy.integrate import solve_ivp
 
 from reduced.lumped import LAW_INERT
-from toolkit.errors import SolverDivergedError
 from toolkit.materials import T_REF_K
 from toolkit.melting import sphere_diameter_m
 
@@ -498,29 +495,29 @@ def integrate(setup: BedSetup, events: dict | None = None, t_eval: np.ndarray | 
     SolverDivergedError
         If the integrator stops before t_end.
     """
+    stepper = make_stepper(setup, events, t_eval, system)
+    stepper.advance()
+    return solution_of(stepper, setup)
+
+
+def make_stepper(setup: BedSetup, events: dict | None = None, t_eval: np.ndarray | None = None,
+                 system: BedSystem | None = None, snapshot: dict | None = None):
+    """The :class:`~reduced.bed1d.stepper.BedStepper` of :func:`integrate` (from ``snapshot`` if given)."""
+    from .stepper import BedStepper
+
     system = system or BedSystem(setup)
     if t_eval is None:
         t_eval = output_times(setup)
-    events = events or {}
-    names = list(events)
-    callbacks = []
-    for name in names:
-        g, direction = events[name]
-        cb = (lambda g_: lambda t, y: g_(y))(g)
-        cb.direction = direction
-        callbacks.append(cb)
-    y0 = initial_state(setup)
-    sol = solve_ivp(system.rhs, (0.0, setup.t_end_s), y0, method="BDF", t_eval=t_eval, jac=system.jac,
-                    rtol=setup.rtol, atol=setup.rtol * system.scales, events=callbacks or None,
-                    first_step=min(FIRST_STEP_S, setup.t_end_s))
-    if sol.status != 0:
-        raise SolverDivergedError(f"bed1d: the BDF integrator stopped at t = {sol.t[-1] if sol.t.size else 0.0:.6g} s "
-                                  f"of {setup.t_end_s} s: {sol.message}")
-    times = {}
-    for k, name in enumerate(names):
-        hits = sol.t_events[k]
-        times[name] = float(hits[0]) if len(hits) else math.nan
-    return Solution(sol.t, sol.y, times, system.n_rhs, system.n_jac, int(sol.nlu), sol.message)
+    return BedStepper(system, initial_state(setup), setup.t_end_s, setup.rtol, min(FIRST_STEP_S, setup.t_end_s),
+                      events or {}, t_eval, snapshot)
+
+
+def solution_of(stepper, setup: BedSetup) -> Solution:
+    """The :class:`Solution` of a finished stepper; raises SolverDivergedError if it failed."""
+    stepper.raise_if_failed(setup.t_end_s)
+    t, y = stepper.outputs()
+    sys_ = stepper.system
+    return Solution(t, y, stepper.event_times(), sys_.n_rhs, sys_.n_jac, int(stepper.solver.nlu), stepper.message)
 
 
 def output_times(setup: BedSetup) -> np.ndarray:

@@ -25,22 +25,25 @@ What the 1D model reads from a scene and what it does not:
   available here).
 
 The results folder has no ParaView fields (a 1D model; profiles.csv holds the
-axial profiles) and no checkpoint: a run takes about a second.
+axial profiles); ``checkpoint.npz`` holds the integrator's state (reduced.bed1d.stepper),
+so a killed run continues with ``--restart`` to the same files bit for bit.
 """
 
 from __future__ import annotations
 
 import csv
 import dataclasses
+import json
 import math
 import time
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from reduced.lumped import LAWS, LAW_INERT, LAW_ISOTHERMAL
-from toolkit import derived, plan, results
+from toolkit import checkpoint, derived, outdir, plan, results
 from toolkit.convection import NU_CONSTANT
 from toolkit.correlations import DRAG_PAIR_ID, NUSSELT_ID
 from toolkit.errors import ConfigError, ModelNotAvailableError, ModelRangeError
@@ -263,18 +266,103 @@ def layer_events(setup: BedSetup) -> dict:
 # --------------------------------------------------------------------------- run
 
 
-def run_setup(setup: BedSetup, scene=None) -> Result:
-    """Integrate a setup and post-process it (see :func:`run_scene`)."""
+#: Format of a 1D-bed checkpoint (checkpoint.npz).
+CHECKPOINT_FORMAT = "cdmelt-bed1d-checkpoint-1"
+CHECKPOINT = "checkpoint.npz"
+#: Wall time between checkpoints [s]: one is written at the first output after it, and at the end.
+CHECKPOINT_WALL_S = 1.0
+
+
+def save_checkpoint(out_dir, stepper, scene, wall_s: float) -> Path:
+    """Write ``checkpoint.npz`` atomically: the stepper's snapshot, the scene record, a content hash."""
+    arrays = stepper.snapshot()
+    info = {"format": CHECKPOINT_FORMAT, "scene": checkpoint.scene_record(scene), "wall_time_s": wall_s,
+            "time_s": stepper.time_s}
+    info_text = json.dumps(info, sort_keys=True)
+    digest = checkpoint.array_digest({**arrays, "info": np.array(info_text)})
+    path = Path(out_dir) / CHECKPOINT
+    with outdir.atomic_writer(path, "wb") as fh:
+        np.savez(fh, **arrays, info=np.array(info_text), sha256=np.array(digest))
+    return path
+
+
+def load_checkpoint(out_dir) -> tuple[dict, dict]:
+    """The snapshot arrays and the info of ``checkpoint.npz``, its content hash checked first."""
+    path = Path(out_dir) / CHECKPOINT
+    advice = "start a fresh run without --restart"
+    if not path.is_file():
+        raise checkpoint.CheckpointError(f"--restart: there is no checkpoint {str(path)!r} to continue from (no "
+                                         f"earlier run wrote one there); {advice}")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            arrays = {k: z[k].copy() for k in z.files}
+    except OSError as exc:
+        if exc.errno is not None:
+            raise checkpoint.CheckpointError(f"--restart: cannot read {str(path)!r}: {exc.strerror}") from None
+        raise checkpoint.CheckpointError(f"--restart: {str(path)!r} is empty, truncated or not a checkpoint; "
+                                         f"{advice}") from None
+    except (ValueError, EOFError, KeyError, zipfile.BadZipFile):
+        raise checkpoint.CheckpointError(f"--restart: {str(path)!r} is empty, truncated or not a checkpoint; "
+                                         f"{advice}") from None
+    digest = str(arrays.pop("sha256", ""))
+    if "info" not in arrays or checkpoint.array_digest(arrays) != digest:
+        raise checkpoint.CheckpointError(f"--restart: {str(path)!r} fails its content hash (corrupted); {advice}")
+    info = json.loads(str(arrays.pop("info")))
+    if info.get("format") != CHECKPOINT_FORMAT:
+        raise checkpoint.CheckpointError(f"--restart: {str(path)!r} is not a {CHECKPOINT_FORMAT} checkpoint "
+                                         f"(format {info.get('format')!r}); {advice}")
+    return arrays, info
+
+
+def run_setup(setup: BedSetup, scene=None, out_dir=None, restart: bool = False, log=None,
+              checkpoint_wall_s: float = CHECKPOINT_WALL_S) -> Result:
+    """Integrate a setup and post-process it (see :func:`run_scene`).
+
+    With ``out_dir`` (and a scene) the integration pauses at output times and writes
+    ``checkpoint.npz`` once ``checkpoint_wall_s`` of wall time has passed, and at the
+    end; with ``restart`` it continues from that checkpoint after checking that the
+    scene's physics is the checkpoint's (toolkit.checkpoint). Paused, killed and
+    restarted, the outputs equal the uninterrupted run's bit for bit (same end time).
+    """
     start = time.perf_counter()
     system = model.BedSystem(setup)
-    sol = model.integrate(setup, events=layer_events(setup), system=system)
+    events = layer_events(setup)
+    snapshot, wall_before = None, 0.0
+    if restart:
+        snapshot, info = load_checkpoint(out_dir)
+        for note in checkpoint.check_restart(info.get("scene"), scene, str(Path(out_dir) / CHECKPOINT),
+                                             info.get("time_s")):
+            if log:
+                log(note)
+        wall_before = float(info.get("wall_time_s", 0.0))
+    try:
+        stepper = model.make_stepper(setup, events, system=system, snapshot=snapshot)
+    except (KeyError, ValueError, IndexError, TypeError):
+        raise checkpoint.CheckpointError(f"--restart: {str(Path(out_dir) / CHECKPOINT)!r} does not fit this "
+                                         "scene's bed; start a fresh run without --restart") from None
+    if out_dir is None:
+        stepper.advance()
+    else:
+        last, span = time.perf_counter(), setup.output_interval_s
+        while not stepper.done:
+            t0 = time.perf_counter()
+            stepper.advance(stepper.time_s + span)
+            if time.perf_counter() - t0 < 0.1 * checkpoint_wall_s:
+                span *= 2.0
+            if time.perf_counter() - last >= checkpoint_wall_s and not stepper.done:
+                save_checkpoint(out_dir, stepper, scene, wall_before + time.perf_counter() - start)
+                last = time.perf_counter()
+        if stepper.status == 0:
+            save_checkpoint(out_dir, stepper, scene, wall_before + time.perf_counter() - start)
+    sol = model.solution_of(stepper, setup)
     diags = np.stack([system.evaluate(np.ascontiguousarray(sol.y[:, k]))[1].copy() for k in range(sol.t.size)])
     result = _assemble(setup, scene, sol, diags)
-    result.wall_time_s = time.perf_counter() - start
+    result.wall_time_s = wall_before + time.perf_counter() - start
     return result
 
 
-def run_scene(scene, n_cells: int | None = None, rtol: float = DEFAULT_RTOL) -> Result:
+def run_scene(scene, n_cells: int | None = None, rtol: float = DEFAULT_RTOL, out_dir=None, restart: bool = False,
+              log=None) -> Result:
     """Run the 1D packed-bed model on a scene.
 
     Parameters
@@ -285,13 +373,19 @@ def run_scene(scene, n_cells: int | None = None, rtol: float = DEFAULT_RTOL) -> 
         Axial cells (default ``numerics.bed_cells``).
     rtol : float
         Relative tolerance of the integrator.
+    out_dir : path, optional
+        Results folder to checkpoint into (:func:`run_setup`).
+    restart : bool
+        Continue from ``out_dir/checkpoint.npz``.
+    log : callable, optional
+        Told each allowed scene change of a restart.
 
     Returns
     -------
     Result
     """
     setup = build_setup(scene, n_cells=n_cells, rtol=rtol)
-    result = run_setup(setup, scene)
+    result = run_setup(setup, scene, out_dir=out_dir, restart=restart, log=log)
     result.warnings = setup_warnings(scene, setup) + result.warnings
     return result
 
@@ -398,8 +492,8 @@ def write_results(result: Result, out_dir) -> Path:
     Files: ``summary.json`` (scene echo, model "bed1d", wall_time_s, sim_time_s,
     ledger with its closure errors, events, headline metrics, warnings),
     ``timeseries.csv`` (first column ``t_s``), ``profiles.csv`` (long format:
-    t_s, z_m, quantity, value). Non-finite numbers are written as null in JSON
-    and as empty fields in CSV.
+    t_s, z_m, quantity, value), summary last. Events that did not happen are null in
+    JSON, other non-finite numbers "nan"/"inf" (toolkit.results); empty fields in CSV.
 
     Returns
     -------
@@ -408,23 +502,27 @@ def write_results(result: Result, out_dir) -> Path:
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    results.write_summary(
-        out, scene=result.scene, model="bed1d", wall_time_s=result.wall_time_s, sim_time_s=result.sim_time_s,
-        ledger=dict(result.ledger, energy_rel_error=result.ledger["energy_closure_error"],
-                    mass_rel_error=result.ledger["mass_closure_error"]),
-        metrics=result.metrics,
-        extra=dict(ledger_errors=dict(mass=result.ledger["mass_closure_error"],
-                                      energy=result.ledger["energy_closure_error"]),
-                   events=result.events, solver=result.solver, warnings=result.warnings))
+    # an event that did not happen, and a time computed from one, is "not reached" (null)
+    events = {k: results.not_reached(v) for k, v in result.events.items()}
+    metrics = {k: results.not_reached(v) if ("_s:" in k or k.endswith("_s")) else v
+               for k, v in result.metrics.items()}
     results.write_timeseries(out, result.timeseries)
     prof = result.profiles
-    with open(out / "profiles.csv", "w", newline="") as fh:
+    with outdir.atomic_writer(out / "profiles.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["t_s", "z_m", "quantity", "value"])
         for k, t in enumerate(prof["t_s"]):
             for q in PROFILE_QUANTITIES:
                 for z, v in zip(prof["z_m"], prof[q][k]):
                     w.writerow([_csv(t), _csv(z), q, _csv(v)])
+    results.write_summary(
+        out, scene=result.scene, model="bed1d", wall_time_s=result.wall_time_s, sim_time_s=result.sim_time_s,
+        ledger=dict(result.ledger, energy_rel_error=result.ledger["energy_closure_error"],
+                    mass_rel_error=result.ledger["mass_closure_error"]),
+        metrics=metrics,
+        extra=dict(ledger_errors=dict(mass=result.ledger["mass_closure_error"],
+                                      energy=result.ledger["energy_closure_error"]),
+                   events=events, solver=result.solver, warnings=result.warnings))
     return out
 
 
