@@ -47,7 +47,8 @@ class FluidSpec:
     velocity_m_s: float = param(help="fluid (inlet, superficial for beds) speed [m/s]", bounds=(0.0, 100.0))
     pressure_Pa: float = param(101325.0, help="pressure [Pa]", bounds=(1e3, 1e8))
     T_schedule: tuple[tuple[float, float], ...] = param(
-        (), help="optional fluid temperature history [[t_s, T_K], ...], linear in between (particle scenes)")
+        (), help="optional fluid temperature history [[t_s, T_K], ...], linear in between (particle scenes)",
+        item_bounds=((0.0, None), (200.0, 3000.0)))
     outlet_backflow: str = param("total_pressure", help="full model: what fluid entering through the outlet "
                                  "sees: 'total_pressure' (it comes from rest at the outlet pressure, static "
                                  "pressure p - rho u^2/2 on the face, as Fluent's pressure outlet) or 'static' "
@@ -172,7 +173,7 @@ class Grid:
 @dataclass(frozen=True, kw_only=True)
 class Geometry:
     shape: str = param(help="domain shape", choices=("box", "cylinder", "shaft"))
-    size_m: tuple[float, ...] = param((), help="box: [Lx, Ly, Lz]; cylinder: [diameter, height]; shaft: "
+    size_m: tuple[float, ...] = param((), **POS, help="box: [Lx, Ly, Lz]; cylinder: [diameter, height]; shaft: "
                                       "[bottom diameter, top diameter, height]")
     flow_axis: str = param("z", help="axis of the main flow", choices=("x", "y", "z"))
     assumed: bool = param(False, help="true when the thesis gives no geometry and this one is assumed")
@@ -333,9 +334,17 @@ def load_scene(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) ->
     """Read, override, build and cross-check a scene file."""
     path = Path(path)
     try:
-        text = path.read_text()
+        raw = path.read_bytes()
     except OSError as exc:
         raise ConfigError(f"cannot read scene {str(path)!r}: {exc.strerror}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"scene {str(path)!r} is not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset "
+                          f"{exc.start}); save it as UTF-8 TOML") from None
+    if "\x00" in text:
+        raise ConfigError(f"scene {str(path)!r} is not a text file (it holds NUL bytes at offset "
+                          f"{text.index(chr(0))}); give a TOML scene")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -395,6 +404,12 @@ def cross_check(scene: Scene) -> list[str]:
         raise ConfigError("fluid.T_schedule: times must increase strictly")
     if scene.numerics.dt_s > scene.numerics.t_end_s:
         raise ConfigError(f"numerics.dt_s = {scene.numerics.dt_s} exceeds numerics.t_end_s = {scene.numerics.t_end_s}")
+    if scene.numerics.output_interval_s > scene.numerics.t_end_s:
+        warns.append(f"numerics.output_interval_s = {scene.numerics.output_interval_s} s exceeds numerics.t_end_s = "
+                     f"{scene.numerics.t_end_s} s: only the first and the last rows are written")
+    if scene.numerics.output_interval_s < scene.numerics.dt_s:
+        warns.append(f"numerics.output_interval_s = {scene.numerics.output_interval_s} s is below numerics.dt_s = "
+                     f"{scene.numerics.dt_s} s: one row per step is written")
     if scene.bed is not None:
         for j, layer in enumerate(scene.bed.layers):
             if layer.solid not in names:
@@ -403,6 +418,7 @@ def cross_check(scene: Scene) -> list[str]:
         raise ConfigError("scene.model = 'bed1d' needs a [bed] section with layers")
     if scene.scene.kind == "gasifier" and scene.gasifier is None:
         raise ConfigError("scene.kind = 'gasifier' needs a [gasifier] section")
+    warns += _check_particle_step(scene)
     warns += _check_contacts(scene, names)
     warns += _check_grid(scene)
     warns += _check_correlations(scene)
@@ -441,6 +457,41 @@ def _check_contacts(scene: Scene, names: list[str]) -> list[str]:
     return warns
 
 
+#: The lumped step against the particle's heating time constant tau = rho c_p d / (6 h): above the
+#: first fraction a warning (the step error of the exponential heating is of order dt / tau), above the
+#: second the step is refused (a step longer than tau skips most of the heating).
+STEP_WARN_FRACTION, STEP_REFUSE_FRACTION = 0.1, 1.0
+
+
+def _check_particle_step(scene: Scene) -> list[str]:
+    """Single-particle scenes: ``numerics.dt_s`` against each class's heating time constant."""
+    from . import convection, derived
+
+    if scene.scene.kind != "single_particle" or scene.physics.nusselt == "mixed_convection":
+        return []
+    fl = derived.fluid_state(scene)
+    out = []
+    dt = scene.numerics.dt_s
+    for i, s in enumerate(scene.solids):
+        mat = derived.solid_material(scene, s)
+        h = float(convection.particle_h_W_m2K(
+            s.diameter_m, scene.fluid.velocity_m_s, fl.density_kg_m3, fl.viscosity_Pa_s, fl.conductivity_W_mK,
+            fl.cp_J_kgK * fl.viscosity_Pa_s / fl.conductivity_W_mK, scene.physics.nusselt,
+            scene.physics.nusselt_constant, scene.physics.nusselt_factor))
+        if not h > 0.0:
+            continue
+        tau = mat.density_kg_m3 * mat.cp_J_kgK * s.diameter_m / (6.0 * h)
+        if dt > STEP_REFUSE_FRACTION * tau:
+            raise ConfigError(f"numerics.dt_s = {dt} exceeds the heating time constant {tau:.3g} s of solids[{i}] "
+                              f"({s.name}): the step would skip the heating; allowed (0, {tau:.3g}], "
+                              f"below {STEP_WARN_FRACTION * tau:.3g} s recommended")
+        if dt > STEP_WARN_FRACTION * tau:
+            out.append(f"numerics.dt_s = {dt} is {dt / tau:.2g} of the heating time constant {tau:.3g} s of "
+                       f"solids[{i}] ({s.name}): the step error is of that order; below "
+                       f"{STEP_WARN_FRACTION * tau:.3g} s recommended")
+    return out
+
+
 #: Cell-to-particle size ratio below which the plain cell kernel is invalid (thesis §3.2.3).
 MIN_CELL_TO_PARTICLE_RATIO = 1.63
 
@@ -450,6 +501,12 @@ def _check_grid(scene: Scene) -> list[str]:
 
     if scene.grid is None:
         return []
+    if scene.geometry is not None and scene.geometry.size_m:
+        smallest = min(scene.geometry.size_m)
+        if scene.grid.cell_size_m > smallest:
+            raise ConfigError(f"grid.cell_size_m = {scene.grid.cell_size_m} exceeds the domain's smallest extent "
+                              f"{smallest} m (geometry.size_m = {list(scene.geometry.size_m)}): the grid would be one "
+                              f"cell across; allowed (0, {smallest}]")
     d_max = max(derived.parcel_diameter_m(s) for s in scene.solids)
     ratio = scene.grid.cell_size_m / d_max
     if scene.grid.kernel == "cell" and ratio < MIN_CELL_TO_PARTICLE_RATIO:

@@ -22,7 +22,8 @@ REQUIRED = MISSING
 
 
 def param(default=REQUIRED, *, help: str, bounds: tuple | None = None, choices: tuple | None = None,
-          open_low: bool = False, open_high: bool = False, default_factory=MISSING):
+          open_low: bool = False, open_high: bool = False, default_factory=MISSING,
+          item_bounds: tuple | None = None):
     """Declare a scene field.
 
     Parameters
@@ -36,8 +37,13 @@ def param(default=REQUIRED, *, help: str, bounds: tuple | None = None, choices: 
         ``open_low``/``open_high`` make that side exclusive.
     choices : tuple
         Allowed values for a string field.
+    item_bounds : tuple of (low, high)
+        For a field of fixed-length tuples (e.g. ``[[t_s, T_K], ...]``): the inclusive
+        bounds of each position, checked on every element; ``bounds`` of an array
+        field apply to every number in it.
     """
-    meta = {"help": help, "bounds": bounds, "choices": choices, "open_low": open_low, "open_high": open_high}
+    meta = {"help": help, "bounds": bounds, "choices": choices, "open_low": open_low, "open_high": open_high,
+            "item_bounds": item_bounds}
     if default_factory is not MISSING:
         return field(default_factory=default_factory, metadata=meta)
     return field(default=default, metadata=meta)
@@ -81,7 +87,10 @@ def _convert(value, tp, path: str, meta: dict):
         else:
             if len(value) != len(args):
                 raise ConfigError(f"{path}: expected {len(args)} values, got {len(value)}")
-            items = [_convert(v, a, f"{path}[{i}]", meta) for i, (v, a) in enumerate(zip(value, args))]
+            per_item = meta.get("item_bounds")
+            items = [_convert(v, a, f"{path}[{i}]", meta if not per_item else
+                              {**meta, "bounds": per_item[i], "open_low": False, "open_high": False})
+                     for i, (v, a) in enumerate(zip(value, args))]
         return tuple(items)
     if tp is bool:
         if not isinstance(value, bool):
