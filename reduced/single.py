@@ -221,9 +221,10 @@ def run_with_checkpoints(scene, out_dir, model: str | None = None, restart: bool
     ``checkpoint_wall_s`` of wall time has passed, ``checkpoint.json`` is written
     atomically with every class's state and rows so far, the scene's canonical form and
     its physics hash (toolkit.checkpoint). A restart refuses a checkpoint whose scene
-    differs in a physics key and continues the classes where they stopped; the rows
-    equal the uninterrupted run's bit for bit, the end time being the same or longer
-    (longer: bit for bit when the old end is on the step grid).
+    differs in a physics key and continues the classes where they stopped: with the same
+    end time (a killed run) the rows equal the uninterrupted run's bit for bit; with a
+    longer one the rows up to the old end are bit for bit and after it differ at
+    round-off (the finished run's last step was cut short to land on its end time).
     """
     out_dir = Path(out_dir)
     path = out_dir / results.CHECKPOINT

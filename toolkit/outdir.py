@@ -30,6 +30,16 @@ LOCK = ".lock"
 COMPLETE = "COMPLETE"
 
 
+def _file_mode() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+#: Mode of the files written (what ``open`` would give; mkstemp's own is 0600).
+FILE_MODE = _file_mode()
+
+
 class OutputError(CdmeltError, OSError):
     """A results file could not be written: names the path, the reason and what to do."""
 
@@ -79,6 +89,7 @@ def atomic_writer(path, mode: str = "wb", **open_kw):
     except OSError as exc:
         raise output_error(path, exc) from None
     try:
+        os.fchmod(fd, FILE_MODE)
         with os.fdopen(fd, mode, **open_kw) as fh:
             yield fh
             fh.flush()
@@ -119,8 +130,12 @@ def check_folder(path, what: str = "--out") -> Path:
     except OSError as exc:
         raise ConfigError(f"{what} = {str(path)!r}: cannot create the folder: {exc.strerror}; "
                           f"{_advice(exc)}") from None
-    if not os.access(path, os.W_OK | os.X_OK):
-        raise ConfigError(f"{what} = {str(path)!r} is not writable; choose another folder")
+    try:
+        fd, probe = tempfile.mkstemp(dir=path, prefix=".cdmelt-probe.")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise ConfigError(f"{what} = {str(path)!r} is not writable: {exc.strerror}; {_advice(exc)}") from None
     return path
 
 
