@@ -150,6 +150,10 @@ def main(argv: list[str] | None = None) -> int:
     except CdmeltError as exc:
         print(f"cdmelt: error: {exc}", file=sys.stderr)
         return EXIT_ERROR
+    except MemoryError:
+        print("cdmelt: error: out of memory; shorten the run, lengthen numerics.output_interval_s or use fewer "
+              "cells", file=sys.stderr)
+        return EXIT_ERROR
     except OSError as exc:
         # a file-system error no module turned into a CdmeltError: still one line, naming the file
         where = f"{exc.filename!r}: " if exc.filename else ""

@@ -133,7 +133,7 @@ def _integrate(state, rho, cp, L, T_s, T_l, law, rho_f, cp_f, k_f, mu_f, slip, s
     (t, m, T, account, d_s, m_start, reached_f, t_reached, t_removed, H0, heat, latent, melt_m, melt_H,
      hand_m, hand_H, q_last, next_out) = state
     reached = reached_f > 0.5
-    n_out = int(math.floor((t_end - t) / out_dt + 1e-9)) + 3
+    n_out = int(math.floor((min(t_end, t_pause) - t) / out_dt + 1e-9)) + 3
     out = np.full((n_out, 11), np.nan)
     k = 0
     beta0 = 1.0 - m / m_start if reached else 0.0

@@ -363,6 +363,10 @@ def scene_from_dict(data: dict, overrides=(), path: str = "") -> Scene:
 # --- cross-checks -------------------------------------------------------------------
 
 
+#: Most output rows a run may write (t_end_s / output_interval_s): the rows are held in memory.
+MAX_OUTPUT_ROWS = 10_000_000
+
+
 def cross_check(scene: Scene) -> list[str]:
     """Checks across fields; raises ConfigError on errors, returns warnings."""
     from . import derived
@@ -404,6 +408,11 @@ def cross_check(scene: Scene) -> list[str]:
         raise ConfigError("fluid.T_schedule: times must increase strictly")
     if scene.numerics.dt_s > scene.numerics.t_end_s:
         raise ConfigError(f"numerics.dt_s = {scene.numerics.dt_s} exceeds numerics.t_end_s = {scene.numerics.t_end_s}")
+    rows = scene.numerics.t_end_s / scene.numerics.output_interval_s
+    if rows > MAX_OUTPUT_ROWS:
+        raise ConfigError(f"numerics.output_interval_s = {scene.numerics.output_interval_s} gives {rows:.3g} output "
+                          f"rows over numerics.t_end_s = {scene.numerics.t_end_s}; allowed at most {MAX_OUTPUT_ROWS:.0e} "
+                          f"(output_interval_s >= {scene.numerics.t_end_s / MAX_OUTPUT_ROWS:.3g} s)")
     if scene.numerics.output_interval_s > scene.numerics.t_end_s:
         warns.append(f"numerics.output_interval_s = {scene.numerics.output_interval_s} s exceeds numerics.t_end_s = "
                      f"{scene.numerics.t_end_s} s: only the first and the last rows are written")
