@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from cdmelt.cli import main
@@ -139,8 +140,6 @@ def test_resolved_interrupted_restarts_to_the_uninterrupted_rows(tmp_path, monke
 def test_lumped_restart_to_a_longer_end_keeps_the_junction_heat_rate(tmp_path):
     """Rows up to the old end are the straight run's bit for bit; after it, the old run's last step (cut
     short to land on its end time) leaves a round-off difference; the junction row keeps its heat rate."""
-    import pandas as pd
-
     short, full = tmp_path / "short", tmp_path / "full"
     base = (WAX, "--set", "numerics.dt_s=0.01")
     assert main(["--quiet", "run", *base, "--set", "numerics.t_end_s=100", "--out", str(short)]) == 0
@@ -358,3 +357,51 @@ def test_cell_larger_than_the_domain_is_refused(capsys):
 def test_output_interval_beyond_the_run_is_warned(capsys):
     assert main(["plan", WAX, "--set", "numerics.output_interval_s=1e5"]) == 0
     assert "numerics.output_interval_s = 100000.0 s exceeds numerics.t_end_s" in capsys.readouterr().out
+
+
+# --------------------------------------------------------------------------- the full model
+
+#: The single ice sphere of §4.2.1 on a coarse 50 mm grid (as tests/test_fullmodel_driver.py).
+SPHERE = ["geometry.shape=box", "geometry.size_m=[0.5,0.152,0.13]", "geometry.flow_axis=x", "numerics.dt_s=0.1",
+          "dem.dt_s=0.01", "grid.cell_size_m=0.05", "numerics.output_interval_s=0.5"]
+FULL_WALL_COLUMNS = ("wall",)
+
+
+def _full_args(out, t_end, *more):
+    sets = [x for s in (*SPHERE, f"numerics.t_end_s={t_end}", *more) for x in ("--set", s)]
+    return ["run", ICE, "--model", "full", "--out", str(out), *sets]
+
+
+def _without_wall(folder):
+    ts = pd.read_csv(folder / "timeseries.csv")
+    return ts.drop(columns=[c for c in ts if c.startswith(FULL_WALL_COLUMNS)])
+
+
+def test_full_model_restart_refuses_a_changed_physics_key_and_a_corrupt_checkpoint(tmp_path, capsys):
+    out = tmp_path / "f"
+    assert main(["--quiet", *_full_args(out, 0.5)]) == 0
+    line = one_line_error(capsys, main(["--quiet", *_full_args(out, 1.0, "fluid.T_K=310"), "--restart"]),
+                          "fluid.T_K", "299.15", "310.0")
+    assert "checkpoint.npz" in line
+    one_line_error(capsys, main(["--quiet", *_full_args(out, 1.0, "grid.cell_size_m=0.04"), "--restart"]),
+                   "grid.cell_size_m")
+    path = out / "checkpoint.npz"
+    data = bytearray(path.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    path.write_bytes(bytes(data))
+    one_line_error(capsys, main(["--quiet", *_full_args(out, 1.0), "--restart"]), str(path))
+
+
+@pytest.mark.slow
+def test_full_model_killed_by_pid_restarts_to_the_uninterrupted_rows(tmp_path):
+    ref, cut = tmp_path / "ref", tmp_path / "cut"
+    killed = kill_when_checkpointed(tuple(_full_args(cut, 4.0)), cut, "checkpoint.npz")
+    assert killed, "the run ended before it could be killed; lengthen it"
+    assert not outdir.is_complete(cut)
+    assert run_cli(*_full_args(cut, 4.0), "--restart")[0] == 0
+    assert run_cli(*_full_args(ref, 4.0))[0] == 0
+    pd.testing.assert_frame_equal(_without_wall(ref), _without_wall(cut), check_exact=True)
+    sa, sb = (json.loads((d / "summary.json").read_text()) for d in (ref, cut))
+    skip = WALL_KEYS | {"restarted", "dem_time_fraction"}
+    assert {k: v for k, v in sa.items() if k not in skip} == {k: v for k, v in sb.items() if k not in skip}
+    assert outdir.is_complete(cut)
