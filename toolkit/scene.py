@@ -422,7 +422,8 @@ def cross_check(scene: Scene) -> list[str]:
     if scene.bed is not None:
         for j, layer in enumerate(scene.bed.layers):
             if layer.solid not in names:
-                raise ConfigError(f"bed.layers[{j}].solid = {layer.solid!r} is not a solid class; classes: {names}")
+                raise ConfigError(f"bed.layers[{j}].solid = {layer.solid!r} is not a solid class; classes "
+                                  f"(solids[].name): {names}")
     if scene.scene.kind == "packed_bed" and scene.bed is None and scene.scene.model == "bed1d":
         raise ConfigError("scene.model = 'bed1d' needs a [bed] section with layers")
     if scene.scene.kind == "gasifier" and scene.gasifier is None:
@@ -456,10 +457,12 @@ def _check_contacts(scene: Scene, names: list[str]) -> list[str]:
         hard = contact.MIN_STEPS_PER_COLLISION
         rec = contact.RECOMMENDED_STEPS_PER_COLLISION
         if steps < hard:
+            sizes = ", ".join(f"solids[{names.index(n)}].diameter_m = {scene.solid_class(n).diameter_m}"
+                              for n in dict.fromkeys(c.pair) if n != "wall")
             raise ConfigError(
                 f"dem.dt_s = {scene.dem.dt_s} is too large for {key} {c.pair}: collision time {t_coll:.4g} s "
-                f"gives {steps:.3g} steps per collision; at least {hard} are required "
-                f"(dt_s <= {t_coll / hard:.3g} s), {rec} recommended (thesis §4.3.3)")
+                f"(spring_N_m = {c.spring_N_m}, {sizes}) gives {steps:.3g} steps per collision; at least {hard} "
+                f"are required (dt_s <= {t_coll / hard:.3g} s), {rec} recommended (thesis §4.3.3)")
         if steps < rec:
             warns.append(f"{key} {c.pair}: {steps:.3g} DEM steps per collision at the start, below the "
                          f"recommended {rec} (thesis §4.3.3); melting shrinks the particles and shortens it further")

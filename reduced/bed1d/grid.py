@@ -153,5 +153,6 @@ def _spread_bed(scene) -> BedGeometry:
     eps = 1.0 - solid_volume / (area * length)
     if not 0.2 <= eps <= 0.95:
         raise ConfigError(f"solids[0] ({s.name}): {s.count} particles of {s.diameter_m} m spread over the "
-                          f"{area * length:.4g} m3 domain give void fraction {eps:.4g}, outside [0.2, 0.95]")
+                          f"domain of geometry.size_m = {list(geo.size_m)} ({area * length:.4g} m3) give void "
+                          f"fraction {eps:.4g}, outside [0.2, 0.95]")
     return BedGeometry(area, (LayerSpec(f"layer0_{s.name}", s.name, length, eps),))
