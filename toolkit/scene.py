@@ -520,6 +520,10 @@ def _check_grid(scene: Scene) -> list[str]:
                               f"{smallest} m (geometry.size_m = {list(scene.geometry.size_m)}): the grid would be one "
                               f"cell across; allowed (0, {smallest}]")
     d_max = max(derived.parcel_diameter_m(s) for s in scene.solids)
+    if scene.physics.fluid_coupling == "local_cell" and scene.grid.cell_size_m < d_max:
+        raise ConfigError(f"grid.cell_size_m = {scene.grid.cell_size_m} is smaller than the particle or parcel "
+                          f"({d_max:.4g} m): with physics.fluid_coupling = 'local_cell' the particle sits in that "
+                          f"cell; allowed [{d_max:.4g}, inf)")
     ratio = scene.grid.cell_size_m / d_max
     if scene.grid.kernel == "cell" and ratio < MIN_CELL_TO_PARTICLE_RATIO:
         raise ConfigError(

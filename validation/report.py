@@ -7,7 +7,7 @@ import math
 import platform
 import time
 
-from toolkit import __version__, refdata
+from toolkit import __version__, outdir, refdata
 
 from .registry import cases_for
 
@@ -103,4 +103,4 @@ def write_index(rep, chart_files: dict[str, list[str]]) -> None:
     parts.append("</ul>")
     parts.extend(_case_html(r, rep.case_wall_s[r.name]) for r in rep.results)
     parts.append("</body></html>")
-    (rep.out_dir / INDEX).write_text("\n".join(parts))
+    outdir.atomic_write_text(rep.out_dir / INDEX, "\n".join(parts))

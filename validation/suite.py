@@ -11,6 +11,8 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
+from toolkit import outdir
+
 from . import charts, report
 from .registry import CaseResult, cases_for
 
@@ -61,7 +63,7 @@ class SuiteReport:
 
 
 def write_results_csv(results: list[CaseResult], path: Path) -> None:
-    with open(path, "w", newline="") as fh:
+    with outdir.atomic_writer(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(COLUMNS)
         for r in results:

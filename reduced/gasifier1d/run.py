@@ -24,8 +24,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from toolkit import particle_laws as pl
-from toolkit.gasmix import SPECIES
 from reduced.gasifier1d import gas as gasmod
 from reduced.gasifier1d.column import CLASSES
 from reduced.gasifier1d.grid import height_of_bulk_volume_m
@@ -33,6 +31,9 @@ from reduced.gasifier1d.ledger import steady_residual, window_accumulation
 from reduced.gasifier1d.model import SteadyState, run_to_steady, starting_shaft
 from reduced.gasifier1d.params import GasifierParams, params_from_scene
 from reduced.gasifier1d.transient import Shaft, branch
+from toolkit import outdir
+from toolkit import particle_laws as pl
+from toolkit.gasmix import SPECIES
 
 LAW_NAMES = {v: k for k, v in pl.LAWS.items()}
 
@@ -231,9 +232,9 @@ def write_results(result: Result, out_dir) -> Path:
                                       energy=result.metrics["energy_closure"]),
                    solver=dict(method="time stepping: cohort column, cell-implicit gas-solid coupling",
                                steps=sh.steps, dt_s=sh.params.dt_s))
-    (out / "summary.json").write_text(json.dumps(_jsonable(summary), indent=2))
+    outdir.atomic_write_text(out / "summary.json", json.dumps(_jsonable(summary), indent=2))
     ts = result.series.arrays()
-    with open(out / "timeseries.csv", "w", newline="") as fh:
+    with outdir.atomic_writer(out / "timeseries.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(list(ts))
         for row in zip(*ts.values()):
@@ -246,7 +247,7 @@ def write_results(result: Result, out_dir) -> Path:
             "liquid_flow_kg_h": sh.liquid.mass_flow_kg_s * 3600.0, "liquid_speed_m_s": sh.liquid.speed_m_s}
     for k, sp in enumerate(SPECIES):
         prof[f"X_{sp}"] = g.X_out[:, k]
-    with open(out / "profiles.csv", "w", newline="") as fh:
+    with outdir.atomic_writer(out / "profiles.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["t_s", "z_m", "quantity", "value"])
         for q, vals in prof.items():
