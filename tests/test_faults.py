@@ -92,7 +92,7 @@ def test_lumped_killed_by_pid_restarts_to_the_uninterrupted_files(tmp_path):
     assert not outdir.is_complete(cut)
     assert not (cut / "summary.json").exists()
     assert run_cli(*args, "--out", str(cut), "--restart")[0] == 0
-    assert run_cli(*args, "--out", str(ref))[0] == 0
+    assert main(["--quiet", *args, "--out", str(ref)]) == 0
     assert_same_folder(ref, cut)
 
 
@@ -103,7 +103,7 @@ def test_bed1d_killed_by_pid_restarts_to_the_uninterrupted_files(tmp_path):
     assert killed, "the run ended before it could be killed; lengthen it"
     assert not outdir.is_complete(cut)
     assert run_cli(*args, "--out", str(cut), "--restart")[0] == 0
-    assert run_cli(*args, "--out", str(ref))[0] == 0
+    assert main(["--quiet", *args, "--out", str(ref)]) == 0
     assert_same_folder(ref, cut, files=("timeseries.csv", "profiles.csv"))
 
 
