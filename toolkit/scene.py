@@ -521,9 +521,11 @@ def _check_grid(scene: Scene) -> list[str]:
                               f"cell across; allowed (0, {smallest}]")
     d_max = max(derived.parcel_diameter_m(s) for s in scene.solids)
     if scene.physics.fluid_coupling == "local_cell" and scene.grid.cell_size_m < d_max:
-        raise ConfigError(f"grid.cell_size_m = {scene.grid.cell_size_m} is smaller than the particle or parcel "
-                          f"({d_max:.4g} m): with physics.fluid_coupling = 'local_cell' the particle sits in that "
-                          f"cell; allowed [{d_max:.4g}, inf)")
+        i = max(range(len(scene.solids)), key=lambda k: derived.parcel_diameter_m(scene.solids[k]))
+        raise ConfigError(f"grid.cell_size_m = {scene.grid.cell_size_m} is smaller than the parcel of solids[{i}] "
+                          f"({d_max:.4g} m from solids[{i}].diameter_m = {scene.solids[i].diameter_m}): with "
+                          f"physics.fluid_coupling = 'local_cell' the particle sits in that cell; allowed "
+                          f"[{d_max:.4g}, inf)")
     ratio = scene.grid.cell_size_m / d_max
     if scene.grid.kernel == "cell" and ratio < MIN_CELL_TO_PARTICLE_RATIO:
         raise ConfigError(
