@@ -405,3 +405,23 @@ def test_full_model_killed_by_pid_restarts_to_the_uninterrupted_rows(tmp_path):
     skip = WALL_KEYS | {"restarted", "dem_time_fraction"}
     assert {k: v for k, v in sa.items() if k not in skip} == {k: v for k, v in sb.items() if k not in skip}
     assert outdir.is_complete(cut)
+
+
+def test_full_model_failing_before_its_first_output_says_no_checkpoint_was_written(tmp_path, monkeypatch):
+    from fullmodel import driver
+    from fullmodel.fluids import FluidSolver
+    from toolkit.errors import SolverDivergedError
+    from toolkit.scene import load_scene
+
+    original = FluidSolver.step
+
+    def failing(self, state, couplings, dt):
+        if state.step == 1:
+            raise SolverDivergedError("velocity = 1e9 at index (1, 1, 1)")
+        return original(self, state, couplings, dt)
+
+    monkeypatch.setattr(FluidSolver, "step", failing)
+    scene = load_scene(ICE, [*SPHERE, "numerics.t_end_s=2.0"])
+    with pytest.raises(SolverDivergedError, match="no checkpoint was written yet"):
+        driver.run_scene(scene, tmp_path, progress=False)
+    assert not (tmp_path / "checkpoint.npz").exists()
