@@ -47,7 +47,8 @@ class FluidSpec:
     velocity_m_s: float = param(help="fluid (inlet, superficial for beds) speed [m/s]", bounds=(0.0, 100.0))
     pressure_Pa: float = param(101325.0, help="pressure [Pa]", bounds=(1e3, 1e8))
     T_schedule: tuple[tuple[float, float], ...] = param(
-        (), help="optional fluid temperature history [[t_s, T_K], ...], linear in between (particle scenes)")
+        (), help="optional fluid temperature history [[t_s, T_K], ...], linear in between (particle scenes)",
+        item_bounds=((0.0, None), (200.0, 3000.0)))
     outlet_backflow: str = param("total_pressure", help="full model: what fluid entering through the outlet "
                                  "sees: 'total_pressure' (it comes from rest at the outlet pressure, static "
                                  "pressure p - rho u^2/2 on the face, as Fluent's pressure outlet) or 'static' "
@@ -172,7 +173,7 @@ class Grid:
 @dataclass(frozen=True, kw_only=True)
 class Geometry:
     shape: str = param(help="domain shape", choices=("box", "cylinder", "shaft"))
-    size_m: tuple[float, ...] = param((), help="box: [Lx, Ly, Lz]; cylinder: [diameter, height]; shaft: "
+    size_m: tuple[float, ...] = param((), **POS, help="box: [Lx, Ly, Lz]; cylinder: [diameter, height]; shaft: "
                                       "[bottom diameter, top diameter, height]")
     flow_axis: str = param("z", help="axis of the main flow", choices=("x", "y", "z"))
     assumed: bool = param(False, help="true when the thesis gives no geometry and this one is assumed")
@@ -333,9 +334,17 @@ def load_scene(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) ->
     """Read, override, build and cross-check a scene file."""
     path = Path(path)
     try:
-        text = path.read_text()
+        raw = path.read_bytes()
     except OSError as exc:
         raise ConfigError(f"cannot read scene {str(path)!r}: {exc.strerror}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"scene {str(path)!r} is not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset "
+                          f"{exc.start}); save it as UTF-8 TOML") from None
+    if "\x00" in text:
+        raise ConfigError(f"scene {str(path)!r} is not a text file (it holds NUL bytes at offset "
+                          f"{text.index(chr(0))}); give a TOML scene")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -352,6 +361,10 @@ def scene_from_dict(data: dict, overrides=(), path: str = "") -> Scene:
 
 
 # --- cross-checks -------------------------------------------------------------------
+
+
+#: Most output rows a run may write (t_end_s / output_interval_s): the rows are held in memory.
+MAX_OUTPUT_ROWS = 10_000_000
 
 
 def cross_check(scene: Scene) -> list[str]:
@@ -395,14 +408,27 @@ def cross_check(scene: Scene) -> list[str]:
         raise ConfigError("fluid.T_schedule: times must increase strictly")
     if scene.numerics.dt_s > scene.numerics.t_end_s:
         raise ConfigError(f"numerics.dt_s = {scene.numerics.dt_s} exceeds numerics.t_end_s = {scene.numerics.t_end_s}")
+    rows = scene.numerics.t_end_s / scene.numerics.output_interval_s
+    if rows > MAX_OUTPUT_ROWS:
+        raise ConfigError(f"numerics.output_interval_s = {scene.numerics.output_interval_s} gives {rows:.3g} output "
+                          f"rows over numerics.t_end_s = {scene.numerics.t_end_s}; allowed at most {MAX_OUTPUT_ROWS:.0e} "
+                          f"(output_interval_s >= {scene.numerics.t_end_s / MAX_OUTPUT_ROWS:.3g} s)")
+    if scene.numerics.output_interval_s > scene.numerics.t_end_s:
+        warns.append(f"numerics.output_interval_s = {scene.numerics.output_interval_s} s exceeds numerics.t_end_s = "
+                     f"{scene.numerics.t_end_s} s: only the first and the last rows are written")
+    if scene.numerics.output_interval_s < scene.numerics.dt_s:
+        warns.append(f"numerics.output_interval_s = {scene.numerics.output_interval_s} s is below numerics.dt_s = "
+                     f"{scene.numerics.dt_s} s: one row per step is written")
     if scene.bed is not None:
         for j, layer in enumerate(scene.bed.layers):
             if layer.solid not in names:
-                raise ConfigError(f"bed.layers[{j}].solid = {layer.solid!r} is not a solid class; classes: {names}")
+                raise ConfigError(f"bed.layers[{j}].solid = {layer.solid!r} is not a solid class; classes "
+                                  f"(solids[].name): {names}")
     if scene.scene.kind == "packed_bed" and scene.bed is None and scene.scene.model == "bed1d":
         raise ConfigError("scene.model = 'bed1d' needs a [bed] section with layers")
     if scene.scene.kind == "gasifier" and scene.gasifier is None:
         raise ConfigError("scene.kind = 'gasifier' needs a [gasifier] section")
+    warns += _check_particle_step(scene)
     warns += _check_contacts(scene, names)
     warns += _check_grid(scene)
     warns += _check_correlations(scene)
@@ -431,14 +457,51 @@ def _check_contacts(scene: Scene, names: list[str]) -> list[str]:
         hard = contact.MIN_STEPS_PER_COLLISION
         rec = contact.RECOMMENDED_STEPS_PER_COLLISION
         if steps < hard:
+            sizes = ", ".join(f"solids[{names.index(n)}].diameter_m = {scene.solid_class(n).diameter_m}"
+                              for n in dict.fromkeys(c.pair) if n != "wall")
             raise ConfigError(
                 f"dem.dt_s = {scene.dem.dt_s} is too large for {key} {c.pair}: collision time {t_coll:.4g} s "
-                f"gives {steps:.3g} steps per collision; at least {hard} are required "
-                f"(dt_s <= {t_coll / hard:.3g} s), {rec} recommended (thesis §4.3.3)")
+                f"(spring_N_m = {c.spring_N_m}, {sizes}) gives {steps:.3g} steps per collision; at least {hard} "
+                f"are required (dt_s <= {t_coll / hard:.3g} s), {rec} recommended (thesis §4.3.3)")
         if steps < rec:
             warns.append(f"{key} {c.pair}: {steps:.3g} DEM steps per collision at the start, below the "
                          f"recommended {rec} (thesis §4.3.3); melting shrinks the particles and shortens it further")
     return warns
+
+
+#: The lumped step against the particle's heating time constant tau = rho c_p d / (6 h): above the
+#: first fraction a warning (the step error of the exponential heating is of order dt / tau), above the
+#: second the step is refused (a step longer than tau skips most of the heating).
+STEP_WARN_FRACTION, STEP_REFUSE_FRACTION = 0.1, 1.0
+
+
+def _check_particle_step(scene: Scene) -> list[str]:
+    """Single-particle scenes: ``numerics.dt_s`` against each class's heating time constant."""
+    from . import convection, derived
+
+    if scene.scene.kind != "single_particle" or scene.physics.nusselt == "mixed_convection":
+        return []
+    fl = derived.fluid_state(scene)
+    out = []
+    dt = scene.numerics.dt_s
+    for i, s in enumerate(scene.solids):
+        mat = derived.solid_material(scene, s)
+        h = float(convection.particle_h_W_m2K(
+            s.diameter_m, scene.fluid.velocity_m_s, fl.density_kg_m3, fl.viscosity_Pa_s, fl.conductivity_W_mK,
+            fl.cp_J_kgK * fl.viscosity_Pa_s / fl.conductivity_W_mK, scene.physics.nusselt,
+            scene.physics.nusselt_constant, scene.physics.nusselt_factor))
+        if not h > 0.0:
+            continue
+        tau = mat.density_kg_m3 * mat.cp_J_kgK * s.diameter_m / (6.0 * h)
+        if dt > STEP_REFUSE_FRACTION * tau:
+            raise ConfigError(f"numerics.dt_s = {dt} exceeds the heating time constant {tau:.3g} s of solids[{i}] "
+                              f"({s.name}): the step would skip the heating; allowed (0, {tau:.3g}], "
+                              f"below {STEP_WARN_FRACTION * tau:.3g} s recommended")
+        if dt > STEP_WARN_FRACTION * tau:
+            out.append(f"numerics.dt_s = {dt} is {dt / tau:.2g} of the heating time constant {tau:.3g} s of "
+                       f"solids[{i}] ({s.name}): the step error is of that order; below "
+                       f"{STEP_WARN_FRACTION * tau:.3g} s recommended")
+    return out
 
 
 #: Cell-to-particle size ratio below which the plain cell kernel is invalid (thesis §3.2.3).
@@ -450,7 +513,19 @@ def _check_grid(scene: Scene) -> list[str]:
 
     if scene.grid is None:
         return []
+    if scene.geometry is not None and scene.geometry.size_m:
+        smallest = min(scene.geometry.size_m)
+        if scene.grid.cell_size_m > smallest:
+            raise ConfigError(f"grid.cell_size_m = {scene.grid.cell_size_m} exceeds the domain's smallest extent "
+                              f"{smallest} m (geometry.size_m = {list(scene.geometry.size_m)}): the grid would be one "
+                              f"cell across; allowed (0, {smallest}]")
     d_max = max(derived.parcel_diameter_m(s) for s in scene.solids)
+    if scene.physics.fluid_coupling == "local_cell" and scene.grid.cell_size_m < d_max:
+        i = max(range(len(scene.solids)), key=lambda k: derived.parcel_diameter_m(scene.solids[k]))
+        raise ConfigError(f"grid.cell_size_m = {scene.grid.cell_size_m} is smaller than the parcel of solids[{i}] "
+                          f"({d_max:.4g} m from solids[{i}].diameter_m = {scene.solids[i].diameter_m}): with "
+                          f"physics.fluid_coupling = 'local_cell' the particle sits in that cell; allowed "
+                          f"[{d_max:.4g}, inf)")
     ratio = scene.grid.cell_size_m / d_max
     if scene.grid.kernel == "cell" and ratio < MIN_CELL_TO_PARTICLE_RATIO:
         raise ConfigError(
