@@ -55,6 +55,24 @@ class FluidSpec:
 
 
 @dataclass(frozen=True, kw_only=True)
+class Softening:
+    """Softening-shrinkage law of a melting class under load (toolkit.softening); used when physics.softening."""
+
+    onset_K: float | None = param(None, help="softening onset T_on [K], below the liquidus (ASSUMED: the thesis "
+                                  "gives none; none = the solidus)", bounds=(1.0, 3000.0))
+    max_shrinkage: float = param(0.4, help="shrinkage of the layer at the liquidus under the reference load [-] "
+                                 "(ASSUMED; ferrous burden in softening-under-load tests: 0.3-0.5)",
+                                 bounds=(0.0, 0.9))
+    reference_load_Pa: float = param(49033.0, help="load at which max_shrinkage holds [Pa] (ASSUMED: 0.5 kgf/cm2, "
+                                     "the load of softening-under-load tests; range 1e3-1e5)",
+                                     bounds=(0.0, 1e8), open_low=True)
+    load_exponent: float = param(1.0, help="power of the load in the shrinkage [-] (ASSUMED: 1, shrinkage in "
+                                 "proportion to the load; 0 = none; range 0-3)", bounds=(0.0, 3.0))
+    min_void_fraction: float = param(0.1, help="voidage at which the compacted layer stops shrinking [-] "
+                                     "(ASSUMED; range 0.02-0.3)", bounds=(0.0, 0.6), open_low=True)
+
+
+@dataclass(frozen=True, kw_only=True)
 class SolidClass:
     name: str = param(help="name of the class, used by contacts and bed layers")
     material: str = param(help="solid from data/materials.csv: ice, wax, glass, msw, coal, slag")
@@ -74,6 +92,14 @@ class SolidClass:
     T_solidus_K: float | None = param(None, help="override the material's solidus [K]", bounds=(1.0, 3000.0))
     T_liquidus_K: float | None = param(None, help="override the material's liquidus [K]", bounds=(1.0, 3000.0))
     position_m: tuple[float, float, float] | None = param(None, help="position of a single particle [m]")
+    softening: Softening | None = param(None, help="softening-shrinkage law of the class under load "
+                                        "(physics.softening; toolkit.softening)")
+    conductivity_W_mK: float | None = param(None, help="override the material's conductivity [W/(m K)] (contact "
+                                            "conduction)", bounds=(0.0, 500.0), open_low=True)
+    critical_surface_tension_N_m: float | None = param(None, help="critical surface tension of the particles' "
+                                                       "surface in Onda's wetted area [N/m] (none = "
+                                                       "data/onda_critical_surface_tension.csv by material)",
+                                                       bounds=(0.001, 1.0))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -98,7 +124,17 @@ class Physics:
                       choices=("auto", "morsi_alexander", "gidaspow", "gidaspow_blend"))
     liquid_phase: str = param("auto", help="track the melt as its own phase: auto = when melt and fluid differ",
                               choices=("auto", "on", "off"))
-    liquid_solid_heat: bool = param(False, help="heat exchange liquid-solid (off in the thesis, §3.2 assumption ii)")
+    liquid_solid_heat: bool = param(False, help="heat exchange liquid-solid (off in the thesis, §3.2 assumption ii): "
+                                    "Onda's wetted area with Ranz-Marshall in the liquid (toolkit.liquid_solid_heat)")
+    liquid_surface_tension_N_m: float = param(0.027, help="surface tension of the melt in Onda's wetted area [N/m] "
+                                              "(ASSUMED: molten paraffin 0.023-0.030)", bounds=(0.001, 2.0))
+    softening: bool = param(False, help="softening of the classes with a [solids.softening] law: the layer shrinks "
+                            "with temperature and load, its voidage and particle size fall (off in the thesis)")
+    contact_conduction: bool = param(False, help="conduction through particle-particle and particle-wall contacts "
+                                     "(Batchelor-O'Brien, toolkit.contact_conduction; off in the thesis)")
+    wall_conductivity_W_mK: float | None = param(None, help="conductivity of the walls for contact conduction "
+                                                 "[W/(m K)] (ASSUMED; none = adiabatic walls)",
+                                                 bounds=(0.0, 500.0), open_low=True)
     particle_heat: str = param("auto", help="full model: particle-fluid heat 'explicit' (the fluid takes the heat the "
                                "melting laws computed on the old fluid; stable while dt sum G / (alpha rho cp V) < 1, "
                                "water) or 'implicit' in the fluid's energy equation, the particles then melting on the "
@@ -403,6 +439,7 @@ def cross_check(scene: Scene) -> list[str]:
         raise ConfigError("scene.model = 'bed1d' needs a [bed] section with layers")
     if scene.scene.kind == "gasifier" and scene.gasifier is None:
         raise ConfigError("scene.kind = 'gasifier' needs a [gasifier] section")
+    _check_lifted_assumptions(scene)
     warns += _check_contacts(scene, names)
     warns += _check_grid(scene)
     warns += _check_correlations(scene)
@@ -439,6 +476,27 @@ def _check_contacts(scene: Scene, names: list[str]) -> list[str]:
             warns.append(f"{key} {c.pair}: {steps:.3g} DEM steps per collision at the start, below the "
                          f"recommended {rec} (thesis §4.3.3); melting shrinks the particles and shortens it further")
     return warns
+
+
+def _check_lifted_assumptions(scene: Scene) -> None:
+    """Softening laws and contact conduction: what each needs of the classes (ConfigError naming the key)."""
+    from . import derived, softening
+
+    phys = scene.physics
+    if phys.softening and not any(s.softening is not None for s in scene.solids):
+        raise ConfigError("physics.softening = true needs a [solids.softening] table on at least one melting class")
+    for i, s in enumerate(scene.solids):
+        if s.softening is not None:
+            mat = derived.solid_material(scene, s)
+            if not mat.melts:
+                raise ConfigError(f"solids[{i}].softening: class {s.name!r} ({s.material}) does not melt; a softening "
+                                  "law needs a liquidus")
+            softening.law_from_scene(scene, s, f"solids[{i}].softening")
+        if phys.contact_conduction and s.conductivity_W_mK is None:
+            if derived.solid_material(scene, s).conductivity_W_mK is None:
+                raise ConfigError(f"solids[{i}].conductivity_W_mK: physics.contact_conduction = true needs a "
+                                  f"conductivity for class {s.name!r}; material {s.material!r} has none in "
+                                  "data/materials.csv; allowed (0.0, 500.0] W/(m K)")
 
 
 #: Cell-to-particle size ratio below which the plain cell kernel is invalid (thesis §3.2.3).

@@ -53,14 +53,17 @@ from scipy.integrate import solve_ivp
 
 from reduced.lumped import LAW_INERT
 from toolkit.errors import SolverDivergedError
+from toolkit.liquid_solid_heat import film_h_W_m2K_nb, wetted_fraction_nb
 from toolkit.materials import T_REF_K
 from toolkit.melting import sphere_diameter_m
+from toolkit.softening import flattened_diameter_m, layer_shrinkage_nb
 
 from .gas import gas_liquid_K_nb, gas_solid_K_nb, heat_transfer_coefficient_nb, pressure_gradient_Pa_m_nb
 from .grid import Grid, LayerSpec
 from .liquid import (ALPHA_L_MIN, DROPLET_DIAMETER_MIN_M, droplet_diameter_nb, gas_liquid_heat_W_nb,
                      liquid_speed_nb, viscosity_nb)
-from .solids import LAW_BAND_K, particle_state_nb, removal_diameter_m, removal_mass_kg, solid_rates_nb
+from .solids import (LAW_BAND_K, is_removed_nb, particle_state_nb, removal_diameter_m, removal_mass_kg,
+                     solid_rates_nb)
 
 # per-cell state slots
 EG, MS, HS, ML, EL = range(5)
@@ -70,26 +73,30 @@ A_FM_IN, A_FE_IN, A_FM_OUT, A_FE_OUT, A_LM_OUT, A_LE_OUT, A_LAT, A_REF = range(l
 
 # per-cell processes (after the N + 1 gas energy face fluxes)
 PROCESSES = ("gas_solid_heat_W", "melt_mass_kg_s", "melt_sensible_W", "melt_latent_W", "melt_reference_W",
-             "gas_liquid_heat_W", "liquid_mass_down_kg_s", "liquid_energy_down_W")
-P_QGS, P_MM, P_MH, P_ML, P_MO, P_QGL, P_LM, P_LE = range(len(PROCESSES))
+             "gas_liquid_heat_W", "liquid_mass_down_kg_s", "liquid_energy_down_W", "liquid_solid_heat_W")
+P_QGS, P_MM, P_MH, P_ML, P_MO, P_QGL, P_LM, P_LE, P_QLS = range(len(PROCESSES))
 
 # per-cell constants (columns of BedSetup.cell_table())
 CELL_COLUMNS = ("V", "dz", "rho_s", "cp_s", "latent", "T_s", "T_l", "law", "N", "M0", "beta", "gr_per_d3",
-                "V_ref")
-C_V, C_DZ, C_RHO, C_CP, C_LAT, C_TS, C_TL, C_LAW, C_N, C_M0, C_BETA, C_GR, C_VREF = range(len(CELL_COLUMNS))
+                "V_ref", "softens", "soft_onset_K", "soft_max_shrinkage", "soft_reference_load_Pa",
+                "soft_load_exponent", "soft_min_void_fraction", "critical_surface_tension_N_m")
+(C_V, C_DZ, C_RHO, C_CP, C_LAT, C_TS, C_TL, C_LAW, C_N, C_M0, C_BETA, C_GR, C_VREF, C_SOFT, C_SON, C_SMAX,
+ C_SREF, C_SEXP, C_SEPS, C_SIGC) = range(len(CELL_COLUMNS))
 
 # scalars (BedSetup.scalar_table())
 SCALARS = ("A", "rho_f", "cp_f", "k_f", "mu_f", "Pr_f", "T_in", "G_in", "g", "rho_l", "cp_l",
-           "nu_id", "nu_const", "drag_id", "liquid", "outlet_face", "d_min", "cp_dest", "band")
+           "nu_id", "nu_const", "drag_id", "liquid", "outlet_face", "d_min", "cp_dest", "band",
+           "softening", "liquid_solid_heat", "k_l", "sigma_l")
 (S_A, S_RHO, S_CP, S_K, S_MU, S_PR, S_TIN, S_GIN, S_G, S_RHOL, S_CPL, S_NU, S_NUC, S_DRAG, S_LIQ,
- S_OUT, S_DMIN, S_CPD, S_BAND) = range(len(SCALARS))
+ S_OUT, S_DMIN, S_CPD, S_BAND, S_SOFT, S_LSH, S_KL, S_SIGL) = range(len(SCALARS))
 
 # diagnostics per cell (for outputs)
 DIAGNOSTICS = ("T_gas_K", "T_solid_K", "diameter_m", "alpha_solid", "alpha_liquid", "alpha_gas",
                "liquid_speed_m_s", "dPdz_Pa_m", "dPdz_dry_Pa_m", "T_liquid_K", "h_W_m2K", "melt_rate_kg_s",
-               "gas_solid_heat_W", "gas_mass_flux_kg_m2s", "flooded", "alpha_gas_floored")
+               "gas_solid_heat_W", "gas_mass_flux_kg_m2s", "flooded", "alpha_gas_floored",
+               "shrinkage", "load_Pa", "void_fraction_packed", "liquid_solid_heat_W")
 (D_TG, D_TS, D_D, D_AS, D_AL, D_AG, D_W, D_PI, D_PIDRY, D_TL, D_H, D_MDOT, D_Q, D_G, D_FLOOD,
- D_FLOOR) = range(len(DIAGNOSTICS))
+ D_FLOOR, D_SHR, D_LOAD, D_EPSP, D_QLS) = range(len(DIAGNOSTICS))
 
 #: Relative tolerance of the integrator: the wax bed's melting time is within 1e-3 of its value at
 #: rtol = 1e-8 (8.8e-4 on 56 cells, tests/test_bed1d.py), below its grid error at the scene's 120 cells
@@ -152,6 +159,13 @@ class BedSetup:
     output_interval_s: float
     rtol: float = DEFAULT_RTOL
     law_band_K: float = LAW_BAND_K         # solids.py: band below the melting law
+    # lifted assumptions of the thesis (off: the thesis's bed)
+    softening: bool = False                # toolkit.softening: shrinkage of the classes with a law
+    softening_law: np.ndarray | None = None   # (cells, 6): softens, onset_K, s_max, sigma_ref_Pa, m, eps_min
+    liquid_solid_heat: bool = False        # toolkit.liquid_solid_heat: Onda wetted area, Ranz-Marshall
+    k_l: float = 1.0                       # melt conductivity [W/(m K)]
+    sigma_l: float = 0.027                 # melt surface tension [N/m]
+    critical_surface_tension: np.ndarray | None = None   # per cell [N/m]
 
     @property
     def n_cells(self) -> int:
@@ -167,11 +181,15 @@ class BedSetup:
 
     @property
     def n_processes(self) -> int:
-        return self.n_cells + 1 + self.n_cells * (len(PROCESSES) if self.liquid else P_QGL)
+        return self.n_cells + 1 + self.n_cells * _per_cell_processes(self)
 
     def cell_table(self) -> np.ndarray:
+        N = self.n_cells
+        soft = self.softening_law if self.softening_law is not None else np.zeros((N, 6))
+        sigc = self.critical_surface_tension if self.critical_surface_tension is not None else np.zeros(N)
         cols = [self.grid.volume_m3, self.grid.dz_m, self.rho_s, self.cp_s, self.latent, self.T_s, self.T_l,
-                self.law, self.count, self.M0, self.removal_beta, self.gr_per_d3, self.V_ref]
+                self.law, self.count, self.M0, self.removal_beta, self.gr_per_d3, self.V_ref,
+                *np.asarray(soft, dtype=float).T, sigc]
         return np.ascontiguousarray(np.column_stack([np.asarray(c, dtype=float) for c in cols]))
 
     def scalar_table(self) -> np.ndarray:
@@ -181,7 +199,9 @@ class BedSetup:
                       g=self.gravity_m_s2, rho_l=self.rho_l, cp_l=self.cp_l,
                       nu_id=self.nusselt_id, nu_const=self.nusselt_constant, drag_id=self.drag_id,
                       liquid=float(self.liquid), outlet_face=self.liquid_outlet_face,
-                      d_min=DROPLET_DIAMETER_MIN_M, cp_dest=cp_dest, band=self.law_band_K)
+                      d_min=DROPLET_DIAMETER_MIN_M, cp_dest=cp_dest, band=self.law_band_K,
+                      softening=float(self.softening), liquid_solid_heat=float(self.liquid_solid_heat),
+                      k_l=self.k_l, sigma_l=self.sigma_l)
         return np.array([values[k] for k in SCALARS], dtype=float)
 
 
@@ -190,18 +210,27 @@ class BedSetup:
 
 @nb.njit(cache=True)
 def evaluate_nb(y, C, S, mu_x0, mu_dx, mu_ln, phi, diag):
-    """Process rates ``phi`` and per-cell diagnostics ``diag`` of the state ``y`` (module docstring)."""
+    """Process rates ``phi`` and per-cell diagnostics ``diag`` of the state ``y`` (module docstring).
+
+    Cells are visited from the top down so that, with softening, each knows the load of the cells
+    above it: their solid and liquid weight less the gas's frictional pressure drop across them
+    (the gas carries that share of the burden), plus half its own weight.
+    """
     N = C.shape[0]
     liquid = S[S_LIQ] > 0.5
+    softening = S[S_SOFT] > 0.5
+    ls_heat = liquid and S[S_LSH] > 0.5
     nb_ = 5 if liquid else 3
-    npc = 8 if liquid else 5
+    npc = (9 if ls_heat else 8) if liquid else 5
     A, rho_f, cp_f, k_f, mu_f, Pr_f = S[S_A], S[S_RHO], S[S_CP], S[S_K], S[S_MU], S[S_PR]
     G_in, g, rho_l, cp_l = S[S_GIN], S[S_G], S[S_RHOL], S[S_CPL]
     nu_id, nu_const, drag_id = int(S[S_NU]), S[S_NUC], int(S[S_DRAG])
     f_out, d_min, cp_dest = int(S[S_OUT]), S[S_DMIN], S[S_CPD]
     U = G_in / rho_f
     base = N + 1
-    for i in range(N):
+    load_above = 0.0
+    for k in range(N):
+        i = N - 1 - k
         V, dz = C[i, C_V], C[i, C_DZ]
         rho_s, cp_s, M0 = C[i, C_RHO], C[i, C_CP], C[i, C_M0]
         E_g, M_s, H_s = y[i * nb_ + EG], y[i * nb_ + MS], y[i * nb_ + HS]
@@ -216,40 +245,63 @@ def evaluate_nb(y, C, S, mu_x0, mu_dx, mu_ln, phi, diag):
         h = heat_transfer_coefficient_nb(d, U, alpha_g, rho_f, mu_f, k_f, Pr_f, nu_id, nu_const, C[i, C_GR])
         d_rm = removal_diameter_m(sphere_diameter_m(rho_s, M0 / C[i, C_N]), C[i, C_BETA])
         h_rm = heat_transfer_coefficient_nb(d_rm, U, alpha_g, rho_f, mu_f, k_f, Pr_f, nu_id, nu_const, C[i, C_GR])
+        removed = is_removed_nb(int(C[i, C_LAW]), M_s, M0, C[i, C_BETA])
+        p = base + i * npc
+        # softening: the packed part of the cell shrinks to (1 - s) of its height at its solid volume;
+        # the height it gives up is open (the burden above descends into it), without drag or hold-up
+        own_weight = (max(M_s, 0.0) + max(M_l, 0.0)) * g / A
+        load = load_above + 0.5 * own_weight
+        shrink = 0.0
+        if softening and C[i, C_SOFT] > 0.5 and d > 0.0 and not removed:
+            shrink = layer_shrinkage_nb(T_p, load, alpha_s + alpha_l, C[i, C_SON], C[i, C_TL], C[i, C_SMAX],
+                                        C[i, C_SREF], C[i, C_SEXP], C[i, C_SEPS])
+        packed = 1.0 - shrink
+        a_s, a_l = alpha_s / packed, alpha_l / packed          # fractions in the packed part
+        a_g = max(1.0 - a_s - a_l, ALPHA_G_FLOOR)
+        d_flow = flattened_diameter_m(d, shrink) if shrink > 0.0 else d
+        v_g = U / a_g
+        K_gs = gas_solid_K_nb(drag_id, a_s, a_g, rho_f, mu_f, d_flow, v_g)
+        # the same solids without liquid, for the hold-up rise
+        alpha_g_dry = max(1.0 - a_s, ALPHA_G_FLOOR)
+        v_dry = U / alpha_g_dry
+        Pi_dry = pressure_gradient_Pa_m_nb(gas_solid_K_nb(drag_id, a_s, alpha_g_dry, rho_f, mu_f, d_flow, v_dry),
+                                           0.0, v_dry, 0.0, alpha_g_dry)
+        w = 0.0
+        flooded = False
+        T_l = T_g
+        Q_ls = 0.0
+        Pi = pressure_gradient_Pa_m_nb(K_gs, 0.0, v_g, 0.0, a_g)
+        if liquid:
+            if M_l * cp_l > 1e-12 * M0 * cp_s + 1e-300:
+                T_l = T_REF_K + E_l / (M_l * cp_l)
+            mu_l = viscosity_nb(max(T_l, 1.0), mu_x0, mu_dx, mu_ln)
+            d_l = droplet_diameter_nb(a_l, C[i, C_VREF], d_min)
+            alpha_w = max(a_l, ALPHA_L_MIN)
+            w, flooded = liquid_speed_nb(alpha_w, a_s, a_g, v_g, rho_l, mu_l, d_flow,
+                                         droplet_diameter_nb(alpha_w, C[i, C_VREF], d_min), rho_f, mu_f, g,
+                                         drag_id, K_gs)
+            K_gl = gas_liquid_K_nb(drag_id, a_l, a_g, rho_f, mu_f, d_l, v_g + w)
+            Pi = pressure_gradient_Pa_m_nb(K_gs, K_gl, v_g, v_g + w, a_g)
+            phi[p + P_QGL] = gas_liquid_heat_W_nb(M_l, E_l, cp_l, rho_l, d_l, v_g + w, T_g, rho_f, mu_f, k_f, Pr_f)
+            phi[p + P_LM] = w * M_l / (dz * packed)
+            phi[p + P_LE] = w * E_l / (dz * packed)
+            if ls_heat:
+                if d > 0.0 and not removed and M_l > 0.0:
+                    area = C[i, C_N] * math.pi * d * d                      # particle surface of the cell
+                    a_t = area / (V * packed)
+                    f_w = wetted_fraction_nb(rho_l * a_l * w, a_t, mu_l, rho_l, S[S_SIGL], C[i, C_SIGC], g)
+                    h_ls = film_h_W_m2K_nb(w, d, rho_l, mu_l, S[S_KL], cp_l)
+                    Q_ls = h_ls * f_w * area * (T_l - T_p)
+                phi[p + P_QLS] = Q_ls
         Q, m_dot, H_out, L_out = solid_rates_nb(int(C[i, C_LAW]), M_s, H_s, T_p, d, C[i, C_N], M0, cp_s,
                                                 C[i, C_LAT], C[i, C_TS], C[i, C_TL], C[i, C_BETA], h, d_rm,
-                                                h_rm, T_g, S[S_BAND])
-        p = base + i * npc
+                                                h_rm, T_g, S[S_BAND], Q_ls)
         phi[p + P_QGS] = Q
         phi[p + P_MM] = m_dot
         phi[p + P_MH] = H_out
         phi[p + P_ML] = L_out
         phi[p + P_MO] = m_dot * (cp_s - cp_dest) * (T_p - T_REF_K)
-        v_g = U / alpha_g
-        K_gs = gas_solid_K_nb(drag_id, alpha_s, alpha_g, rho_f, mu_f, d, v_g)
-        # the same solids without liquid, for the hold-up rise
-        alpha_g_dry = max(1.0 - alpha_s, ALPHA_G_FLOOR)
-        v_dry = U / alpha_g_dry
-        Pi_dry = pressure_gradient_Pa_m_nb(gas_solid_K_nb(drag_id, alpha_s, alpha_g_dry, rho_f, mu_f, d, v_dry),
-                                           0.0, v_dry, 0.0, alpha_g_dry)
-        w = 0.0
-        flooded = False
-        T_l = T_g
-        Pi = pressure_gradient_Pa_m_nb(K_gs, 0.0, v_g, 0.0, alpha_g)
-        if liquid:
-            if M_l * cp_l > 1e-12 * M0 * cp_s + 1e-300:
-                T_l = T_REF_K + E_l / (M_l * cp_l)
-            mu_l = viscosity_nb(max(T_l, 1.0), mu_x0, mu_dx, mu_ln)
-            d_l = droplet_diameter_nb(alpha_l, C[i, C_VREF], d_min)
-            alpha_w = max(alpha_l, ALPHA_L_MIN)
-            w, flooded = liquid_speed_nb(alpha_w, alpha_s, alpha_g, v_g, rho_l, mu_l, d,
-                                         droplet_diameter_nb(alpha_w, C[i, C_VREF], d_min), rho_f, mu_f, g,
-                                         drag_id, K_gs)
-            K_gl = gas_liquid_K_nb(drag_id, alpha_l, alpha_g, rho_f, mu_f, d_l, v_g + w)
-            Pi = pressure_gradient_Pa_m_nb(K_gs, K_gl, v_g, v_g + w, alpha_g)
-            phi[p + P_QGL] = gas_liquid_heat_W_nb(M_l, E_l, cp_l, rho_l, d_l, v_g + w, T_g, rho_f, mu_f, k_f, Pr_f)
-            phi[p + P_LM] = w * M_l / dz
-            phi[p + P_LE] = w * E_l / dz
+        load_above += own_weight - Pi * packed * dz
         diag[i, D_TG] = T_g
         diag[i, D_TS] = T_p
         diag[i, D_D] = d
@@ -257,14 +309,18 @@ def evaluate_nb(y, C, S, mu_x0, mu_dx, mu_ln, phi, diag):
         diag[i, D_AL] = M_l / (rho_l * V) if liquid else 0.0
         diag[i, D_AG] = alpha_g_true
         diag[i, D_W] = w
-        diag[i, D_PI] = Pi
-        diag[i, D_PIDRY] = Pi_dry
+        diag[i, D_PI] = Pi * packed                # over the whole cell height: no drag in the open part
+        diag[i, D_PIDRY] = Pi_dry * packed
         diag[i, D_TL] = T_l
         diag[i, D_H] = h
         diag[i, D_MDOT] = m_dot
         diag[i, D_Q] = Q
         diag[i, D_FLOOD] = 1.0 if flooded else 0.0
         diag[i, D_FLOOR] = 1.0 if alpha_g_true < ALPHA_G_FLOOR else 0.0
+        diag[i, D_SHR] = shrink
+        diag[i, D_LOAD] = max(load, 0.0)
+        diag[i, D_EPSP] = 1.0 - a_s
+        diag[i, D_QLS] = Q_ls
     # face mass fluxes from continuity, and the upwind gas energy through each face
     G = G_in
     phi[0] = G * A * cp_f * (S[S_TIN] - T_REF_K)
@@ -286,7 +342,9 @@ def evaluate_nb(y, C, S, mu_x0, mu_dx, mu_ln, phi, diag):
 
 
 def _per_cell_processes(setup: BedSetup) -> int:
-    return len(PROCESSES) if setup.liquid else P_QGL
+    if not setup.liquid:
+        return P_QGL
+    return len(PROCESSES) if setup.liquid_solid_heat else P_QLS
 
 
 def state_index(setup: BedSetup, cell, slot):
@@ -345,6 +403,9 @@ def conservation_matrix(setup: BedSetup) -> tuple[sp.csr_matrix, np.ndarray]:
             put(below_m, pr(i, P_LM), 1.0)
             put(st(i, EL), pr(i, P_LE), -1.0)
             put(below_e, pr(i, P_LE), 1.0)
+        if liquid and setup.liquid_solid_heat:
+            put(st(i, EL), pr(i, P_QLS), -1.0)
+            put(st(i, HS), pr(i, P_QLS), 1.0)
     D = sp.csr_matrix((vals, (rows, cols)), shape=(setup.n_states, setup.n_processes))
     # fluid leaving at the outlet: the inflow (in b), plus melt joining it (two-phase), plus the fluid the
     # cells give up or take in as solids shrink and liquid gathers (continuity at constant density)

@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from reduced.lumped import LAWS, LAW_INERT, LAW_ISOTHERMAL
-from toolkit import derived, plan, results
+from toolkit import derived, plan, refdata, results, softening
 from toolkit.convection import NU_CONSTANT
 from toolkit.correlations import DRAG_PAIR_ID, NUSSELT_ID
 from toolkit.errors import ConfigError, ModelNotAvailableError, ModelRangeError
@@ -110,6 +110,29 @@ def _liquid_properties(name: str) -> tuple[float, float]:
     return props["density"], props["cp"]
 
 
+def _liquid_conductivity(name: str) -> float:
+    table = materials_table()
+    rows = table[(table["material"] == name) & (table["property"] == "conductivity")]
+    if not len(rows):
+        raise ConfigError(f"physics.liquid_solid_heat = true needs the conductivity of the melt {name!r} in "
+                          "data/materials.csv; it has none")
+    return float(rows["value"].iloc[0])
+
+
+def critical_surface_tension_N_m(solid_class, scene) -> float:
+    """Critical surface tension of a class's surface for Onda's wetted area [N/m]: given, or by material."""
+    if solid_class.critical_surface_tension_N_m is not None:
+        return solid_class.critical_surface_tension_N_m
+    table, _ = refdata.read_table("onda_critical_surface_tension.csv")
+    rows = table[table["material"] == solid_class.material]
+    if not len(rows):
+        i = [c.name for c in scene.solids].index(solid_class.name)
+        raise ConfigError(f"solids[{i}].critical_surface_tension_N_m: physics.liquid_solid_heat = true needs it for "
+                          f"material {solid_class.material!r} (not in data/onda_critical_surface_tension.csv); "
+                          "allowed [0.001, 1.0] N/m")
+    return float(rows["sigma_c_N_m"].iloc[0])
+
+
 def _check_melt_joins_fluid(scene) -> None:
     """Two-phase beds add the melt to the fluid: only where the melt is the fluid's substance."""
     fluid = plan.FLUID_SUBSTANCE.get(scene.fluid.material, scene.fluid.material)
@@ -154,9 +177,9 @@ def build_setup(scene, n_cells: int | None = None, rtol: float = DEFAULT_RTOL, *
     if phys.nusselt_factor != 1.0:
         raise ModelNotAvailableError(f"physics.nusselt_factor = {phys.nusselt_factor} is not applied by bed1d yet; "
                                      "allowed: 1.0")
-    if phys.liquid_solid_heat:
-        raise ModelNotAvailableError("physics.liquid_solid_heat = true is not available in bed1d "
-                                     "(the thesis leaves it out, §3.2 assumption ii)")
+    if phys.contact_conduction:
+        raise ModelNotAvailableError("physics.contact_conduction = true is not available in bed1d (a 1D cell holds "
+                                     "one class at one temperature: its contacts conduct nothing); allowed: false")
     bed = bed_geometry(scene)
     grid = make_grid(bed, n_cells or scene.numerics.bed_cells)
     the_plan = plan.make_plan(scene)
@@ -165,11 +188,16 @@ def build_setup(scene, n_cells: int | None = None, rtol: float = DEFAULT_RTOL, *
         _check_melt_joins_fluid(scene)
     fluid = derived.fluid_state(scene)
     rho_l, cp_l = _liquid_properties(scene.liquid) if liquid else (1.0, 1.0)
+    if phys.liquid_solid_heat and not liquid:
+        raise ConfigError("physics.liquid_solid_heat = true needs the melt as its own phase "
+                          "(physics.liquid_phase = 'on' or 'auto' with a liquid)")
 
     N = grid.n_cells
     cols = {k: np.zeros(N) for k in ("rho_s", "cp_s", "latent", "T_s", "T_l", "count", "M0", "gr", "V_ref",
                                      "T0")}
     law = np.zeros(N, dtype=np.int64)
+    soft = np.zeros((N, 6))
+    sigma_c = np.zeros(N)
     volume = grid.volume_m3
     for j, layer in enumerate(bed.layers):
         cells = grid.cells_of_layer(j)
@@ -196,6 +224,13 @@ def build_setup(scene, n_cells: int | None = None, rtol: float = DEFAULT_RTOL, *
         cols["M0"][cells] = solid_volume * mat.density_kg_m3
         cols["V_ref"][cells] = scene.grid.cell_size_m**3 if scene.grid is not None else d0**3
         cols["T0"][cells] = sc.T_initial_K
+        if phys.softening and sc.softening is not None:
+            i_class = [c.name for c in scene.solids].index(sc.name)
+            sl = softening.law_from_scene(scene, sc, f"solids[{i_class}].softening")
+            soft[cells] = (1.0, sl.onset_K, sl.max_shrinkage, sl.reference_load_Pa, sl.load_exponent,
+                           sl.min_void_fraction)
+        if phys.liquid_solid_heat:
+            sigma_c[cells] = critical_surface_tension_N_m(sc, scene)
 
     melting = law != LAW_INERT
     if liquid:
@@ -219,7 +254,10 @@ def build_setup(scene, n_cells: int | None = None, rtol: float = DEFAULT_RTOL, *
         gravity_m_s2=phys.gravity_m_s2,
         liquid_outlet_face=grid.liquid_outlet_face(bed.liquid_outlet_height_m),
         pressure_probe_height_m=bed.pressure_probe_height_m,
-        t_end_s=scene.numerics.t_end_s, output_interval_s=scene.numerics.output_interval_s, rtol=rtol)
+        t_end_s=scene.numerics.t_end_s, output_interval_s=scene.numerics.output_interval_s, rtol=rtol,
+        softening=phys.softening, softening_law=soft, liquid_solid_heat=phys.liquid_solid_heat,
+        k_l=_liquid_conductivity(scene.liquid) if phys.liquid_solid_heat else 1.0,
+        sigma_l=phys.liquid_surface_tension_N_m, critical_surface_tension=sigma_c)
     return dataclasses.replace(setup, **changes) if changes else setup
 
 

@@ -136,7 +136,7 @@ def _law_melt_rate(law, M, T, Q, M0, cp, latent, T_s, T_l):
 
 
 @nb.njit(cache=True)
-def solid_rates_nb(law, M, H, T, d, N, M0, cp, latent, T_s, T_l, beta, h, d_rm, h_rm, T_g, band_K):
+def solid_rates_nb(law, M, H, T, d, N, M0, cp, latent, T_s, T_l, beta, h, d_rm, h_rm, T_g, band_K, Q_extra=0.0):
     """Heat, melt and hand-over rates of the particles of one cell (see the module docstring).
 
     Parameters
@@ -161,6 +161,9 @@ def solid_rates_nb(law, M, H, T, d, N, M0, cp, latent, T_s, T_l, beta, h, d_rm, 
         Gas temperature [K].
     band_K : float
         Width of the band below the law over which melting sets in [K] (module docstring).
+    Q_extra : float
+        Heat the particles receive besides the gas's (the melt's, liquid-solid heat) [W]; it drives the
+        melting law with Q but is booked as its own process, so it is not part of the returned Q.
 
     Returns
     -------
@@ -185,6 +188,6 @@ def solid_rates_nb(law, M, H, T, d, N, M0, cp, latent, T_s, T_l, beta, h, d_rm, 
         rate = _law_melt_rate(law, M_rm, T_rm, Q_rm, M0, cp, latent, T_s, T_l)[0] / M_rm
         return 0.0, rate * M, rate * H, 0.0
     Q = h * N * math.pi * d * d * (T_g - T)
-    melt, above = _law_melt_rate(law, M, T, Q, M0, cp, latent, T_s, T_l)
+    melt, above = _law_melt_rate(law, M, T, Q + Q_extra, M0, cp, latent, T_s, T_l)
     m_dot = max(1.0 + above / band_K, 0.0) * melt
     return Q, m_dot, m_dot * cp * (T - T_REF_K), m_dot * latent
