@@ -1,25 +1,26 @@
 """Softening of a melting solid under load: the shrinkage of a layer, its voidage and particle size.
 
-The law is the softening-shrinkage curve of a burden under load, the form the cohesive-zone models
-of the blast furnace use for ferrous burden (e.g. Dong, Yu, Chew & Zulli, Metall. Mater. Trans. B 41
-(2010) 330: the cohesive layer's voidage falls between a softening and a melting temperature; the
-softening-under-load tests, e.g. ISO 7992, measure the layer's shrinkage against temperature at a
-fixed load). A layer of height H0 shrinks to H0 (1 - s) with
+The law is the softening-shrinkage curve of a burden under load, the form in which the cohesive-zone
+treatments of blast-furnace models describe ferrous burden (e.g. Dong, Yu, Chew & Zulli, Metall.
+Mater. Trans. B 41 (2010) 330, on layered cohesive zones; softening-under-load tests measure the
+layer's shrinkage against temperature at a fixed load). A layer shrinks by
 
     s(T, sigma) = min(s_max theta (sigma / sigma_ref)^m,  s_cap),
     theta = clip((T - T_on) / (T_liquidus - T_on), 0, 1),
 
-linear in temperature between the softening onset T_on and the liquidus (the cohesive-zone
-models' interpolation), a power of the load sigma it carries (m = 1: shrinkage in proportion to the
-load, a viscous creep over the heating time; m = 0: no load dependence), and capped where the
-compacted voidage reaches eps_min (the pores cannot close further):
+linear in temperature between the softening onset T_on and the liquidus (the simplest interpolation
+between the two temperatures), a power of the load sigma it carries (m = 1: shrinkage in proportion
+to the load, a viscous creep over the heating time; m = 0: none), and capped where the compacted
+voidage reaches eps_min (the pores cannot close further). At the solid volume of the layer,
 
-    s_cap = 1 - alpha_s / (1 - eps_min),    eps = 1 - alpha_s / (1 - s),
+    eps = 1 - (1 - eps0) / (1 - s),      s_cap = 1 - (1 - eps0) / (1 - eps_min),
 
-alpha_s the solid volume fraction before compaction; the solid volume, and so its mass, is kept.
+eps0 the voidage before softening. A melting layer keeps its solid at that voidage: the burden above
+descends into what the melt leaves, so the layer's height is H0 (M/M0)(1 - s)
+(:func:`packed_height_fraction_nb`) and its solid mass is (1 - eps) rho A H0 (M/M0)(1 - s) = M.
 The particles flatten with the layer (affine deformation, an assumption): each becomes an oblate
-spheroid of height (1 - s) d at its own volume, whose surface-volume diameter 6 V / S is the
-Ergun diameter of the compacted layer (:func:`flattened_diameter_m`).
+spheroid of height (1 - s) d at its own volume, whose surface-volume diameter 6 V / S is the Ergun
+diameter of the compacted layer (:func:`flattened_diameter_m`).
 
 None of s_max, sigma_ref, m, eps_min or T_on for wax is in the thesis: scenes mark them ASSUMED.
 """
@@ -93,7 +94,10 @@ def shrinkage_nb(T_K, load_Pa, onset_K, liquidus_K, max_shrinkage, reference_loa
 
 @nb.njit(cache=True)
 def shrinkage_cap_nb(alpha_solid, min_void_fraction):
-    """Largest shrinkage before the compacted voidage reaches eps_min, 1 - alpha_s/(1 - eps_min) (>= 0)."""
+    """Largest shrinkage before the compacted voidage reaches eps_min, 1 - alpha_s/(1 - eps_min) (>= 0).
+
+    alpha_s = 1 - eps0 is the solid fraction of the layer before softening.
+    """
     return max(1.0 - alpha_solid / (1.0 - min_void_fraction), 0.0)
 
 
@@ -106,8 +110,14 @@ def layer_shrinkage_nb(T_K, load_Pa, alpha_solid, onset_K, liquidus_K, max_shrin
 
 
 @nb.njit(cache=True)
+def packed_height_fraction_nb(mass_fraction, shrinkage):
+    """Height of a softened, melting layer over its initial height, (M/M0)(1 - s) [-] (module docstring)."""
+    return mass_fraction * (1.0 - shrinkage)
+
+
+@nb.njit(cache=True)
 def compacted_void_fraction_nb(alpha_solid, shrinkage):
-    """Voidage of a layer of solid fraction alpha_s after shrinking by s, 1 - alpha_s/(1 - s) [-]."""
+    """Voidage of a layer of solid fraction alpha_s = 1 - eps0 after shrinking by s, 1 - alpha_s/(1 - s) [-]."""
     return 1.0 - alpha_solid / (1.0 - shrinkage)
 
 
@@ -131,4 +141,4 @@ def flattened_diameter_m(d_m, shrinkage):
 
 
 __all__ = ["SofteningLaw", "RANGES", "check_law", "law_from_scene", "shrinkage_nb", "shrinkage_cap_nb", "layer_shrinkage_nb",
-           "compacted_void_fraction_nb", "flattened_diameter_m"]
+           "packed_height_fraction_nb", "compacted_void_fraction_nb", "flattened_diameter_m"]

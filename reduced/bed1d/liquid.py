@@ -50,7 +50,9 @@ liquid, on the same solids, so that the hold-up rise is a number.
 
 Gas-liquid heat: Q = h_gl A_i (T_g - T_l) per volume, A_i = 6 alpha_l/d_l,
 h_gl Ranz-Marshall on the droplet with the slip |v_g - v_l| and gas
-properties (thesis Eq. 52-53). Liquid-solid heat is off (§3.2 assumption ii).
+properties (thesis Eq. 52-53). Liquid-solid heat is off as in the thesis (§3.2 assumption ii) unless
+``physics.liquid_solid_heat`` (toolkit.liquid_solid_heat: Onda's wetted area, Ranz-Marshall in the
+liquid; model.py books it as its own process, so the ledger closes with it).
 """
 
 from __future__ import annotations

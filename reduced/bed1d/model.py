@@ -35,6 +35,15 @@ approximation there breaks ``c^T J = 0`` (the accumulator rows are full, and a
 dropped entry in one row of a flux but not in the other loses conservation in
 every Newton iterate that is not fully converged).
 
+Softening (``BedSetup.softening``, toolkit.softening): the gas volume of a cell stays
+V - M_s/rho_s - M_l/rho_l, so softening adds no state and no process and leaves the ledger as it
+is; it rearranges the cell: its solid packs at the compacted voidage 1 - (1 - eps0)/(1 - s) in the
+share (M_s/M0)(1 - s) of the cell's height, the rest is open, and the gas's pressure gradient is
+that of the packed share (flattened diameter, the melt's volume narrowing the passage) over that
+share. The load on a cell is the weight of solid and melt above it less the gas's frictional
+pressure drop across them, plus half its own weight; its dependence on the cells above is left out
+of the Jacobian (which keeps c^T J = 0). The melt drains as through the unsoftened solids.
+
 Integration: scipy ``solve_ivp`` with BDF, error control on ``rtol`` and an
 absolute tolerance ``rtol`` times a typical magnitude of each state
 (:func:`state_scales`); events (layer melted, liquid at the outlet) are
@@ -56,7 +65,7 @@ from toolkit.errors import SolverDivergedError
 from toolkit.liquid_solid_heat import film_h_W_m2K_nb, wetted_fraction_nb
 from toolkit.materials import T_REF_K
 from toolkit.melting import sphere_diameter_m
-from toolkit.softening import flattened_diameter_m, layer_shrinkage_nb
+from toolkit.softening import flattened_diameter_m, layer_shrinkage_nb, packed_height_fraction_nb
 
 from .gas import gas_liquid_K_nb, gas_solid_K_nb, heat_transfer_coefficient_nb, pressure_gradient_Pa_m_nb
 from .grid import Grid, LayerSpec
@@ -247,20 +256,26 @@ def evaluate_nb(y, C, S, mu_x0, mu_dx, mu_ln, phi, diag):
         h_rm = heat_transfer_coefficient_nb(d_rm, U, alpha_g, rho_f, mu_f, k_f, Pr_f, nu_id, nu_const, C[i, C_GR])
         removed = is_removed_nb(int(C[i, C_LAW]), M_s, M0, C[i, C_BETA])
         p = base + i * npc
-        # softening: the packed part of the cell shrinks to (1 - s) of its height at its solid volume;
-        # the height it gives up is open (the burden above descends into it), without drag or hold-up
+        # softening (toolkit.softening): the cell's solid is packed at the compacted voidage
+        # 1 - (1 - eps0)/(1 - s) in the share (M/M0)(1 - s) of the cell's height; the rest is open (the
+        # burden above descends into it), without solid, drag or hold-up
         own_weight = (max(M_s, 0.0) + max(M_l, 0.0)) * g / A
         load = load_above + 0.5 * own_weight
         shrink = 0.0
-        if softening and C[i, C_SOFT] > 0.5 and d > 0.0 and not removed:
-            shrink = layer_shrinkage_nb(T_p, load, alpha_s + alpha_l, C[i, C_SON], C[i, C_TL], C[i, C_SMAX],
+        packed = 1.0
+        if softening and C[i, C_SOFT] > 0.5 and d > 0.0:
+            alpha_s0 = M0 / (rho_s * V)
+            shrink = layer_shrinkage_nb(T_p, load, alpha_s0, C[i, C_SON], C[i, C_TL], C[i, C_SMAX],
                                         C[i, C_SREF], C[i, C_SEXP], C[i, C_SEPS])
-        packed = 1.0 - shrink
-        a_s, a_l = alpha_s / packed, alpha_l / packed          # fractions in the packed part
-        a_g = max(1.0 - a_s - a_l, ALPHA_G_FLOOR)
+            packed = packed_height_fraction_nb(alpha_s / alpha_s0, shrink)
+        v_g = U / alpha_g
+        K_gs = gas_solid_K_nb(drag_id, alpha_s, alpha_g, rho_f, mu_f, d, v_g)
+        # the gas passes the packed share at the compacted voidage (a_s, a_g) and the flattened diameter
+        a_s = alpha_s / packed
+        a_g = max(1.0 - a_s - alpha_l, ALPHA_G_FLOOR)
         d_flow = flattened_diameter_m(d, shrink) if shrink > 0.0 else d
-        v_g = U / a_g
-        K_gs = gas_solid_K_nb(drag_id, a_s, a_g, rho_f, mu_f, d_flow, v_g)
+        v_gp = U / a_g
+        K_gsp = gas_solid_K_nb(drag_id, a_s, a_g, rho_f, mu_f, d_flow, v_gp) if packed != 1.0 else K_gs
         # the same solids without liquid, for the hold-up rise
         alpha_g_dry = max(1.0 - a_s, ALPHA_G_FLOOR)
         v_dry = U / alpha_g_dry
@@ -270,26 +285,28 @@ def evaluate_nb(y, C, S, mu_x0, mu_dx, mu_ln, phi, diag):
         flooded = False
         T_l = T_g
         Q_ls = 0.0
-        Pi = pressure_gradient_Pa_m_nb(K_gs, 0.0, v_g, 0.0, a_g)
+        Pi = pressure_gradient_Pa_m_nb(K_gsp, 0.0, v_gp, 0.0, a_g)
         if liquid:
+            # the melt drains as through the cell's unsoftened solids (its hold-up in a compacted layer,
+            # and the flooding of one, are not modelled); its volume narrows the gas's packed passage
             if M_l * cp_l > 1e-12 * M0 * cp_s + 1e-300:
                 T_l = T_REF_K + E_l / (M_l * cp_l)
             mu_l = viscosity_nb(max(T_l, 1.0), mu_x0, mu_dx, mu_ln)
-            d_l = droplet_diameter_nb(a_l, C[i, C_VREF], d_min)
-            alpha_w = max(a_l, ALPHA_L_MIN)
-            w, flooded = liquid_speed_nb(alpha_w, a_s, a_g, v_g, rho_l, mu_l, d_flow,
+            d_l = droplet_diameter_nb(alpha_l, C[i, C_VREF], d_min)
+            alpha_w = max(alpha_l, ALPHA_L_MIN)
+            w, flooded = liquid_speed_nb(alpha_w, alpha_s, alpha_g, v_g, rho_l, mu_l, d,
                                          droplet_diameter_nb(alpha_w, C[i, C_VREF], d_min), rho_f, mu_f, g,
                                          drag_id, K_gs)
-            K_gl = gas_liquid_K_nb(drag_id, a_l, a_g, rho_f, mu_f, d_l, v_g + w)
-            Pi = pressure_gradient_Pa_m_nb(K_gs, K_gl, v_g, v_g + w, a_g)
+            K_gl = gas_liquid_K_nb(drag_id, alpha_l, a_g, rho_f, mu_f, d_l, v_gp + w)
+            Pi = pressure_gradient_Pa_m_nb(K_gsp, K_gl, v_gp, v_gp + w, a_g)
             phi[p + P_QGL] = gas_liquid_heat_W_nb(M_l, E_l, cp_l, rho_l, d_l, v_g + w, T_g, rho_f, mu_f, k_f, Pr_f)
-            phi[p + P_LM] = w * M_l / (dz * packed)
-            phi[p + P_LE] = w * E_l / (dz * packed)
+            phi[p + P_LM] = w * M_l / dz
+            phi[p + P_LE] = w * E_l / dz
             if ls_heat:
                 if d > 0.0 and not removed and M_l > 0.0:
                     area = C[i, C_N] * math.pi * d * d                      # particle surface of the cell
-                    a_t = area / (V * packed)
-                    f_w = wetted_fraction_nb(rho_l * a_l * w, a_t, mu_l, rho_l, S[S_SIGL], C[i, C_SIGC], g)
+                    a_t = area / V
+                    f_w = wetted_fraction_nb(rho_l * alpha_l * w, a_t, mu_l, rho_l, S[S_SIGL], C[i, C_SIGC], g)
                     h_ls = film_h_W_m2K_nb(w, d, rho_l, mu_l, S[S_KL], cp_l)
                     Q_ls = h_ls * f_w * area * (T_l - T_p)
                 phi[p + P_QLS] = Q_ls

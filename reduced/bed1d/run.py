@@ -20,9 +20,14 @@ What the 1D model reads from a scene and what it does not:
   is chosen by the integrator's error control (``rtol``), so ``numerics.dt_s``,
   DEM contacts, the CFD grid (except its cell size, liquid.py) and
   ``physics.nonisothermal_mode`` (the rates are the limit of both modes) are
-  not used; ``physics.liquid_solid_heat = true``, ``physics.nusselt =
+  not used; ``physics.contact_conduction = true``, ``physics.nusselt =
   'mixed_convection'`` and ``physics.nusselt_factor != 1`` are refused (not
-  available here).
+  available here);
+* lifted assumptions of the thesis, each off unless switched on:
+  ``physics.softening`` (the classes with a ``softening`` law pack their solid
+  at the compacted voidage of toolkit.softening under the load above them:
+  the gas's resistance rises, model.py) and ``physics.liquid_solid_heat``
+  (toolkit.liquid_solid_heat between the melt and the particles it wets).
 
 The results folder has no ParaView fields (a 1D model; profiles.csv holds the
 axial profiles) and no checkpoint: a run takes about a second.
@@ -379,6 +384,11 @@ def _assemble(setup: BedSetup, scene, sol: model.Solution, diags: np.ndarray) ->
     ts["gas_outlet_T_K"] = D["T_gas_K"][:, -1]
     ts["heat_to_solids_W"] = D["gas_solid_heat_W"].sum(1)
     ts["latent_J"] = acc(model.A_LAT)
+    if setup.softening:
+        ts["shrinkage_max"] = D["shrinkage"].max(1)
+        ts["void_fraction_packed_min"] = np.where(D["shrinkage"] > 0, D["void_fraction_packed"], 1.0).min(1)
+    if setup.liquid_solid_heat:
+        ts["liquid_solid_heat_W"] = D["liquid_solid_heat_W"].sum(1)
     ts["mass_closure_error"] = closure["mass"]
     ts["energy_closure_error"] = closure["energy"]
 
@@ -424,6 +434,9 @@ def _metrics(setup: BedSetup, ts: dict, events: dict) -> dict:
         m["p_probe_max_mbar"] = float(ts["p_probe_mbar"].max())
         m["holdup_pressure_rise_max_Pa"] = float(ts["holdup_pressure_rise_Pa"].max())
     m["dp_bed_base_Pa"] = float(ts["dp_bed_Pa"][0])
+    if setup.softening and "p_probe_Pa" in ts:
+        m["p_probe_peak_time_s"] = float(ts["t_s"][int(np.argmax(ts["p_probe_mbar"]))])
+        m["shrinkage_max"] = float(ts["shrinkage_max"].max())
     return m
 
 
