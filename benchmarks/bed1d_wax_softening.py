@@ -69,7 +69,7 @@ def main(out_dir="benchmarks/results"):
             hists[label] = h
     switches = []
     for T_l in (347.15, 337.15):
-        liq = [f"solids.wax.T_solidus_K=320.15", f"solids.wax.T_liquidus_K={T_l}"]
+        liq = ["solids.wax.T_solidus_K=320.15", f"solids.wax.T_liquidus_K={T_l}"]
         for soft in (False, True):
             for lsh in (False, True):
                 ov = list(liq)
@@ -83,7 +83,7 @@ def main(out_dir="benchmarks/results"):
                 hists[label] = h
     for T_l in (347.15, 337.15):
         label = f"T_l={T_l} softening load_exponent=0 liquid_solid_heat=on"
-        row, h = run(label, [f"solids.wax.T_solidus_K=320.15", f"solids.wax.T_liquidus_K={T_l}", SOFT,
+        row, h = run(label, ["solids.wax.T_solidus_K=320.15", f"solids.wax.T_liquidus_K={T_l}", SOFT,
                              "solids.wax.softening={load_exponent=0.0}", "physics.liquid_solid_heat=true"])
         switches.append(row)
         hists[label] = h

@@ -40,7 +40,7 @@ def test_flattened_diameter_is_the_spheroids_surface_volume_diameter():
     d, s = 0.011, 0.3
     a, c = 0.5 * d / math.sqrt(1 - s), 0.5 * d * (1 - s)
     t = np.linspace(0.0, math.pi, 200001)
-    r, z = a * np.sin(t), c * np.cos(t)
+    r = a * np.sin(t)
     ds = np.hypot(a * np.cos(t), c * np.sin(t))
     surface = np.trapezoid(2 * math.pi * r * ds, t)
     assert sf.flattened_diameter_m(d, s) == pytest.approx(6 * (math.pi * d**3 / 6) / surface, rel=1e-8)

@@ -21,7 +21,11 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from toolkit.contact_conduction import contact_conductance_W_K, pair_contact_radius_m, wall_contact_radius_m
+from toolkit.contact_conduction import (
+    contact_conductance_W_K,
+    pair_contact_radius_m,
+    wall_contact_radius_m,
+)
 from toolkit.errors import ConfigError
 
 from .walls import wall_contact_nb
@@ -40,7 +44,7 @@ def conduction_data(k_class_W_mK, k_wall_W_mK=None, T_wall_K=()):
     k = np.asarray(k_class_W_mK, dtype=float).reshape(-1)
     for c, v in enumerate(k):
         if not (math.isfinite(v) and v > 0.0):
-            raise ConfigError(f"k_class_W_mK[{c}] = {v!r}: contact conduction needs a conductivity for every class; "
+            raise ConfigError(f"k_class_W_mK[{c}] = {float(v)!r}: contact conduction needs a conductivity for every class; "
                               "allowed (0, 500] W/(m K)")
     kw = -1.0 if k_wall_W_mK is None else float(k_wall_W_mK)
     if k_wall_W_mK is not None and not (math.isfinite(kw) and kw > 0.0):
