@@ -33,6 +33,14 @@ SWEEP = {
     "onset_K": (318.15, 320.15, 333.65),
 }
 
+#: The same sweeps where the load does not limit the shrinkage (load_exponent = 0): the cap eps_min and
+#: s_max then set the compaction.
+SWEEP_NO_LOAD = {
+    "max_shrinkage": (0.1, 0.2, 0.4),
+    "min_void_fraction": (0.05, 0.1, 0.2),
+    "onset_K": (318.15, 333.65),
+}
+
 
 def run(label, overrides):
     t0 = time.perf_counter()
@@ -65,6 +73,12 @@ def main(out_dir="benchmarks/results"):
         for v in values:
             label = f"softening {key}={v}"
             row, h = run(label, [SOFT, f"solids.wax.softening={{{key}={v}}}"])
+            rows.append(row)
+            hists[label] = h
+    for key, values in SWEEP_NO_LOAD.items():
+        for v in values:
+            label = f"softening load_exponent=0 {key}={v}"
+            row, h = run(label, [SOFT, f"solids.wax.softening={{load_exponent=0.0, {key}={v}}}"])
             rows.append(row)
             hists[label] = h
     switches = []

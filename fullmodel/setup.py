@@ -450,6 +450,10 @@ def check_built(scene, three_fluids: bool):
     if three_fluids and scene.physics.liquid_solid_heat:
         raise ModelNotAvailableError("physics.liquid_solid_heat = true: liquid-solid heat exchange is not in this "
                                      "version of the full model (the thesis leaves it out, §3.2 assumption ii)")
+    for key in ("softening", "contact_conduction"):
+        if getattr(scene.physics, key):
+            raise ModelNotAvailableError(f"physics.{key} = true is not in the full model yet (the 1D bed has "
+                                         "softening; fullmodel.dem.conduction has the contact heat rates); allowed: false")
 
 
 def build_setup(scene, packing_cache: Path | None = PACKING_CACHE, seed: int = 0, log=None) -> FullSetup:

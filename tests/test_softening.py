@@ -175,3 +175,17 @@ def test_liquid_solid_heat_closes_the_energy_ledger(softened):
     D, _ = model.conservation_matrix(setup)
     cols = model.process_index(setup, np.arange(setup.n_cells), model.P_QLS)
     assert np.all(np.asarray(D[:, cols].sum(axis=0)).ravel() == 0.0)
+
+
+def test_models_without_the_lifted_assumptions_refuse_them_by_name():
+    from fullmodel import setup as full_setup
+    from toolkit.errors import ModelNotAvailableError
+
+    full = WAX.parent / "wax_bed_full.toml"
+    for overrides, key in ((SOFT, "softening"), (["physics.contact_conduction=true"], "contact_conduction")):
+        with pytest.raises(ModelNotAvailableError, match=rf"physics\.{key} = true is not in the full model"):
+            full_setup.check_built(load_scene(full, overrides), True)
+    with pytest.raises(ModelNotAvailableError, match=r"physics\.contact_conduction = true is not available in bed1d"):
+        build_setup(load_scene(WAX, ["physics.contact_conduction=true"]), n_cells=20)
+    with pytest.raises(ConfigError, match=r"physics\.liquid_solid_heat = true needs the melt as its own phase"):
+        build_setup(load_scene(WAX.parent / "ice_bed_floating.toml", ["physics.liquid_solid_heat=true"]), n_cells=20)
