@@ -154,6 +154,17 @@ def make_plan(scene) -> Plan:
     plan.add("chemistry", "on" if reactive else "off",
              f"reactive solids {reactive} (Table 3.1)" if reactive else "no reactive solids")
 
+    if scene.physics.softening:
+        soft = [s.name for s in scene.solids if s.softening is not None]
+        plan.add("softening", "on", f"classes {soft} shrink under load between their onset and liquidus "
+                 "(toolkit.softening; lifts a thesis assumption)")
+    if scene.physics.liquid_solid_heat:
+        plan.add("liquid-solid heat", "on", "Onda's wetted area, Ranz-Marshall in the melt (toolkit.liquid_solid_heat; "
+                 "§3.2 assumption ii lifted)")
+    if scene.physics.contact_conduction:
+        plan.add("contact conduction", "on", "Batchelor-O'Brien through particle and wall contacts "
+                 "(toolkit.contact_conduction)")
+
     n_particles = sum(s.count for s in scene.solids)
     dem = bool(scene.contacts)
     if dem:

@@ -49,11 +49,12 @@ from toolkit import derived, plan, refdata, results, softening
 from toolkit.convection import NU_CONSTANT
 from toolkit.correlations import DRAG_PAIR_ID, NUSSELT_ID
 from toolkit.errors import ConfigError, ModelNotAvailableError, ModelRangeError
+from toolkit.liquid_solid_heat import ONDA_RANGES
 from toolkit.refdata import materials_table
 
 from . import model
 from .grid import bed_geometry, make_grid
-from .liquid import ALPHA_L_MIN, viscosity_table
+from .liquid import ALPHA_L_MIN, viscosity_nb, viscosity_table
 from .model import DEFAULT_RTOL, BedSetup, MS
 
 #: Fraction of a layer's mass that marks "melting has begun", and of the meltable mass that
@@ -407,6 +408,8 @@ def _assemble(setup: BedSetup, scene, sol: model.Solution, diags: np.ndarray) ->
         warnings.append(f"flooding: the gas held the liquid up in {int(held.any(0).sum())} cells, at most "
                         f"{held_mass.max():.3g} kg at liquid fraction up to {D['alpha_liquid'][held].max():.3g} "
                         "(droplets at the 1 mm floor of Eq. 51 are carried by the gas until they grow)")
+    if setup.liquid_solid_heat:
+        warnings += _onda_warnings(setup, D)
     if D["alpha_gas_floored"].any():
         raise ModelRangeError(f"alpha_gas fell below {model.ALPHA_G_FLOOR} in cells "
                               f"{np.flatnonzero(D['alpha_gas_floored'].any(0)).tolist()}: the bed is clogged")
@@ -414,6 +417,23 @@ def _assemble(setup: BedSetup, scene, sol: model.Solution, diags: np.ndarray) ->
     solver = dict(method="BDF", rtol=setup.rtol, n_rhs=sol.n_rhs, n_jac=sol.n_jac, n_lu=sol.n_lu,
                   n_cells=setup.n_cells, n_states=setup.n_states)
     return Result(scene, setup, ts, profiles, sol.event_times, ledger, metrics, warnings, solver=solver)
+
+
+def _onda_warnings(setup: BedSetup, D: dict) -> list[str]:
+    """Where the melt's wetted area was taken outside Onda's fitted Reynolds range (toolkit.liquid_solid_heat)."""
+    L = setup.rho_l * np.maximum(D["alpha_liquid"], 0.0) * D["liquid_speed_m_s"]
+    a_t = setup.count * np.pi * D["diameter_m"] ** 2 / setup.grid.volume_m3
+    wet = (L > 0) & (a_t > 0) & (D["liquid_solid_heat_W"] != 0)
+    if not wet.any():
+        return []
+    mu = np.array([viscosity_nb(max(T, 1.0), *setup.viscosity) for T in D["T_liquid_K"][wet]])
+    Re = L[wet] / (a_t[wet] * mu)
+    lo, hi = ONDA_RANGES["Re_l"]
+    out = np.mean((Re < lo) | (Re > hi))
+    if out == 0:
+        return []
+    return [f"liquid-solid heat: Onda's wetted area taken at Re_l {Re.min():.3g}-{Re.max():.3g}, outside its fitted "
+            f"[{lo:g}, {hi:g}] in {100 * out:.0f} % of the wetted cell outputs"]
 
 
 def _metrics(setup: BedSetup, ts: dict, events: dict) -> dict:
