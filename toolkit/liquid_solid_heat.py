@@ -48,6 +48,19 @@ def film_h_W_m2K_nb(w_m_s, d_m, rho_l, mu_l, k_l, cp_l):
     return nusselt_to_h_nb(ranz_marshall_nb(Re, cp_l * mu_l / k_l), k_l, d_m)
 
 
+@nb.njit(cache=True)
+def wetted_h_W_m2K_nb(w_m_s, d_m, alpha_l, a_t_m, rho_l, mu_l, k_l, cp_l, sigma_l, sigma_c, g):
+    """Heat per unit of the particles' whole surface and kelvin, h_ls a_w/a_t [W/(m^2 K)].
+
+    w: the liquid's interstitial speed past the particles [m/s], alpha_l its volume fraction (the
+    superficial mass flux L = rho_l alpha_l w), a_t the particles' specific surface [1/m]; times the
+    particles' surface and (T_l - T_s) it is Q_ls of the module docstring. The 1D bed and the full
+    model both take Q_ls from here.
+    """
+    f_w = wetted_fraction_nb(rho_l * alpha_l * w_m_s, a_t_m, mu_l, rho_l, sigma_l, sigma_c, g)
+    return film_h_W_m2K_nb(w_m_s, d_m, rho_l, mu_l, k_l, cp_l) * f_w
+
+
 def onda_validity(L_kg_m2s, a_t_m, mu_l, rho_l, sigma_l, sigma_c, g=9.81) -> list[str]:
     """Names of the groups outside Onda's fitted ranges, with their values (empty when inside)."""
     Re = L_kg_m2s / (a_t_m * mu_l)
@@ -57,4 +70,4 @@ def onda_validity(L_kg_m2s, a_t_m, mu_l, rho_l, sigma_l, sigma_c, g=9.81) -> lis
             for k, v in groups.items() if not ONDA_RANGES[k][0] <= v <= ONDA_RANGES[k][1]]
 
 
-__all__ = ["ONDA_RANGES", "wetted_fraction_nb", "film_h_W_m2K_nb", "onda_validity"]
+__all__ = ["ONDA_RANGES", "wetted_fraction_nb", "film_h_W_m2K_nb", "wetted_h_W_m2K_nb", "onda_validity"]

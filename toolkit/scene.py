@@ -135,6 +135,12 @@ class Physics:
     wall_conductivity_W_mK: float | None = param(None, help="conductivity of the walls for contact conduction "
                                                  "[W/(m K)] (ASSUMED; none = adiabatic walls)",
                                                  bounds=(0.0, 500.0), open_low=True)
+    wall_temperature_K: float | None = param(None, help="full model: temperature of the walls in contact conduction "
+                                             "[K] (ASSUMED; none = the fluid's inlet temperature)",
+                                             bounds=(1.0, 3000.0))
+    liquid_buoyancy: bool = param(False, help="full model, three fluids: the melt's pressure force on the particles "
+                                  "(its share of the void around each, with the gas's buoyancy on the rest; off in "
+                                  "the thesis)")
     particle_heat: str = param("auto", help="full model: particle-fluid heat 'explicit' (the fluid takes the heat the "
                                "melting laws computed on the old fluid; stable while dt sum G / (alpha rho cp V) < 1, "
                                "water) or 'implicit' in the fluid's energy equation, the particles then melting on the "

@@ -62,7 +62,7 @@ from scipy.integrate import solve_ivp
 
 from reduced.lumped import LAW_INERT
 from toolkit.errors import SolverDivergedError
-from toolkit.liquid_solid_heat import film_h_W_m2K_nb, wetted_fraction_nb
+from toolkit.liquid_solid_heat import wetted_h_W_m2K_nb
 from toolkit.materials import T_REF_K
 from toolkit.melting import sphere_diameter_m
 from toolkit.softening import flattened_diameter_m, layer_shrinkage_nb, packed_height_fraction_nb
@@ -306,9 +306,8 @@ def evaluate_nb(y, C, S, mu_x0, mu_dx, mu_ln, phi, diag):
                 if d > 0.0 and not removed and M_l > 0.0:
                     area = C[i, C_N] * math.pi * d * d                      # particle surface of the cell
                     a_t = area / V
-                    f_w = wetted_fraction_nb(rho_l * alpha_l * w, a_t, mu_l, rho_l, S[S_SIGL], C[i, C_SIGC], g)
-                    h_ls = film_h_W_m2K_nb(w, d, rho_l, mu_l, S[S_KL], cp_l)
-                    Q_ls = h_ls * f_w * area * (T_l - T_p)
+                    Q_ls = wetted_h_W_m2K_nb(w, d, alpha_l, a_t, rho_l, mu_l, S[S_KL], cp_l, S[S_SIGL], C[i, C_SIGC],
+                                             g) * area * (T_l - T_p)
                 phi[p + P_QLS] = Q_ls
         Q, m_dot, H_out, L_out = solid_rates_nb(int(C[i, C_LAW]), M_s, H_s, T_p, d, C[i, C_N], M0, cp_s,
                                                 C[i, C_LAT], C[i, C_TS], C[i, C_TL], C[i, C_BETA], h, d_rm,
