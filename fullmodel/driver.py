@@ -68,8 +68,10 @@ from toolkit.plan import make_plan
 
 from . import output
 from .coupling import CellSources, ParticleExchange, build_coupling, fluid_at_particles, make_kernel
+from .coupling.liquid_forces import LiquidBuoyancy
 from .fluids.solver import fluid_inventory, phase_inventory
 from .grid import AXES, sl
+from .heat_sources import HeatSources, fold, laws_input, liquid_heat_fields, shares_J
 from .ledger import Ledger
 from .melt import HandOver, MeltState, melt_fluid_step, particle_energy_J
 from .setup import PACKING_CACHE, build_setup
@@ -176,6 +178,12 @@ class FullRun:
         self.last_report = None   # the fluid solver's report of the last step (`fluids.solver.StepReport`)
         self.dem_steps = {"run": 0, "of": 0}   # DEM steps run and the fluid steps' worth (quasi-static windows)
         self.liquid_drag_N = 0.0   # vertical drag of the liquid on all particles in the last step [N]
+        # switched-on lifts of the thesis's assumptions (None: off): liquid-solid heat and contact conduction
+        # (`heat_sources`), the melt's pressure force on the particles (`coupling.liquid_forces`)
+        self.heat_sources = HeatSources.from_scene(scene, s, implicit=self.implicit_heat)
+        self.liquid_buoyancy = LiquidBuoyancy(s.phase.rho_kg_m3) if scene.physics.liquid_buoyancy else None
+        self.liquid_G = None           # the liquid-solid conductances of the step [W/K] (implicit heat)
+        self.wall_conduction_J = 0.0   # heat the walls conducted into the particles in the step [J]
 
     def _count(self, counter: dict, what: str):
         """Count a fluid step in ``counter``; on the first, note its time and log ``what`` happened to it
@@ -254,8 +262,12 @@ class FullRun:
         t1 = time.perf_counter()
         self.timers["coupling"] += t1 - clock
         x0, v0 = p.x.copy(), p.v.copy()
+        folded = self._fold_heat(p, G, T_f) if n else None
+        if folded is not None:
+            h, T_f = laws_input(folded, p)
         ms = melt_fluid_step(p, self.melt_state, s.laws, h, T_f, s.n_melt, s.dt_melt_s, self.noniso_mode,
                              self.scene.physics.removal_beta, self.handover)
+        gas_J, to_melt_J = shares_J(self.heat_sources, folded, ms, s.n_melt * s.dt_melt_s) if n else (None, None)
         if ms.removed.any() and math.isnan(self.events["first_removal_s"]):
             self.events["first_removal_s"] = s.state.time_s + dt
         t2 = time.perf_counter()
@@ -282,12 +294,12 @@ class FullRun:
             melt_src = self.liquid_sources
             melt_src.reset()
             if n:
-                src.add(self.kernel, x0, enthalpy_J=-ms.heat_J)
-                melt_src.add(self.kernel, x0, mass_kg=ms.melt_mass_kg,
-                             momentum_kg_m_s=ms.melt_mass_kg[:, None] * v0, enthalpy_J=ms.melt_energy_J)
+                src.add(self.kernel, x0, enthalpy_J=-gas_J)
+                melt_src.add(self.kernel, x0, mass_kg=ms.melt_mass_kg, momentum_kg_m_s=ms.melt_mass_kg[:, None] * v0,
+                             enthalpy_J=ms.melt_energy_J if to_melt_J is None else ms.melt_energy_J + to_melt_J)
         elif n:
             src.add(self.kernel, x0, mass_kg=ms.melt_mass_kg, momentum_kg_m_s=ms.melt_mass_kg[:, None] * v0,
-                    enthalpy_J=ms.melt_energy_J - ms.heat_J)
+                    enthalpy_J=ms.melt_energy_J - gas_J if to_melt_J is None else ms.melt_energy_J - gas_J + to_melt_J)
         x_h, v_h, m_h, e_h = self.handover.release(dt, self.mode)
         if len(m_h):
             melt_src.add(self.kernel, x_h, mass_kg=m_h, momentum_kg_m_s=m_h[:, None] * v_h, enthalpy_J=e_h)
@@ -338,6 +350,8 @@ class FullRun:
         self.last_report = report
         if self.three:
             self._liquid_drag_on_particles(p, report)
+            if self.liquid_buoyancy is not None:
+                self.liquid_buoyancy.apply(self.kernel, p, self.s.state)
         if not report.converged:
             self._unconverged(report)
         if report.sub_steps > 1:
@@ -358,6 +372,15 @@ class FullRun:
         per_m3 = np.where(V_cell > 0, F_cell / np.where(V_cell > 0, V_cell, 1.0), 0.0)
         p.F_fluid_N[:] = V[:, None] * self.kernel.sample(p.x, np.moveaxis(per_m3, 0, -1))
         self.liquid_drag_N = float(F_cell[2].sum())
+
+    def _fold_heat(self, p, G_W_K, T_g_K):
+        """The step's liquid-solid and contact heat folded with the gas's G into the melting laws' input
+        (`heat_sources.fold`), the walls' share booked for the ledger; None when both are off."""
+        if self.heat_sources is None:
+            return None
+        folded = self.heat_sources.fold_step(self.kernel, self.s.engine, p, self.s.state, G_W_K, T_g_K)
+        self.wall_conduction_J += folded.wall_W * self.s.n_melt * self.s.dt_melt_s
+        return folded
 
     def _check_explicit_heat(self, x_m, G_W_K):
         """Stop, naming the cell, where the explicit exchange would take more than the fluid holds:
@@ -395,6 +418,8 @@ class FullRun:
         self.timers["dem"] += t2 - t1
         n = len(p)
         G = self.exchange.heat_conductance_W_K(p, fluid_at_particles(self.kernel, p.x, s.state)) if n else np.zeros(0)
+        pre = self._fold_heat(p, G, np.zeros(n)) if n else None   # G_l on the old liquid, contact heat
+        self.liquid_G = pre.G_l_W_K if pre is not None and self.heat_sources.liquid is not None else None
         src, melt_src = self.sources, (self.liquid_sources if self.three else self.sources)
         src.reset()
         if self.three:
@@ -414,11 +439,21 @@ class FullRun:
             # T_f unless the step was halved (`SolverSettings.max_halvings`)
             given_J = G * (self.kernel.sample(p.x, report.mean_temperature_K[0]) - p.T_K) * dt
             h = G / (np.pi * p.d_m ** 2 * p.n_p)
+            folded = None
+            if pre is not None:   # the liquid at its new temperature, G_l (T_l - T_p) dt given at the step's mean
+                T_l = self.kernel.sample(p.x, s.state.temperature_K(1)) if self.three else np.zeros(n)
+                given_l = (pre.G_l_W_K * (self.kernel.sample(p.x, report.mean_temperature_K[1]) - p.T_K) * dt
+                           if self.liquid_G is not None else 0.0)
+                folded = fold(G, T_f, pre.G_l_W_K, T_l, pre.Q_c_W, pre.wall_W)
+                h, T_f = laws_input(folded, p)
             ms = melt_fluid_step(p, self.melt_state, s.laws, h, T_f, s.n_melt, s.dt_melt_s, self.noniso_mode,
                                  self.scene.physics.removal_beta, self.handover)
-            owed = ms.heat_J - given_J
+            gas_J, to_melt_J = shares_J(self.heat_sources, folded, ms, s.n_melt * s.dt_melt_s)
+            owed = gas_J - given_J
             zero = np.zeros(n)
             self.pending_heat.add(p.x, p.v, zero, -owed, zero, zero)
+            if to_melt_J is not None:
+                self.pending_melt.add(p.x, p.v, zero, to_melt_J + given_l, zero, zero)
             melted = ms.melt_mass_kg > 0
             self.pending_melt.add(p.x[melted], p.v[melted], ms.melt_mass_kg[melted], ms.melt_energy_J[melted],
                                   zero[melted], zero[melted])
@@ -450,6 +485,9 @@ class FullRun:
         else:
             flows = {"inflow": {"mass_kg": report.mass_in_kg, "energy_J": report.energy_in_J},
                      "outflow": {"mass_kg": -report.mass_out_kg, "energy_J": -report.energy_out_J}}
+        if self.heat_sources is not None:
+            flows["wall_conduction"] = {"mass_kg": 0.0, "energy_J": self.wall_conduction_J}
+            self.wall_conduction_J = 0.0
         self.ledger.record(self.stores(), flows)
         self.defects["mass_kg"] += report.mass_defect_kg
         self.defects["energy_J"] += report.energy_defect_J
@@ -471,9 +509,10 @@ class FullRun:
         d32 = np.where(per_d > 0, vol / np.where(per_d > 0, per_d, 1.0), 0.0)
         scale = 1.0 / (g.cell_volume_m3 * dt)
         zero = np.zeros(g.shape)
+        heat = {"H_pf_W_m3K": zero} if self.liquid_G is None else liquid_heat_fields(self.kernel, p, self.liquid_G)
         return replace(gas_coupling, K_kg_m3s=zero, S_mass_kg_m3s=melt_src.mass_kg * scale,
                        S_momentum_N_m3=[m * scale for m in melt_src.momentum_kg_m_s],
-                       S_heat_W_m3=melt_src.enthalpy_J * scale, Q_pf_W_m3=zero, H_pf_W_m3K=zero, d_p_m=d32)
+                       S_heat_W_m3=melt_src.enthalpy_J * scale, Q_pf_W_m3=zero, d_p_m=d32, **heat)
 
     # -------------------------------------------------------------------- output
 

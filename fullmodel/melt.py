@@ -203,6 +203,7 @@ class MeltStep:
     removed: np.ndarray
     handed_mass_kg: float
     handed_energy_J: float
+    heated_s: np.ndarray | None = None   # time each particle was heated in the step (to its removal) [s]
 
 
 def particle_energy_J(particles, melt_state: MeltState, laws) -> np.ndarray:
@@ -249,4 +250,4 @@ def melt_fluid_step(particles, melt_state: MeltState, laws, h_W_m2K, T_fluid_K, 
         handover.add(p.x[idx], p.v[idx], hand_m[idx], E_r, rate, n_sub * dt_dem_s - t_rem[idx])
         handed = (float(hand_m[idx].sum()), float(E_r.sum()))
         melt_state.account_J[pid[idx]] = 0.0
-    return MeltStep(heat, mm, melt_E, removed, *handed)
+    return MeltStep(heat, mm, melt_E, removed, *handed, heated_s=np.where(removed, t_rem, n_sub * dt_dem_s))

@@ -32,7 +32,7 @@ second Eulerian phase: phase 0 the gas (primary), phase 1 the liquid (``scene.li
 liquid trickles down, the pressure is the full one), drag is pairwise Gidaspow: gas-solid on the
 particles (DEM), liquid-solid on the faces by the solver (``particle_drag``), gas-liquid with the
 droplets of Eq. 51 (`fluids.gas_liquid_drag`); gas-liquid heat Eq. 52-53; no liquid-solid heat
-(§3.2 assumption ii). The liquid is removed in the cells whose centre lies below
+(§3.2 assumption ii) unless ``physics.liquid_solid_heat`` (`heat_sources`). The liquid is removed in the cells whose centre lies below
 ``bed.liquid_outlet_height_m`` above the bottom (scenes without a [bed]: the thesis's 0.03 m, §5.2.1).
 The melting-law offset c0 of a melting class is then on the liquid's cp (the melt joins the liquid).
 """
@@ -447,13 +447,13 @@ def three_fluid_solver(scene, grid: Grid, inlet: str) -> FluidSolver:
 
 def check_built(scene, three_fluids: bool):
     """Refuse, by name, what the full model does not build yet."""
-    if three_fluids and scene.physics.liquid_solid_heat:
-        raise ModelNotAvailableError("physics.liquid_solid_heat = true: liquid-solid heat exchange is not in this "
-                                     "version of the full model (the thesis leaves it out, §3.2 assumption ii)")
-    for key in ("softening", "contact_conduction"):
-        if getattr(scene.physics, key):
-            raise ModelNotAvailableError(f"physics.{key} = true is not in the full model yet (the 1D bed has "
-                                         "softening; fullmodel.dem.conduction has the contact heat rates); allowed: false")
+    if scene.physics.softening:
+        raise ModelNotAvailableError("physics.softening = true is not in the full model yet (the 1D bed has "
+                                     "softening); allowed: false")
+    for key in ("liquid_solid_heat", "liquid_buoyancy"):
+        if getattr(scene.physics, key) and not three_fluids:
+            raise ConfigError(f"physics.{key} = true needs the melt as its own phase (three fluids: "
+                              "physics.liquid_phase = 'auto' or 'on' with a liquid); allowed false with one fluid")
 
 
 def build_setup(scene, packing_cache: Path | None = PACKING_CACHE, seed: int = 0, log=None) -> FullSetup:

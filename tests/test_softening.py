@@ -182,9 +182,13 @@ def test_models_without_the_lifted_assumptions_refuse_them_by_name():
     from toolkit.errors import ModelNotAvailableError
 
     full = WAX.parent / "wax_bed_full.toml"
-    for overrides, key in ((SOFT, "softening"), (["physics.contact_conduction=true"], "contact_conduction")):
-        with pytest.raises(ModelNotAvailableError, match=rf"physics\.{key} = true is not in the full model"):
-            full_setup.check_built(load_scene(full, overrides), True)
+    with pytest.raises(ModelNotAvailableError, match=r"physics\.softening = true is not in the full model"):
+        full_setup.check_built(load_scene(full, SOFT), True)
+    full_setup.check_built(load_scene(full, ["physics.contact_conduction=true", "physics.liquid_solid_heat=true",
+                                             "physics.liquid_buoyancy=true"]), True)
+    for key in ("liquid_solid_heat", "liquid_buoyancy"):
+        with pytest.raises(ConfigError, match=rf"physics\.{key} = true needs the melt as its own phase"):
+            full_setup.check_built(load_scene(full, [f"physics.{key}=true"]), False)
     with pytest.raises(ModelNotAvailableError, match=r"physics\.contact_conduction = true is not available in bed1d"):
         build_setup(load_scene(WAX, ["physics.contact_conduction=true"]), n_cells=20)
     with pytest.raises(ConfigError, match=r"physics\.liquid_solid_heat = true needs the melt as its own phase"):

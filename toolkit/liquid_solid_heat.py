@@ -22,7 +22,9 @@ import math
 
 import numba as nb
 
+from . import refdata
 from .correlations import ranz_marshall_nb
+from .errors import ConfigError
 from .groups import nusselt_to_h_nb, reynolds_nb
 
 #: Validity ranges of Onda's wetted-area correlation: (low, high) of Re_l, We_l, Fr_l, sigma_c/sigma_l.
@@ -61,6 +63,20 @@ def wetted_h_W_m2K_nb(w_m_s, d_m, alpha_l, a_t_m, rho_l, mu_l, k_l, cp_l, sigma_
     return film_h_W_m2K_nb(w_m_s, d_m, rho_l, mu_l, k_l, cp_l) * f_w
 
 
+def critical_surface_tension_N_m(solid_class, scene) -> float:
+    """Critical surface tension of a class's surface for Onda's wetted area [N/m]: given, or by material."""
+    if solid_class.critical_surface_tension_N_m is not None:
+        return solid_class.critical_surface_tension_N_m
+    table, _ = refdata.read_table("onda_critical_surface_tension.csv")
+    rows = table[table["material"] == solid_class.material]
+    if not len(rows):
+        i = [c.name for c in scene.solids].index(solid_class.name)
+        raise ConfigError(f"solids[{i}].critical_surface_tension_N_m: physics.liquid_solid_heat = true needs it for "
+                          f"material {solid_class.material!r} (not in data/onda_critical_surface_tension.csv); "
+                          "allowed [0.001, 1.0] N/m")
+    return float(rows["sigma_c_N_m"].iloc[0])
+
+
 def onda_validity(L_kg_m2s, a_t_m, mu_l, rho_l, sigma_l, sigma_c, g=9.81) -> list[str]:
     """Names of the groups outside Onda's fitted ranges, with their values (empty when inside)."""
     Re = L_kg_m2s / (a_t_m * mu_l)
@@ -70,4 +86,5 @@ def onda_validity(L_kg_m2s, a_t_m, mu_l, rho_l, sigma_l, sigma_c, g=9.81) -> lis
             for k, v in groups.items() if not ONDA_RANGES[k][0] <= v <= ONDA_RANGES[k][1]]
 
 
-__all__ = ["ONDA_RANGES", "wetted_fraction_nb", "film_h_W_m2K_nb", "wetted_h_W_m2K_nb", "onda_validity"]
+__all__ = ["ONDA_RANGES", "wetted_fraction_nb", "film_h_W_m2K_nb", "wetted_h_W_m2K_nb",
+           "critical_surface_tension_N_m", "onda_validity"]

@@ -45,11 +45,11 @@ from pathlib import Path
 import numpy as np
 
 from reduced.lumped import LAWS, LAW_INERT, LAW_ISOTHERMAL
-from toolkit import derived, plan, refdata, results, softening
+from toolkit import derived, plan, results, softening
 from toolkit.convection import NU_CONSTANT
 from toolkit.correlations import DRAG_PAIR_ID, NUSSELT_ID
 from toolkit.errors import ConfigError, ModelNotAvailableError, ModelRangeError
-from toolkit.liquid_solid_heat import ONDA_RANGES
+from toolkit.liquid_solid_heat import ONDA_RANGES, critical_surface_tension_N_m
 from toolkit.refdata import materials_table
 
 from . import model
@@ -123,20 +123,6 @@ def _liquid_conductivity(name: str) -> float:
         raise ConfigError(f"physics.liquid_solid_heat = true needs the conductivity of the melt {name!r} in "
                           "data/materials.csv; it has none")
     return float(rows["value"].iloc[0])
-
-
-def critical_surface_tension_N_m(solid_class, scene) -> float:
-    """Critical surface tension of a class's surface for Onda's wetted area [N/m]: given, or by material."""
-    if solid_class.critical_surface_tension_N_m is not None:
-        return solid_class.critical_surface_tension_N_m
-    table, _ = refdata.read_table("onda_critical_surface_tension.csv")
-    rows = table[table["material"] == solid_class.material]
-    if not len(rows):
-        i = [c.name for c in scene.solids].index(solid_class.name)
-        raise ConfigError(f"solids[{i}].critical_surface_tension_N_m: physics.liquid_solid_heat = true needs it for "
-                          f"material {solid_class.material!r} (not in data/onda_critical_surface_tension.csv); "
-                          "allowed [0.001, 1.0] N/m")
-    return float(rows["sigma_c_N_m"].iloc[0])
 
 
 def _check_melt_joins_fluid(scene) -> None:
