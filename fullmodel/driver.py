@@ -502,7 +502,8 @@ class FullRun:
     def liquid_coupling(self, gas_coupling, melt_src: CellSources, p, dt: float):
         """The liquid's coupling: the particles' fraction and velocity, the melt sources, no drag on the
         cells (the solver's Gidaspow on the faces needs the Sauter diameter of the constituents,
-        d_32 = sum V / sum (V / d)) and no heat (§3.2 assumption ii)."""
+        d_32 = sum V / sum (V / d)) and no heat (§3.2 assumption ii) unless ``physics.liquid_solid_heat``, then
+        the implicit exchange with the particles' conductances ``liquid_G`` (`heat_sources`)."""
         g = self.s.grid
         vol = self.kernel.deposit(p.x, p.volume_m3) if len(p) else np.zeros(g.shape)
         per_d = self.kernel.deposit(p.x, p.volume_m3 / p.d_m) if len(p) else np.zeros(g.shape)

@@ -15,7 +15,9 @@ sum to q. Contact heat between particles sums to zero over a step of whole conta
 within the step stops conducting while its partners go on, and the heat its contacts would still have
 brought, Q_c (dt - t), goes with its melt to the liquid (the one fluid) at its last position. Wall
 contacts conduct from walls at ``physics.wall_temperature_K`` (the fluid's inlet temperature when
-none): a boundary flow of the ledger, ``wall_conduction``.
+none): a boundary flow of the ledger, ``wall_conduction``. Q_c is taken on the temperatures at the step's
+start (explicit in the contacts): a step beyond dt sum H / (m c_p) < 1 for a particle, H its contacts'
+conductances, stops naming it.
 
 G_l is the liquid-solid law of the 1D bed (`toolkit.liquid_solid_heat`: Onda's wetted area, Ranz-
 Marshall in the liquid) on the liquid at the particle: its fraction alpha_l, its speed past the
@@ -34,7 +36,10 @@ from toolkit.errors import ConfigError, ModelRangeError
 from toolkit.liquid_solid_heat import critical_surface_tension_N_m, wetted_h_W_m2K_nb
 
 from .coupling import fluid_at_particles
+from toolkit.contact_conduction import contact_conductance_W_K, pair_contact_radius_m, wall_contact_radius_m
+
 from .dem.conduction import conduction_data_from_scene, pair_heat_nb, wall_heat_nb
+from .dem.walls import wall_contact_nb
 
 
 class LiquidHeatData(NamedTuple):
@@ -69,6 +74,25 @@ def liquid_conductance_W_K(kernel, particles, state, liquid_phase, data: LiquidH
                            mu, data.sigma_c_class_N_m, data.sigma_l_N_m, data.k_l_W_mK, data.cp_l_J_kgK,
                            data.rho_l_kg_m3, data.g_m_s2, out)
     return out, fa.T_K
+
+
+@nb.njit(cache=True)
+def contact_conductance_sums_nb(x, radius, cls, pair_i, pair_j, k_class, k_wall, wall_kinds, wall_params, out):
+    """Sum of each particle's contact conductances H [W/K] (pairs of the list that overlap; walls when k_wall > 0)."""
+    for p in range(pair_i.shape[0]):
+        i, j = pair_i[p], pair_j[p]
+        dx = x[j, 0] - x[i, 0]
+        dy = x[j, 1] - x[i, 1]
+        dz = x[j, 2] - x[i, 2]
+        a = pair_contact_radius_m(radius[i], radius[j], math.sqrt(dx * dx + dy * dy + dz * dz))
+        H = contact_conductance_W_K(a, k_class[cls[i]], k_class[cls[j]])
+        out[i] += H
+        out[j] += H
+    if k_wall > 0.0:
+        for i in range(x.shape[0]):
+            for w in range(wall_kinds.shape[0]):
+                overlap = wall_contact_nb(wall_kinds[w], wall_params[w], x[i, 0], x[i, 1], x[i, 2], radius[i])[0]
+                out[i] += contact_conductance_W_K(wall_contact_radius_m(radius[i], overlap), k_class[cls[i]], k_wall)
 
 
 class Folded(NamedTuple):
@@ -109,8 +133,11 @@ def split(folded: Folded, heat_J, heated_s):
 class HeatSources:
     """The switched-on heat inputs of a run (`from_scene` gives None when both are off)."""
 
-    def __init__(self, conduction=None, liquid: LiquidHeatData | None = None, liquid_phase=None):
+    def __init__(self, conduction=None, liquid: LiquidHeatData | None = None, liquid_phase=None, cp_class=None,
+                 dt_s: float = 0.0):
         self.conduction = conduction
+        self.cp_class_J_kgK = None if cp_class is None else np.asarray(cp_class, float)   # for the step's check
+        self.dt_s = float(dt_s)
         self.liquid = liquid
         self.liquid_phase = liquid_phase
         # heat into the particles so far [J]: from the liquid, through contacts (net, and summed magnitudes)
@@ -141,7 +168,7 @@ class HeatSources:
             sigma_c = np.array([critical_surface_tension_N_m(s, scene) for s in scene.solids], float)
             liquid = LiquidHeatData(sigma_c, float(phys.liquid_surface_tension_N_m), float(lq.k_W_mK),
                                     float(lq.cp_J_kgK), float(lq.rho_kg_m3), float(phys.gravity_m_s2))
-        return cls(conduction, liquid, setup.liquid)
+        return cls(conduction, liquid, setup.liquid, setup.laws.cp_J_kgK, setup.dt_fluid_s)
 
     def contact_W(self, engine, particles):
         """(Q_c [W] per particle, the walls' total [W]) on the particles' temperatures; zeros without
@@ -157,7 +184,24 @@ class HeatSources:
         if c.k_wall_W_mK[0] > 0.0 and len(engine.wall_kinds):
             wall = wall_heat_nb(p.x, p.radius_m, p.cls, T, engine.wall_kinds, engine.wall_params, c.k_class_W_mK,
                                 float(c.k_wall_W_mK[0]), c.T_wall_K, Q)
+        if self.cp_class_J_kgK is not None:
+            self._check_step(engine, p)
         return Q, float(wall)
+
+    def _check_step(self, engine, p):
+        """ModelRangeError naming the particle where dt sum H / (m c_p) >= 1 (module docstring)."""
+        c = self.conduction
+        H = np.zeros(len(p))
+        kw = float(c.k_wall_W_mK[0]) if len(engine.wall_kinds) else -1.0
+        contact_conductance_sums_nb(p.x, p.radius_m, p.cls, engine.pair_i, engine.pair_j, c.k_class_W_mK, kw,
+                                    engine.wall_kinds, engine.wall_params, H)
+        ratio = self.dt_s * H / (p.mass_kg * self.cp_class_J_kgK[p.cls])
+        if ratio.max() >= 1.0:
+            i = int(np.argmax(ratio))
+            raise ModelRangeError(f"physics.contact_conduction: particle {i} (pid {int(p.pid[i])}) conducts "
+                                  f"dt sum H / (m c_p) = {ratio[i]:.3g} of its heat capacity per fluid step, allowed < 1 "
+                                  f"(the explicit contact heat would oscillate); use numerics.dt_s below "
+                                  f"{self.dt_s / ratio[i]:.3g} s")
 
     def fold_step(self, kernel, engine, particles, state, G_g, T_g) -> Folded:
         """All heat inputs of the step at the particles' present positions and temperatures."""

@@ -15,7 +15,7 @@ from fullmodel import driver
 from fullmodel.coupling.liquid_forces import pressure_gradient_Pa_m
 from fullmodel.setup import build_grid
 from fullmodel.heat_sources import fold, split
-from toolkit.errors import ConfigError
+from toolkit.errors import ConfigError, ModelRangeError
 from toolkit.scene import load_scene
 
 CASES = Path(__file__).resolve().parents[1] / "validation" / "cases"
@@ -160,6 +160,10 @@ def test_contact_conduction_between_particles_keeps_the_ledger_closed(cache):
     assert abs(tot["contact"]) < 1e-12 * tot["contact_gross"]
     assert run.ledger.flows["wall_conduction"]["energy_J"] == 0.0
     assert run.ledger.closure("energy_J")["relative_error"] < 1e-8
+    # the explicit contact heat refuses a step beyond the particles' heat capacity
+    run.heat_sources.dt_s = 1e7
+    with pytest.raises(ModelRangeError, match=r"physics\.contact_conduction: particle \d+ .* allowed < 1"):
+        run.heat_sources.contact_W(run.s.engine, run.particles)
 
 
 def test_small_bed_run_with_wall_conduction_on_and_off(tmp_path, cache):

@@ -164,6 +164,9 @@ def make_plan(scene) -> Plan:
     if scene.physics.contact_conduction:
         plan.add("contact conduction", "on", "Batchelor-O'Brien through particle and wall contacts "
                  "(toolkit.contact_conduction)")
+    if scene.physics.liquid_buoyancy:
+        plan.add("liquid buoyancy", "on", "the melt's share of the pressure force on the particles (full model, "
+                 "three fluids; fullmodel.coupling.liquid_forces)")
 
     n_particles = sum(s.count for s in scene.solids)
     dem = bool(scene.contacts)
