@@ -16,8 +16,8 @@ within the step stops conducting while its partners go on, and the heat its cont
 brought, Q_c (dt - t), goes with its melt to the liquid (the one fluid) at its last position. Wall
 contacts conduct from walls at ``physics.wall_temperature_K`` (the fluid's inlet temperature when
 none): a boundary flow of the ledger, ``wall_conduction``. Q_c is taken on the temperatures at the step's
-start (explicit in the contacts): a step beyond dt sum H / (m c_p) < 1 for a particle, H its contacts'
-conductances, stops naming it.
+start (explicit in the contacts): a fluid step with dt sum H / (m c_p) >= 1 for a particle, H its
+contacts' conductances, stops naming it.
 
 G_l is the liquid-solid law of the 1D bed (`toolkit.liquid_solid_heat`: Onda's wetted area, Ranz-
 Marshall in the liquid) on the liquid at the particle: its fraction alpha_l, its speed past the
@@ -32,12 +32,15 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
+from toolkit.contact_conduction import (
+    contact_conductance_W_K,
+    pair_contact_radius_m,
+    wall_contact_radius_m,
+)
 from toolkit.errors import ConfigError, ModelRangeError
 from toolkit.liquid_solid_heat import critical_surface_tension_N_m, wetted_h_W_m2K_nb
 
 from .coupling import fluid_at_particles
-from toolkit.contact_conduction import contact_conductance_W_K, pair_contact_radius_m, wall_contact_radius_m
-
 from .dem.conduction import conduction_data_from_scene, pair_heat_nb, wall_heat_nb
 from .dem.walls import wall_contact_nb
 
@@ -199,8 +202,8 @@ class HeatSources:
         if ratio.max() >= 1.0:
             i = int(np.argmax(ratio))
             raise ModelRangeError(f"physics.contact_conduction: particle {i} (pid {int(p.pid[i])}) conducts "
-                                  f"dt sum H / (m c_p) = {ratio[i]:.3g} of its heat capacity per fluid step, allowed < 1 "
-                                  f"(the explicit contact heat would oscillate); use numerics.dt_s below "
+                                  f"dt sum H / (m c_p) = {ratio[i]:.3g} of its heat capacity per fluid step, "
+                                  "allowed < 1 (the explicit contact heat would oscillate); use numerics.dt_s below "
                                   f"{self.dt_s / ratio[i]:.3g} s")
 
     def fold_step(self, kernel, engine, particles, state, G_g, T_g) -> Folded:

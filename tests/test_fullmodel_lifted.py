@@ -13,8 +13,8 @@ import pytest
 
 from fullmodel import driver
 from fullmodel.coupling.liquid_forces import pressure_gradient_Pa_m
-from fullmodel.setup import build_grid
 from fullmodel.heat_sources import fold, split
+from fullmodel.setup import build_grid
 from toolkit.errors import ConfigError, ModelRangeError
 from toolkit.scene import load_scene
 
@@ -181,4 +181,5 @@ def test_small_bed_run_with_wall_conduction_on_and_off(tmp_path, cache):
     for q in ("mass_kg", "energy_J"):
         assert on["ledger"]["max_relative_error"][q] < 1e-8
     heat = {k: r["ledger"]["stored"]["particles"]["energy_J"] for k, r in runs.items()}
-    assert heat["on"] > heat["off"] or on["metrics"]["packed_bed_mass_final_kg"] < off["metrics"]["packed_bed_mass_final_kg"]
+    assert heat["on"] > heat["off"]
+    assert on["metrics"]["packed_bed_mass_final_kg"] < off["metrics"]["packed_bed_mass_final_kg"]
