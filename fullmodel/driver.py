@@ -67,13 +67,7 @@ from toolkit.errors import CdmeltError, ConfigError, SolverDivergedError
 from toolkit.plan import make_plan
 
 from . import output
-from .coupling import (
-    CellSources,
-    ParticleExchange,
-    build_coupling,
-    fluid_at_particles,
-    make_kernel,
-)
+from .coupling import CellSources, ParticleExchange, build_coupling, fluid_at_particles, make_kernel
 from .coupling.liquid_forces import LiquidBuoyancy
 from .fluids.solver import fluid_inventory, phase_inventory
 from .grid import AXES, sl
