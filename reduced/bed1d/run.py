@@ -20,9 +20,14 @@ What the 1D model reads from a scene and what it does not:
   is chosen by the integrator's error control (``rtol``), so ``numerics.dt_s``,
   DEM contacts, the CFD grid (except its cell size, liquid.py) and
   ``physics.nonisothermal_mode`` (the rates are the limit of both modes) are
-  not used; ``physics.liquid_solid_heat = true``, ``physics.nusselt =
+  not used; ``physics.contact_conduction = true``, ``physics.nusselt =
   'mixed_convection'`` and ``physics.nusselt_factor != 1`` are refused (not
-  available here).
+  available here);
+* lifted assumptions of the thesis, each off unless switched on:
+  ``physics.softening`` (the classes with a ``softening`` law pack their solid
+  at the compacted voidage of toolkit.softening under the load above them:
+  the gas's resistance rises, model.py) and ``physics.liquid_solid_heat``
+  (toolkit.liquid_solid_heat between the melt and the particles it wets).
 
 The results folder has no ParaView fields (a 1D model; profiles.csv holds the
 axial profiles); ``checkpoint.npz`` holds the integrator's state (reduced.bed1d.stepper),
@@ -43,15 +48,16 @@ from pathlib import Path
 import numpy as np
 
 from reduced.lumped import LAWS, LAW_INERT, LAW_ISOTHERMAL
-from toolkit import checkpoint, derived, outdir, plan, results
+from toolkit import checkpoint, derived, outdir, plan, results, softening
 from toolkit.convection import NU_CONSTANT
 from toolkit.correlations import DRAG_PAIR_ID, NUSSELT_ID
 from toolkit.errors import ConfigError, ModelNotAvailableError, ModelRangeError
+from toolkit.liquid_solid_heat import ONDA_RANGES, critical_surface_tension_N_m
 from toolkit.refdata import materials_table
 
 from . import model
 from .grid import bed_geometry, make_grid
-from .liquid import ALPHA_L_MIN, viscosity_table
+from .liquid import ALPHA_L_MIN, viscosity_nb, viscosity_table
 from .model import DEFAULT_RTOL, BedSetup, MS
 
 #: Fraction of a layer's mass that marks "melting has begun", and of the meltable mass that
@@ -113,6 +119,15 @@ def _liquid_properties(name: str) -> tuple[float, float]:
     return props["density"], props["cp"]
 
 
+def _liquid_conductivity(name: str) -> float:
+    table = materials_table()
+    rows = table[(table["material"] == name) & (table["property"] == "conductivity")]
+    if not len(rows):
+        raise ConfigError(f"physics.liquid_solid_heat = true needs the conductivity of the melt {name!r} in "
+                          "data/materials.csv; it has none")
+    return float(rows["value"].iloc[0])
+
+
 def _check_melt_joins_fluid(scene) -> None:
     """Two-phase beds add the melt to the fluid: only where the melt is the fluid's substance."""
     fluid = plan.FLUID_SUBSTANCE.get(scene.fluid.material, scene.fluid.material)
@@ -157,9 +172,9 @@ def build_setup(scene, n_cells: int | None = None, rtol: float = DEFAULT_RTOL, *
     if phys.nusselt_factor != 1.0:
         raise ModelNotAvailableError(f"physics.nusselt_factor = {phys.nusselt_factor} is not applied by bed1d yet; "
                                      "allowed: 1.0")
-    if phys.liquid_solid_heat:
-        raise ModelNotAvailableError("physics.liquid_solid_heat = true is not available in bed1d "
-                                     "(the thesis leaves it out, §3.2 assumption ii)")
+    if phys.contact_conduction:
+        raise ModelNotAvailableError("physics.contact_conduction = true is not available in bed1d (a 1D cell holds "
+                                     "one class at one temperature: its contacts conduct nothing); allowed: false")
     bed = bed_geometry(scene)
     grid = make_grid(bed, n_cells or scene.numerics.bed_cells)
     the_plan = plan.make_plan(scene)
@@ -168,11 +183,16 @@ def build_setup(scene, n_cells: int | None = None, rtol: float = DEFAULT_RTOL, *
         _check_melt_joins_fluid(scene)
     fluid = derived.fluid_state(scene)
     rho_l, cp_l = _liquid_properties(scene.liquid) if liquid else (1.0, 1.0)
+    if phys.liquid_solid_heat and not liquid:
+        raise ConfigError("physics.liquid_solid_heat = true needs the melt as its own phase "
+                          "(physics.liquid_phase = 'on' or 'auto' with a liquid)")
 
     N = grid.n_cells
     cols = {k: np.zeros(N) for k in ("rho_s", "cp_s", "latent", "T_s", "T_l", "count", "M0", "gr", "V_ref",
                                      "T0")}
     law = np.zeros(N, dtype=np.int64)
+    soft = np.zeros((N, 6))
+    sigma_c = np.zeros(N)
     volume = grid.volume_m3
     for j, layer in enumerate(bed.layers):
         cells = grid.cells_of_layer(j)
@@ -199,6 +219,13 @@ def build_setup(scene, n_cells: int | None = None, rtol: float = DEFAULT_RTOL, *
         cols["M0"][cells] = solid_volume * mat.density_kg_m3
         cols["V_ref"][cells] = scene.grid.cell_size_m**3 if scene.grid is not None else d0**3
         cols["T0"][cells] = sc.T_initial_K
+        if phys.softening and sc.softening is not None:
+            i_class = [c.name for c in scene.solids].index(sc.name)
+            sl = softening.law_from_scene(scene, sc, f"solids[{i_class}].softening")
+            soft[cells] = (1.0, sl.onset_K, sl.max_shrinkage, sl.reference_load_Pa, sl.load_exponent,
+                           sl.min_void_fraction)
+        if phys.liquid_solid_heat:
+            sigma_c[cells] = critical_surface_tension_N_m(sc, scene)
 
     melting = law != LAW_INERT
     if liquid:
@@ -222,7 +249,10 @@ def build_setup(scene, n_cells: int | None = None, rtol: float = DEFAULT_RTOL, *
         gravity_m_s2=phys.gravity_m_s2,
         liquid_outlet_face=grid.liquid_outlet_face(bed.liquid_outlet_height_m),
         pressure_probe_height_m=bed.pressure_probe_height_m,
-        t_end_s=scene.numerics.t_end_s, output_interval_s=scene.numerics.output_interval_s, rtol=rtol)
+        t_end_s=scene.numerics.t_end_s, output_interval_s=scene.numerics.output_interval_s, rtol=rtol,
+        softening=phys.softening, softening_law=soft, liquid_solid_heat=phys.liquid_solid_heat,
+        k_l=_liquid_conductivity(scene.liquid) if phys.liquid_solid_heat else 1.0,
+        sigma_l=phys.liquid_surface_tension_N_m, critical_surface_tension=sigma_c)
     return dataclasses.replace(setup, **changes) if changes else setup
 
 
@@ -435,6 +465,11 @@ def _assemble(setup: BedSetup, scene, sol: model.Solution, diags: np.ndarray) ->
     ts["gas_outlet_T_K"] = D["T_gas_K"][:, -1]
     ts["heat_to_solids_W"] = D["gas_solid_heat_W"].sum(1)
     ts["latent_J"] = acc(model.A_LAT)
+    if setup.softening:
+        ts["shrinkage_max"] = D["shrinkage"].max(1)
+        ts["void_fraction_packed_min"] = np.where(D["shrinkage"] > 0, D["void_fraction_packed"], 1.0).min(1)
+    if setup.liquid_solid_heat:
+        ts["liquid_solid_heat_W"] = D["liquid_solid_heat_W"].sum(1)
     ts["mass_closure_error"] = closure["mass"]
     ts["energy_closure_error"] = closure["energy"]
 
@@ -453,6 +488,8 @@ def _assemble(setup: BedSetup, scene, sol: model.Solution, diags: np.ndarray) ->
         warnings.append(f"flooding: the gas held the liquid up in {int(held.any(0).sum())} cells, at most "
                         f"{held_mass.max():.3g} kg at liquid fraction up to {D['alpha_liquid'][held].max():.3g} "
                         "(droplets at the 1 mm floor of Eq. 51 are carried by the gas until they grow)")
+    if setup.liquid_solid_heat:
+        warnings += _onda_warnings(setup, D)
     if D["alpha_gas_floored"].any():
         raise ModelRangeError(f"alpha_gas fell below {model.ALPHA_G_FLOOR} in cells "
                               f"{np.flatnonzero(D['alpha_gas_floored'].any(0)).tolist()}: the bed is clogged")
@@ -460,6 +497,23 @@ def _assemble(setup: BedSetup, scene, sol: model.Solution, diags: np.ndarray) ->
     solver = dict(method="BDF", rtol=setup.rtol, n_rhs=sol.n_rhs, n_jac=sol.n_jac, n_lu=sol.n_lu,
                   n_cells=setup.n_cells, n_states=setup.n_states)
     return Result(scene, setup, ts, profiles, sol.event_times, ledger, metrics, warnings, solver=solver)
+
+
+def _onda_warnings(setup: BedSetup, D: dict) -> list[str]:
+    """Where the melt's wetted area was taken outside Onda's fitted Reynolds range (toolkit.liquid_solid_heat)."""
+    L = setup.rho_l * np.maximum(D["alpha_liquid"], 0.0) * D["liquid_speed_m_s"]
+    a_t = setup.count * np.pi * D["diameter_m"] ** 2 / setup.grid.volume_m3
+    wet = (L > 0) & (a_t > 0) & (D["liquid_solid_heat_W"] != 0)
+    if not wet.any():
+        return []
+    mu = np.array([viscosity_nb(max(T, 1.0), *setup.viscosity) for T in D["T_liquid_K"][wet]])
+    Re = L[wet] / (a_t[wet] * mu)
+    lo, hi = ONDA_RANGES["Re_l"]
+    out = np.mean((Re < lo) | (Re > hi))
+    if out == 0:
+        return []
+    return [f"liquid-solid heat: Onda's wetted area taken at Re_l {Re.min():.3g}-{Re.max():.3g}, outside its fitted "
+            f"[{lo:g}, {hi:g}] in {100 * out:.0f} % of the wetted cell outputs"]
 
 
 def _metrics(setup: BedSetup, ts: dict, events: dict) -> dict:
@@ -480,6 +534,9 @@ def _metrics(setup: BedSetup, ts: dict, events: dict) -> dict:
         m["p_probe_max_mbar"] = float(ts["p_probe_mbar"].max())
         m["holdup_pressure_rise_max_Pa"] = float(ts["holdup_pressure_rise_Pa"].max())
     m["dp_bed_base_Pa"] = float(ts["dp_bed_Pa"][0])
+    if setup.softening and "p_probe_Pa" in ts:
+        m["p_probe_peak_time_s"] = float(ts["t_s"][int(np.argmax(ts["p_probe_mbar"]))])
+        m["shrinkage_max"] = float(ts["shrinkage_max"].max())
     return m
 
 
