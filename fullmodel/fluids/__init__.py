@@ -11,12 +11,15 @@
 - `interphase`: pairs of fluid phases and the gas–liquid drag and heat closures (thesis §3.4.2, §3.5).
 - `coupled`: the implicit coupling of the phases (block solves, partial-elimination correction).
 - `energy`: implicit, conservative enthalpy equation with sources.
+- `gas`: the ideal-gas (variable-density, low-Mach) phase's settings and mixture thermo.
+- `transport`: continuity-consistent implicit upwind transport of a scalar of a variable-density phase.
 - `linsolve`: stencil matrices of the grid and their solves (banded LU, SuperLU, BiCGSTAB).
 - `solver`: the time step (SIMPLE outer loop) and the ledger flows.
 """
 from .interphase import PhasePair, gas_liquid_drag, gas_liquid_heat
 from .state import Coupling, FluidPhase, LiquidOutlet, PhaseFields, PhaseInlet, FlowState
+from .gas import IdealGas
 from .solver import FluidSolver, PhaseFlows, SolverSettings, StepReport
 
-__all__ = ["Coupling", "FluidPhase", "LiquidOutlet", "PhaseFields", "PhaseInlet", "FlowState", "FluidSolver",
+__all__ = ["Coupling", "FluidPhase", "IdealGas", "LiquidOutlet", "PhaseFields", "PhaseInlet", "FlowState", "FluidSolver",
            "PhaseFlows", "PhasePair", "SolverSettings", "StepReport", "gas_liquid_drag", "gas_liquid_heat"]

@@ -8,12 +8,19 @@ velocities. Walls, symmetry planes and masked cells are adiabatic; inlets fix
 T (convection and conduction through the face), outlets take zero-gradient h
 and let backflow in at the patch temperature. The pressure work and viscous
 heating of Eq. 3 are neglected (incompressible, slow flow).
+
+An ideal-gas phase (`assemble_gas_enthalpy`) carries its absolute mixture
+enthalpy h(T, Y) in the continuity-consistent form of `transport`, with
+conduction k grad T.
 """
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..grid import T_REF_K, Grid, sl
+from . import transport
 from .linsolve import assemble, solve
 from .state import FluidPhase
 
@@ -119,3 +126,78 @@ def boundary_mass_flow_kg_s(grid: Grid, mass_flux) -> tuple[float, float]:
             m_out += float(np.sum(np.maximum(out, 0.0)))
             m_in += float(np.sum(np.maximum(-out, 0.0)))
     return m_in, m_out
+
+
+@dataclass
+class GasEnthalpyTerms:
+    """What `assemble_gas_enthalpy` linearised about the iterate (T*, h*, c_p*), for booking the flows
+    of the solved h exactly as the equation used them: per inlet side its conductance ``G_b`` [W/K] per
+    boundary cell and the patch T_b, h_b; per cell the exchange H V [W/K] and T*, h*, c_p*."""
+
+    G_b: dict
+    T_b: dict
+    h_b: dict
+    HV: np.ndarray
+    T_star: np.ndarray
+    h_star: np.ndarray
+    cp_star: np.ndarray
+
+
+def assemble_gas_enthalpy(grid: Grid, op, *, alpha, k_eff, h_old, T_star, h_star, cp_star, coupling,
+                          boundary_h: dict, inlet_T: dict):
+    """Enthalpy system of an ideal-gas phase in the continuity-consistent form of `transport`.
+
+    h is the mixture's absolute enthalpy h(T, Y) [J/kg]. Convection: the upwind operator ``op``
+    (`transport.advective_operator`); ``boundary_h[(axis, hi)]``: h of what enters through that side.
+    Conduction is k grad T: implicit in h through (k/c_p) grad h with the difference to k grad T* of
+    the iterate added explicitly (exact once the outer iterations converge, and free of the spurious
+    flux (k/c_p) sum h_i grad Y_i that (k/c_p) grad h alone would carry between compositions); across
+    an inlet side to the patch temperature ``inlet_T[(axis, hi)]`` over half a cell. Sources:
+    S_heat + Q_pf and the exchange H_pf (T_p - T), linearised as T = T* + (h - h*)/c_p*.
+    Returns (matrix, rhs, `GasEnthalpyTerms`).
+    """
+    V = grid.cell_volume_m3
+    fluid = grid.fluid
+    ak = np.where(fluid, alpha * k_eff, 0.0)
+    HV = np.where(fluid, coupling.H_pf_W_m3K, 0.0) * V
+    extra_diag = HV / cp_star
+    b = transport.rhs(op, h_old, (coupling.S_heat_W_m3 + coupling.Q_pf_W_m3) * V
+                      + HV * (coupling.T_p_K - T_star + h_star / cp_star), boundary_h)
+    extra_diag = extra_diag + transport.outflow_diag(op, boundary_h)
+    links = []
+    for a in range(3):
+        lo, hi = sl(a, slice(None, -1)), sl(a, slice(1, None))
+        both = fluid[lo] & fluid[hi]
+        G = np.where(both, 0.5 * (ak[lo] + ak[hi]) * grid.face_area_m2(a) / grid.h[a], 0.0)
+        g = G / (0.5 * (cp_star[lo] + cp_star[hi]))
+        extra_diag[lo] += g
+        extra_diag[hi] += g
+        links.append((a, -g, -g))
+        corr = G * (T_star[hi] - T_star[lo]) - g * (h_star[hi] - h_star[lo])  # into lo, out of hi [W]
+        b[lo] += np.where(fluid[lo], corr, 0.0)
+        b[hi] -= np.where(fluid[hi], corr, 0.0)
+    G_b = {}
+    for side, T_b in inlet_T.items():
+        s = transport.side_slice(*side)
+        G_b[side] = np.where(fluid[s], ak[s] * grid.face_area_m2(side[0]) / (0.5 * grid.h[side[0]]), 0.0)
+        extra_diag[s] += G_b[side] / cp_star[s]
+        b[s] += np.where(fluid[s], G_b[side] * (T_b - T_star[s]) + G_b[side] * h_star[s] / cp_star[s], 0.0)
+    A = op.matrix(extra_diag, links)
+    terms = GasEnthalpyTerms(G_b, dict(inlet_T), dict(boundary_h), HV, T_star, h_star, cp_star)
+    return A, b.ravel(), terms
+
+
+def gas_energy_flows_W(op, terms: GasEnthalpyTerms, h: np.ndarray, coupling, V: float) -> dict:
+    """Energy flows of the solved gas enthalpy h as its equation booked them [W]: 'in' and 'out' through
+    the box sides (convection and inlet conduction), 'source' (S_heat, Q_pf and the exchange)."""
+    conv_in, conv_out = transport.boundary_flows(op, h, terms.h_b)
+    cond_in = cond_out = 0.0
+    for side, G in terms.G_b.items():
+        s = transport.side_slice(*side)
+        q = G * (terms.T_b[side] - terms.T_star[s] - (h[s] - terms.h_star[s]) / terms.cp_star[s])  # into the cell
+        cond_in += float(np.sum(np.maximum(q, 0.0)))
+        cond_out += float(np.sum(np.maximum(-q, 0.0)))
+    exchange = terms.HV * (coupling.T_p_K - terms.T_star - (h - terms.h_star) / terms.cp_star)
+    fluid = op.fluid
+    source = float(np.sum(np.where(fluid, (coupling.S_heat_W_m3 + coupling.Q_pf_W_m3) * V + exchange, 0.0)))
+    return {"in": conv_in + cond_in, "out": conv_out + cond_out, "source": source}

@@ -123,7 +123,8 @@ def assemble_component(grid: Grid, d: int, *, rho: float, alpha: np.ndarray, alp
                        alpha_floor: float = 0.0, drag_weight: np.ndarray | None = None,
                        alpha_face: np.ndarray | None = None,
                        particle_K_face: np.ndarray | None = None,
-                       geometry: ComponentGeometry | None = None) -> MomentumSystem:
+                       geometry: ComponentGeometry | None = None,
+                       rho_old: np.ndarray | None = None) -> MomentumSystem:
     """Assemble the momentum equation for velocity component ``d`` of one phase (``consistent``: SIMPLEC d).
 
     ``extra_diag`` [kg/s] per face is added to a_P after relaxation (the interphase drag sum_r K_qr V, whose
@@ -132,7 +133,9 @@ def assemble_component(grid: Grid, d: int, *, rho: float, alpha: np.ndarray, alp
     ``drag_weight`` per cell weights the two sides of a face when the particle K is put on it;
     ``alpha_face`` replaces the cell-average alpha of the pressure and gravity force (and of d);
     ``particle_K_face`` [kg/(m^3 s)] per face replaces the coupling's cell K (`particle_drag`);
-    ``geometry``: `component_geometry` of ``grid`` and ``d``, if the caller keeps it.
+    ``geometry``: `component_geometry` of ``grid`` and ``d``, if the caller keeps it;
+    ``rho`` may be an array per face (a variable-density phase), whose inertia then takes ``rho_old``
+    per face, the density at the step's start (the non-conservative form of a variable density).
     """
     S = grid.face_shape(d)
     geo = component_geometry(grid, d) if geometry is None else geometry
@@ -187,8 +190,8 @@ def assemble_component(grid: Grid, d: int, *, rho: float, alpha: np.ndarray, alp
             # -rho/2 |u| u alpha A on backflow, linearised on the last iterate (continuous in u)
             rows = sl(d, end)
             inward = np.maximum(-u_prev[rows] if hi else u_prev[rows], 0.0)
-            a_P[rows] += 0.5 * rho * alpha_f[rows] * geo.area[d] * inward
-    a_t = rho * np.maximum(to_faces(alpha_old, d), alpha_floor) * vol / dt
+            a_P[rows] += 0.5 * (rho if np.isscalar(rho) else rho[rows]) * alpha_f[rows] * geo.area[d] * inward
+    a_t = (rho if rho_old is None else rho_old) * np.maximum(to_faces(alpha_old, d), alpha_floor) * vol / dt
     if particle_K_face is not None:
         K = particle_K_face * vol
     elif drag_weight is None:

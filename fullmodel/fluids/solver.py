@@ -43,6 +43,21 @@ naming the cell; so does one that ends with a cell over-full.
 
 Then all phases' enthalpies are solved together (heat between phases
 implicit). With one phase this is the one-phase SIMPLE(C) step.
+
+Ideal gas (a primary phase with `FluidPhase.ideal_gas`, the only fluid
+phase). Its density rho = p_op M(Y) / (R T) varies per cell; the mass fluxes
+carry the upwind face density (an entering one the inlet's state), the
+momentum's inertia the start-of-step density, and the pressure correction
+makes the gas's mass continuity hold, (rho alpha - rho^n alpha^n) V/dt +
+sum_f F_f = S V, divided by its reference density ``rho_kg_m3`` (so the
+residuals stay volume flows). In every outer iteration, after the velocity
+correction, the species mass fractions and the enthalpy h(T, Y) are solved
+with the new mass fluxes (`transport`, `energy.assemble_gas_enthalpy`), T
+follows from h and Y, and the density from T and Y; the continuity residual
+taken with that density decides convergence by the same ``tol``. The
+species and the enthalpy are written in continuity-consistent form, so what
+the unconverged continuity leaves (r per cell) is booked per species and for
+energy as the defect sum phi_P r dt.
 """
 from __future__ import annotations
 
@@ -55,7 +70,8 @@ from toolkit.correlations import DRAG_PAIR
 from toolkit.errors import ConfigError, SolverDivergedError
 
 from ..grid import Grid, Patch, side_name, sl
-from . import coupled, energy, linsolve, momentum, pressure
+from . import coupled, energy, linsolve, momentum, pressure, transport
+from .gas import uniform_Y
 from .interphase import PhasePair
 from .linsolve import solve
 from .momentum import face_weight, to_faces, to_faces_weighted
@@ -141,6 +157,9 @@ class PhaseFlows:
     other fluid phases. The defects are what the scheme itself created (the
     unconverged part of the primary's continuity, round-off clipping of alpha;
     the energy of the alpha floor): not flows, reported to show they are small.
+    An ideal-gas phase also has the same flows per species [kg], shape (n_species,)
+    in `toolkit.gasmix.SPECIES` order (None for other phases); its defects are
+    sum phi_P r dt of its continuity residual r (`transport`).
     """
 
     mass_in_kg: float = 0.0
@@ -154,6 +173,10 @@ class PhaseFlows:
     energy_source_J: float = 0.0
     energy_exchange_J: float = 0.0
     energy_defect_J: float = 0.0
+    species_in_kg: np.ndarray | None = None
+    species_out_kg: np.ndarray | None = None
+    species_source_kg: np.ndarray | None = None
+    species_defect_kg: np.ndarray | None = None
 
 
 @dataclass
@@ -191,6 +214,19 @@ class StepReport:
     the heat the particles gave exactly)."""
     sub_steps: int = 1
     """Steps the step was taken in (> 1 where it was halved: `SolverSettings.max_halvings`)."""
+
+
+@dataclass
+class _GasContext:
+    """What one step of an ideal-gas primary phase keeps: per box side that carries flow its kind, patch T
+    and entering mass fractions (inlets; None at outlets, whose backflow brings the cell's), the species and
+    total mass sources [kg/(m^3 s)], and the last transport solve's operator, enthalpy terms and inlet
+    fractions (for the step's flows)."""
+
+    sides: dict
+    S_species: np.ndarray
+    S_total: np.ndarray
+    last: tuple | None = None
 
 
 def _check_finite(state: FlowState, what: str, arr: np.ndarray, limit: float):
@@ -249,6 +285,7 @@ class FluidSolver:
             if np.shape(out.cells) != grid.shape:
                 raise ConfigError(f"LiquidOutlet cells shape {np.shape(out.cells)} != grid shape {grid.shape}")
         self._views: dict[tuple[int, str], Grid] = {}
+        self._gas_ctx: _GasContext | None = None
         self._geometries: dict[tuple[int, str, int], momentum.ComponentGeometry] = {}
 
     # -- set-up per phase ------------------------------------------------------------------------------
@@ -271,6 +308,7 @@ class FluidSolver:
         for p in self.pairs:
             if not (0 <= p.i < N and 0 <= p.j < N):
                 raise ConfigError(f"PhasePair ({p.i}, {p.j}): phase index outside 0..{N - 1}")
+        self._check_gas(state, couplings)
         for name in self.particle_drag:
             if name not in names:
                 raise ConfigError(f"particle drag given for phase {name!r}; phases: {names}")
@@ -284,6 +322,46 @@ class FluidSolver:
                 cell = tuple(int(i) for i in np.argwhere(bad)[0])
                 raise ConfigError(f"phase {name!r}: coupling d_p_m = {d_p[cell]:g} m at cell {cell} where "
                                   f"alpha_s = {c.alpha_s[cell]:g}; the particle drag needs d_p_m > 0 there")
+
+    def _check_gas(self, state: FlowState, couplings):
+        """An ideal-gas phase: the primary and the only phase; species inlets and sources well formed."""
+        gas_phases = [q for q, ph in enumerate(state.phases) if ph.ideal_gas is not None]
+        if not gas_phases:
+            for name, sides in self.inlets.items():
+                for side, given in sides.items():
+                    if given.mass_fractions is not None:
+                        raise ConfigError(f"inlet {side!r} of phase {name!r}: mass_fractions given, but the phase "
+                                          f"is not an ideal gas (FluidPhase.ideal_gas)")
+            for q, c in enumerate(couplings):
+                if c.S_species_kg_m3s is not None:
+                    raise ConfigError(f"coupling of phase {state.phases[q].name!r}: S_species_kg_m3s given, but "
+                                      f"the phase is not an ideal gas")
+            return
+        if gas_phases != [0] or len(state.phases) > 1:
+            raise ConfigError(f"ideal-gas phases at indices {gas_phases} of {len(state.phases)} phases; an ideal "
+                              f"gas must be phase 0 and the only fluid phase (with secondaries: not supported)")
+        f, c, g = state.fields[0], couplings[0], self.grid
+        ns = len(state.phases[0].ideal_gas.thermo.species)
+        if f.Y is None or f.Y.shape != (ns,) + g.shape or f.rho_kg_m3 is None or f.T_K is None:
+            raise ConfigError(f"ideal-gas phase {state.phases[0].name!r}: its fields need Y of shape {(ns,) + g.shape}, "
+                              f"rho_kg_m3 and T_K (PhaseFields.uniform makes them)")
+        if c.S_species_kg_m3s is None:
+            if np.any(np.where(g.fluid, c.S_mass_kg_m3s, 0.0) != 0.0):
+                raise ConfigError(f"ideal-gas phase {state.phases[0].name!r}: S_mass_kg_m3s up to "
+                                  f"{np.max(np.abs(c.S_mass_kg_m3s)):g} kg/(m^3 s) with no S_species_kg_m3s; give "
+                                  f"the source per species (shape {(ns,) + g.shape}, each >= 0)")
+            return
+        S = c.S_species_kg_m3s
+        if S.shape != (ns,) + g.shape:
+            raise ConfigError(f"S_species_kg_m3s shape {S.shape}; need {(ns,) + g.shape}")
+        if not np.all(np.isfinite(S)) or np.any(S < 0):
+            raise ConfigError(f"S_species_kg_m3s min {np.min(S):g} kg/(m^3 s); each species source must be finite "
+                              f"and >= 0 (consumption belongs to the chemistry step)")
+        total = S.sum(axis=0)
+        gap = np.where(g.fluid, np.abs(total - c.S_mass_kg_m3s), 0.0)
+        if np.any(gap > 1e-12 * max(float(np.max(total)), 1e-300)):
+            raise ConfigError(f"S_mass_kg_m3s differs from the sum of S_species_kg_m3s by up to {np.max(gap):g} "
+                              f"kg/(m^3 s); must be their sum (to 1e-12 relative)")
 
     def _view(self, q: int, name: str) -> Grid:
         """The grid with this phase's inlet velocities and temperatures on its patches."""
@@ -379,6 +457,111 @@ class FluidSolver:
                 rate = np.where(out.cells, out.rate_1_s, rate)
         return np.where(self.grid.fluid, rate, 0.0)
 
+    # -- the ideal-gas (variable-density) primary phase -------------------------------------------------
+
+    def _gas_context(self, state: FlowState, view: Grid, coupling: Coupling) -> _GasContext:
+        ph, g = state.phases[0], self.grid
+        gas = ph.ideal_gas
+        sides = {}
+        for side in transport.SIDES:
+            patch = view.patch(*side)
+            if patch.kind == "inlet":
+                given = self.inlets.get(ph.name, {}).get(side_name(*side))
+                Y = given.Y if given is not None and given.Y is not None else gas.Y
+                sides[side] = ("inlet", patch.T_K, Y)
+            elif patch.kind == "outlet":
+                sides[side] = ("outlet", patch.T_K, None)
+        ns = len(gas.thermo.species)
+        S = np.zeros((ns,) + g.shape) if coupling.S_species_kg_m3s is None else coupling.S_species_kg_m3s
+        return _GasContext(sides, S, S.sum(axis=0))
+
+    def _gas_face_rho(self, state: FlowState, vel) -> list[np.ndarray]:
+        """Density on every face, from the upstream cell; what enters through a box side has the inlet's
+        state, or at an outlet the patch T and the cell's composition."""
+        f, gas = state.fields[0], state.phases[0].ideal_gas
+        rho = f.rho_kg_m3
+        faces = [donor_faces(rho, donor_is_lo(rho, vel[a], a), a) for a in range(3)]
+        for (a, hi), (kind, T_b, Y_b) in self._gas_ctx.sides.items():
+            end = transport.side_slice(a, hi)
+            inflow = vel[a][end] < 0 if hi else vel[a][end] > 0
+            if not np.any(inflow):
+                continue
+            Y = f.Y[(slice(None),) + end] if Y_b is None else uniform_Y(Y_b, inflow.shape)
+            faces[a][end] = np.where(inflow, gas.density_kg_m3(np.full(inflow.shape, T_b), Y), faces[a][end])
+        return faces
+
+    def _gas_residual_kg_s(self, state: FlowState, old, F, dt: float) -> np.ndarray:
+        """(rho alpha - rho^n alpha^n) V/dt + sum_f F - S V of the gas per cell [kg/s] (zero in masked cells)."""
+        g, f, fo = self.grid, state.fields[0], old[0]
+        div = sum(np.diff(F[a], axis=a) for a in range(3))
+        r = (f.rho_kg_m3 * f.alpha - fo.rho_kg_m3 * fo.alpha) * g.cell_volume_m3 / dt + div \
+            - self._gas_ctx.S_total * g.cell_volume_m3
+        return np.where(g.fluid, r, 0.0)
+
+    def _gas_transport(self, state: FlowState, old, coupling: Coupling, dt: float):
+        """Species, then enthalpy, of the gas with its stored mass fluxes (`transport`); then T(h, Y) and the
+        density p_op M / (R T), under-relaxed by ``IdealGas.relax_rho``."""
+        g, ph, ctx = self.grid, state.phases[0], self._gas_ctx
+        gas, f, fo, V = ph.ideal_gas, state.fields[0], old[0], self.grid.cell_volume_m3
+        th = gas.thermo
+        fluid = g.fluid
+        op = transport.advective_operator(g, mass_old_kg=np.where(fluid, fo.rho_kg_m3 * fo.alpha, 0.0) * V,
+                                          mass_flux=f.mass_flux_kg_s,
+                                          source_kg_s=np.where(fluid, ctx.S_total, 0.0) * V, dt=dt)
+        Y_in = {side: Y_b for side, (kind, _, Y_b) in ctx.sides.items() if kind == "inlet"}
+        A = op.matrix(transport.outflow_diag(op, Y_in))
+        B = np.stack([transport.rhs(op, fo.Y[i], np.where(fluid, ctx.S_species[i], 0.0) * V,
+                                    {side: Y_b[i] for side, Y_b in Y_in.items()}).ravel()
+                      for i in range(fo.Y.shape[0])])
+        Y = np.maximum(transport.solve_many(A, B).reshape(fo.Y.shape), 0.0)  # >= 0 but for round-off
+        _check_finite(state, f"{ph.name} mass fractions", Y, 1.0 + 1e-9)
+        T_star = f.T_K
+        h_star, cp_star = th.enthalpy_J_kg(T_star, Y), th.cp_J_kgK(T_star, Y)
+        h_b, inlet_T = {}, {}
+        for side, (kind, T_b, Y_b) in ctx.sides.items():
+            end = transport.side_slice(*side)
+            if kind == "inlet":
+                h_b[side], inlet_T[side] = float(th.enthalpy_J_kg(np.array(float(T_b)), Y_b)), float(T_b)
+            else:
+                Y_cell = Y[(slice(None),) + end]
+                h_b[side] = th.enthalpy_J_kg(np.full(Y_cell.shape[1:], float(T_b)), Y_cell)
+        A_h, b_h, terms = energy.assemble_gas_enthalpy(
+            g, op, alpha=f.alpha, k_eff=np.full(g.shape, ph.k_W_mK), h_old=fo.h_J_kg, T_star=T_star,
+            h_star=h_star, cp_star=cp_star, coupling=coupling, boundary_h=h_b, inlet_T=inlet_T)
+        h = solve(A_h, b_h, method=self.settings.method, what=f"enthalpy of {ph.name}").reshape(g.shape)
+        _check_finite(state, f"{ph.name} enthalpy [J/kg]", h, np.inf)
+        T = th.temperature_K(h, Y, T_star)
+        rho = gas.density_kg_m3(T, Y)
+        f.Y, f.h_J_kg, f.T_K = Y, h, T
+        f.rho_kg_m3 = rho if gas.relax_rho == 1.0 else gas.relax_rho * rho + (1.0 - gas.relax_rho) * f.rho_kg_m3
+        ctx.last = (op, terms, Y_in)
+
+    def _gas_book(self, state: FlowState, old, coupling: Coupling, dt: float, report: StepReport):
+        """The gas's flows of the step, as its last transport solve booked them, and its defects sum phi_P r dt."""
+        g, ph, ctx = self.grid, state.phases[0], self._gas_ctx
+        f, V, fluid = state.fields[0], g.cell_volume_m3, g.fluid
+        op, terms, Y_in = ctx.last
+        r = self._gas_residual_kg_s(state, old, f.mass_flux_kg_s, dt)
+        fl = PhaseFlows()
+        fl.mass_in_kg = sum(float(np.sum(q)) for q in op.inflow_kg_s.values()) * dt
+        fl.mass_out_kg = sum(float(np.sum(q)) for q in op.outflow_kg_s.values()) * dt
+        fl.mass_source_kg = float(np.sum(np.where(fluid, ctx.S_total, 0.0))) * V * dt
+        fl.mass_defect_kg = float(np.sum(r)) * dt
+        e = energy.gas_energy_flows_W(op, terms, f.h_J_kg, coupling, V)
+        fl.energy_in_J, fl.energy_out_J, fl.energy_source_J = e["in"] * dt, e["out"] * dt, e["source"] * dt
+        fl.energy_defect_J = transport.defect(f.h_J_kg, r, fluid) * dt
+        ns = f.Y.shape[0]
+        flows = [transport.boundary_flows(op, f.Y[i], {side: Y_b[i] for side, Y_b in Y_in.items()}) for i in range(ns)]
+        fl.species_in_kg = np.array([fi for fi, _ in flows]) * dt
+        fl.species_out_kg = np.array([fo for _, fo in flows]) * dt
+        fl.species_source_kg = np.array([float(np.sum(np.where(fluid, ctx.S_species[i], 0.0))) for i in range(ns)]) * V * dt
+        fl.species_defect_kg = np.array([transport.defect(f.Y[i], r, fluid) for i in range(ns)]) * dt
+        report.mean_temperature_K = [f.T_K.copy()]
+        report.phases[ph.name] = fl
+        report.mass_in_kg, report.mass_out_kg, report.mass_source_kg = fl.mass_in_kg, fl.mass_out_kg, fl.mass_source_kg
+        report.energy_in_J, report.energy_out_J, report.energy_source_J = fl.energy_in_J, fl.energy_out_J, fl.energy_source_J
+        report.mass_defect_kg, report.energy_defect_J = fl.mass_defect_kg, fl.energy_defect_J
+
     # -- the step ----------------------------------------------------------------------------------------
 
     def step(self, state: FlowState, couplings: list[Coupling], dt: float) -> StepReport:
@@ -424,6 +607,7 @@ class FluidSolver:
         old = [f.copy() for f in state.fields]
         void = np.where(g.fluid, 1.0 - couplings[0].alpha_s, 0.0)
         S_vol = [c.S_mass_kg_m3s / ph.rho_kg_m3 for c, ph in zip(couplings, state.phases)]
+        self._gas_ctx = self._gas_context(state, views[0], couplings[0]) if state.phases[0].ideal_gas else None
         rates = [self._removal_rate(n) for n in names]
         sinks = [r > 0 for r in rates]
         state.fields[0].alpha = void - sum(f.alpha for f in state.fields[1:])
@@ -461,7 +645,10 @@ class FluidSolver:
         report = StepReport(it, converged, res, float(np.max(np.abs(total))))
         report.particle_force_N = {names[q]: self.particle_reaction_N(state, couplings[q], views, mus, q)
                                    for q in range(N) if names[q] in self.particle_drag}
-        self._energy(state, old, couplings, views, removed, residual, dt, report)
+        if self._gas_ctx is None:
+            self._energy(state, old, couplings, views, removed, residual, dt, report)
+        else:
+            self._gas_book(state, old, couplings[0], dt, report)
         state.time_s += dt
         state.step += 1
         return report
@@ -477,7 +664,9 @@ class FluidSolver:
         out = np.zeros((3,) + g.shape)
         for d in range(3):
             K = particle_K_faces(g, self.particle_drag[ph.name], alpha_s=coupling.alpha_s, d_p_m=coupling.d_p_m,
-                                 alpha=f.alpha, mu_Pa_s=mus[q], rho_kg_m3=ph.rho_kg_m3, vel=f.vel_m_s,
+                                 alpha=f.alpha, mu_Pa_s=mus[q],
+                                 rho_kg_m3=ph.rho_kg_m3 if f.rho_kg_m3 is None else to_faces(f.rho_kg_m3, d),
+                                 vel=f.vel_m_s,
                                  v_p=coupling.v_p_m_s, axis=d, take_lo=donors[d])
             geo = self._geometry(q, ph.name, d)
             F = np.where(geo.fixed, 0.0, K * geo.vol * (f.vel_m_s[d] - to_faces(coupling.v_p_m_s[d], d)))
@@ -516,8 +705,14 @@ class FluidSolver:
                 converged = True
                 break
             fa = self._flux_alphas(state, void, alpha0)
-            imbalance = self._imbalance(state, old, fa, S_vol, removed, dt)
-            C = [sum(fa[q][a] * g.face_area_m2(a) * D[q][a] for q in range(N)) for a in range(3)]
+            if self._gas_ctx is None:
+                imbalance = self._imbalance(state, old, fa, S_vol, removed, dt)
+                C = [sum(fa[q][a] * g.face_area_m2(a) * D[q][a] for q in range(N)) for a in range(3)]
+            else:  # the gas's mass continuity over its reference density, face fluxes of the upwind density
+                rho_ref, rho_f = state.phases[0].rho_kg_m3, self._gas_face_rho(state, state.fields[0].vel_m_s)
+                F = [rho_f[a] * fa[0][a] * g.face_area_m2(a) * state.fields[0].vel_m_s[a] for a in range(3)]
+                imbalance = self._gas_residual_kg_s(state, old, F, dt) / rho_ref
+                C = [rho_f[a] / rho_ref * fa[0][a] * g.face_area_m2(a) * D[0][a] for a in range(3)]
             p_corr = pressure.solve_correction_faces(g, C, imbalance, method=s.method)
             for f, Dq in zip(state.fields, D):
                 du = pressure.velocity_correction(g, Dq, p_corr)
@@ -544,9 +739,14 @@ class FluidSolver:
             if not all(np.all(np.abs(v) <= s.max_speed_m_s) for f in state.fields for v in f.vel_m_s):
                 self._check_void(state, void)  # the likely cause, named before the symptom
             for ph, f, fq in zip(state.phases, state.fields, fa):
-                f.mass_flux_kg_s = [ph.rho_kg_m3 * fq[a] * g.face_area_m2(a) * f.vel_m_s[a] for a in range(3)]
+                rho_f = [ph.rho_kg_m3] * 3 if ph.ideal_gas is None else self._gas_face_rho(state, f.vel_m_s)
+                f.mass_flux_kg_s = [rho_f[a] * fq[a] * g.face_area_m2(a) * f.vel_m_s[a] for a in range(3)]
                 for a in range(3):
                     _check_finite(state, f"{ph.name} velocity {'xyz'[a]} [m/s]", f.vel_m_s[a], s.max_speed_m_s)
+            if self._gas_ctx is not None:  # species, enthalpy and density with these fluxes; their continuity
+                self._gas_transport(state, old, couplings[0], dt)
+                residual = self._residuals(state, old, fa, S_vol, dt)
+                cont_rel = self._continuity_defect(residual, sinks)[0] / self._flow_scale(state, fa, dt)
             _check_finite(state, "pressure [Pa]", state.p_Pa, np.inf)
             prev = [[v.copy() for v in f.vel_m_s] for f in state.fields]
         self._check_void(state, void)
@@ -571,9 +771,14 @@ class FluidSolver:
                 for q, (ph, f) in enumerate(zip(state.phases, state.fields))]
 
     def _residuals(self, state, old, fa, S_vol, dt) -> list[np.ndarray]:
-        return [continuity_residual_m3_s(self.grid, alpha=f.alpha, alpha_old=fo.alpha, face_alpha=fq,
-                                         vel=f.vel_m_s, S_vol_1_s=sv, dt=dt)
-                for f, fo, fq, sv in zip(state.fields, old, fa, S_vol)]
+        """Each phase's continuity residual [m^3/s]; an ideal gas's: of its mass with its stored fluxes, over its
+        reference density."""
+        out = [continuity_residual_m3_s(self.grid, alpha=f.alpha, alpha_old=fo.alpha, face_alpha=fq,
+                                        vel=f.vel_m_s, S_vol_1_s=sv, dt=dt)
+               if ph.ideal_gas is None else
+               self._gas_residual_kg_s(state, old, f.mass_flux_kg_s, dt) / ph.rho_kg_m3
+               for ph, f, fo, fq, sv in zip(state.phases, state.fields, old, fa, S_vol)]
+        return out
 
     def _imbalance(self, state, old, fa, S_vol, removed, dt) -> np.ndarray:
         """Summed volumetric continuity residual of all phases [m^3/s], the removal counted as outflow."""
@@ -659,19 +864,22 @@ class FluidSolver:
             for q, (ph, f, fo, c) in enumerate(zip(state.phases, state.fields, old, couplings)):
                 extra = sum(K for (i, _), K in K_faces.items() if i == q) if K_faces else None
                 K_p = None
+                rho, rho_old = ph.rho_kg_m3, None
+                if ph.ideal_gas is not None:
+                    rho, rho_old = to_faces(f.rho_kg_m3, d), to_faces(fo.rho_kg_m3, d)
                 if ph.name in self.particle_drag:
                     K_p = particle_K_faces(g, self.particle_drag[ph.name], alpha_s=c.alpha_s, d_p_m=c.d_p_m,
-                                           alpha=f.alpha, mu_Pa_s=mus[q], rho_kg_m3=ph.rho_kg_m3,
+                                           alpha=f.alpha, mu_Pa_s=mus[q], rho_kg_m3=rho,
                                            vel=f.vel_m_s, v_p=c.v_p_m_s, axis=d,
                                            take_lo=None if q == 0 else donors[q][d])
                 systems.append(momentum.assemble_component(
-                    views[q], d, rho=ph.rho_kg_m3, alpha=f.alpha, alpha_old=fo.alpha, mu_eff=mus[q],
+                    views[q], d, rho=rho, alpha=f.alpha, alpha_old=fo.alpha, mu_eff=mus[q],
                     mass_flux=f.mass_flux_kg_s, u_old=fo.vel_m_s[d], u_prev=f.vel_m_s[d], p=state.p_Pa,
                     coupling=c, dt=dt, relax=s.relax_u, gravity_m_s2=s.gravity_m_s2,
                     consistent=s.algorithm == "simplec", extra_diag=extra, alpha_floor=s.alpha_floor,
                     drag_weight=wet[q] if q > 0 else None,
                     alpha_face=force_alpha[q][d] if N > 1 else None, particle_K_face=K_p,
-                    geometry=self._geometry(q, ph.name, d)))
+                    geometry=self._geometry(q, ph.name, d), rho_old=rho_old))
             A = [sy.A for sy in systems]
             b = [sy.b for sy in systems]
             x = [f.vel_m_s[d].ravel() for f in state.fields]
@@ -772,7 +980,8 @@ def merged_report(parts: list[StepReport]) -> StepReport:
     for key in _SUMMED:
         setattr(out, key, sum(getattr(r, key) for r in parts))
     for name in parts[0].phases:
-        out.phases[name] = PhaseFlows(**{k: sum(getattr(r.phases[name], k) for r in parts)
+        out.phases[name] = PhaseFlows(**{k: None if getattr(parts[0].phases[name], k) is None
+                                         else sum(getattr(r.phases[name], k) for r in parts)
                                          for k in PhaseFlows.__dataclass_fields__})
     w = 1.0 / len(parts)
     out.particle_force_N = {name: w * sum(r.particle_force_N[name] for r in parts) for name in parts[0].particle_force_N}
@@ -784,7 +993,8 @@ def merged_report(parts: list[StepReport]) -> StepReport:
 def phase_inventory(grid: Grid, state: FlowState, phase: int) -> tuple[float, float]:
     """Mass [kg] and enthalpy [J] (relative to T_ref) of one fluid phase in the domain."""
     ph, f = state.phases[phase], state.fields[phase]
-    rho_a = np.where(grid.fluid, ph.rho_kg_m3 * f.alpha, 0.0) * grid.cell_volume_m3
+    rho = ph.rho_kg_m3 if f.rho_kg_m3 is None else f.rho_kg_m3
+    rho_a = np.where(grid.fluid, rho * f.alpha, 0.0) * grid.cell_volume_m3
     return float(rho_a.sum()), float((rho_a * f.h_J_kg).sum())
 
 
@@ -795,3 +1005,10 @@ def fluid_inventory(grid: Grid, state: FlowState) -> tuple[float, float]:
         mq, eq = phase_inventory(grid, state, q)
         m, e = m + mq, e + eq
     return m, e
+
+
+def species_inventory_kg(grid: Grid, state: FlowState, phase: int = 0) -> np.ndarray:
+    """Mass of each species [kg] of an ideal-gas phase in the domain, shape (n_species,)."""
+    f = state.fields[phase]
+    m = np.where(grid.fluid, f.rho_kg_m3 * f.alpha, 0.0) * grid.cell_volume_m3
+    return np.sum(f.Y * m, axis=(1, 2, 3))

@@ -24,7 +24,8 @@ class Laminar:
     name = "laminar"
 
     def effective_viscosity_Pa_s(self, phase, fields, grid) -> np.ndarray:
-        return np.broadcast_to(phase.viscosity_Pa_s(phase.temperature_K(fields.h_J_kg)), grid.shape).copy()
+        T = phase.temperature_K(fields.h_J_kg) if fields.T_K is None else fields.T_K
+        return np.broadcast_to(phase.viscosity_Pa_s(T), grid.shape).copy()
 
 
 CLOSURES = {"laminar": Laminar}

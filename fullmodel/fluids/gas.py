@@ -1,0 +1,200 @@
+"""Ideal-gas (low-Mach) primary phase: its settings and the mixture thermo it uses.
+
+A phase with `IdealGas` settings has the density rho = p_op M(Y) / (R T) per
+cell, where p_op is the operating pressure (the solver's pressure is the
+dynamic one), M(Y) = 1 / sum_i Y_i / M_i the mixture's molar mass and T the
+temperature from the phase's enthalpy h(T, Y) (sensible + formation, absolute
+as in `toolkit.gasmix`). The thermo sits behind a small interface
+(`MixtureThermo`: molar masses, h(T, Y), c_p(T, Y), T(h, Y)) so that another
+implementation can replace `NasaThermo`, which evaluates the NASA
+7-coefficient polynomials of `toolkit.gasmix.gas_mixture` (Cantera's
+``nasa_gas.yaml``) on whole arrays with numpy.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Protocol
+
+import numpy as np
+
+from toolkit.errors import ConfigError, ModelRangeError
+from toolkit.gasmix import (
+    MASS_FRACTION_SUM_TOLERANCE,
+    SPECIES,
+    gas_mixture,
+    mass_fraction_vector,
+)
+
+R_J_molK = 8.31446261815324
+"""Molar gas constant [J/(mol K)] (N_A k_B of the 2019 SI, exact)."""
+
+AIR = {"N2": 0.767, "O2": 0.233}
+"""Dry air as N2 + O2 by mass [-] (argon counted as N2): the default composition of an `IdealGas`."""
+
+
+class MixtureThermo(Protocol):
+    """What the solver asks of a mixture's thermo; arrays of fractions are (n_species,) + cell shape."""
+
+    species: tuple[str, ...]
+    molar_mass_kg_mol: np.ndarray
+    T_range_K: tuple[float, float]
+
+    def enthalpy_J_kg(self, T_K: np.ndarray, Y: np.ndarray) -> np.ndarray: ...
+
+    def cp_J_kgK(self, T_K: np.ndarray, Y: np.ndarray) -> np.ndarray: ...
+
+    def temperature_K(self, h_J_kg: np.ndarray, Y: np.ndarray, T_guess_K: np.ndarray) -> np.ndarray: ...
+
+
+class NasaThermo:
+    """`MixtureThermo` of the 8 gasifier species from the NASA-7 polynomials of `toolkit.gasmix`.
+
+    h_i(T)/(R T) = a0 + a1 T/2 + a2 T^2/3 + a3 T^3/4 + a4 T^4/5 + a5/T and
+    c_p,i/R = a0 + a1 T + a2 T^2 + a3 T^3 + a4 T^4, with the low set below the
+    common 1000 K and the high set above (McBride et al., NASA TM-4513, 1993).
+    Valid 200-6000 K. The mixture's h and c_p are the mass-fraction weighted sums.
+
+    Example: ``NasaThermo().enthalpy_J_kg(np.array([298.15]), Y)`` with Y of pure
+    CO2 is -8.94e6 J/kg (its formation enthalpy).
+    """
+
+    NEWTON_ITERATIONS = 50
+    NEWTON_RTOL = 1e-13
+
+    def __init__(self):
+        gas = gas_mixture()
+        self.species = tuple(gas.species_names)
+        if self.species != SPECIES:
+            raise ConfigError(f"gas mixture species {self.species} differ from toolkit.gasmix.SPECIES {SPECIES}")
+        self.molar_mass_kg_mol = np.asarray(gas.molecular_weights, float) * 1e-3
+        coeffs = np.array([sp.thermo.coeffs for sp in gas.species()])
+        mids = coeffs[:, 0]
+        if not np.all(mids == mids[0]):
+            raise ConfigError(f"NASA polynomials of the gas mixture switch at different temperatures {mids}")
+        self.T_mid_K = float(mids[0])
+        self._high, self._low = coeffs[:, 1:8], coeffs[:, 8:15]
+        self.T_range_K = (max(sp.thermo.min_temp for sp in gas.species()),
+                          min(sp.thermo.max_temp for sp in gas.species()))
+        self._R_i = R_J_molK / self.molar_mass_kg_mol  # specific gas constant of each species [J/(kg K)]
+
+    def _check(self, T):
+        lo, hi = self.T_range_K
+        bad = ~(np.isfinite(T) & (T >= lo) & (T <= hi))
+        if np.any(bad):
+            i = int(np.flatnonzero(bad)[0])
+            raise ModelRangeError(f"gas temperature {T.flat[i]:g} K at cell {np.unravel_index(i, T.shape)} is "
+                                  f"outside the NASA-polynomial range [{lo}, {hi}] K")
+
+    def _poly(self, T):
+        """(h_i / (R_i T), c_p,i / R_i) per species, shape (n_species,) + T.shape."""
+        shape = self._high.T.shape + (1,) * T.ndim  # (coefficient, species) + cells
+        a = np.where(T > self.T_mid_K, self._high.T.reshape(shape), self._low.T.reshape(shape))
+        h = a[0] + T * (a[1] / 2 + T * (a[2] / 3 + T * (a[3] / 4 + T * a[4] / 5))) + a[5] / T
+        cp = a[0] + T * (a[1] + T * (a[2] + T * (a[3] + T * a[4])))
+        return h, cp
+
+    def _weights(self, Y, ndim):
+        return Y * self._R_i.reshape((-1,) + (1,) * ndim)
+
+    def enthalpy_J_kg(self, T_K, Y):
+        """Mixture enthalpy [J/kg], formation included, at T [K] and mass fractions Y."""
+        T = np.asarray(T_K, float)
+        self._check(T)
+        h, _ = self._poly(T)
+        return np.sum(self._weights(Y, T.ndim) * h, axis=0) * T
+
+    def cp_J_kgK(self, T_K, Y):
+        """Mixture c_p [J/(kg K)] at T [K] and mass fractions Y."""
+        T = np.asarray(T_K, float)
+        self._check(T)
+        return np.sum(self._weights(Y, T.ndim) * self._poly(T)[1], axis=0)
+
+    def temperature_K(self, h_J_kg, Y, T_guess_K):
+        """T [K] with h(T, Y) = h, by Newton's method from ``T_guess_K`` (h rises with T: c_p > 0)."""
+        h_target = np.asarray(h_J_kg, float)
+        T = np.clip(np.broadcast_to(np.asarray(T_guess_K, float), h_target.shape).copy(), *self.T_range_K)
+        lo, hi = self.T_range_K
+        w = self._weights(Y, T.ndim)
+        for _ in range(self.NEWTON_ITERATIONS):
+            hp, cpp = self._poly(T)
+            f = np.sum(w * hp, axis=0) * T - h_target
+            cp = np.sum(w * cpp, axis=0)
+            dT = f / cp
+            T = np.clip(T - dT, 0.5 * lo, 2.0 * hi)
+            if np.all(np.abs(dT) <= self.NEWTON_RTOL * T):
+                break
+        self._check(T)
+        return T
+
+
+@lru_cache(maxsize=1)
+def nasa_thermo() -> NasaThermo:
+    """The shared `NasaThermo` (built once per process)."""
+    return NasaThermo()
+
+
+def composition_vector(mass_fractions: dict, key: str) -> np.ndarray:
+    """Mass fractions in `SPECIES` order from a mapping, normalised; bad input refused naming ``key``.
+
+    Species not named are 0. Raises ConfigError for an unknown species, a negative or non-finite
+    fraction, or a sum further than ``toolkit.gasmix.MASS_FRACTION_SUM_TOLERANCE`` from 1.
+    """
+    if not isinstance(mass_fractions, dict) or not mass_fractions:
+        raise ConfigError(f"{key} = {mass_fractions!r}; must be a non-empty mapping species -> mass fraction "
+                          f"over {SPECIES}")
+    try:
+        Y = mass_fraction_vector(mass_fractions)
+    except ConfigError as err:
+        raise ConfigError(f"{key}: {err} (species {SPECIES}, each in [0, 1], sum 1 within "
+                          f"{MASS_FRACTION_SUM_TOLERANCE})") from None
+    return Y / Y.sum()
+
+
+@dataclass(frozen=True)
+class IdealGas:
+    """Settings of a variable-density (ideal-gas, low-Mach) phase carrying species mass fractions.
+
+    Parameters
+    ----------
+    p_op_Pa : float
+        Operating pressure [Pa], > 0: the density is p_op M(Y) / (R T); the solver's pressure field is
+        the dynamic (gauge) pressure on top of it.
+    composition : dict
+        Species -> mass fraction of the initial gas and of what enters where an inlet names none
+        (default `AIR`); species of `toolkit.gasmix.SPECIES`, summing to 1.
+    relax_rho : float
+        Under-relaxation (0, 1] of the density between outer iterations (the converged step does not
+        depend on it).
+    """
+
+    p_op_Pa: float = 101325.0
+    composition: dict = field(default_factory=lambda: dict(AIR))
+    relax_rho: float = 1.0
+
+    def __post_init__(self):
+        if not (np.isfinite(self.p_op_Pa) and self.p_op_Pa > 0):
+            raise ConfigError(f"IdealGas p_op_Pa = {self.p_op_Pa}; must be a finite pressure > 0 Pa")
+        if not 0.0 < self.relax_rho <= 1.0:
+            raise ConfigError(f"IdealGas relax_rho = {self.relax_rho}; must lie in (0, 1]")
+        composition_vector(self.composition, "IdealGas composition")
+
+    @property
+    def Y(self) -> np.ndarray:
+        """The composition as a vector in `SPECIES` order."""
+        return composition_vector(self.composition, "IdealGas composition")
+
+    @property
+    def thermo(self) -> MixtureThermo:
+        return nasa_thermo()
+
+    def density_kg_m3(self, T_K, Y) -> np.ndarray:
+        """rho = p_op M(Y) / (R T) [kg/m^3], Y of shape (n_species,) + T.shape."""
+        T = np.asarray(T_K, float)
+        M_i = self.thermo.molar_mass_kg_mol.reshape((-1,) + (1,) * T.ndim)
+        return self.p_op_Pa / (R_J_molK * T * np.sum(Y / M_i, axis=0))
+
+
+def uniform_Y(Y: np.ndarray, shape) -> np.ndarray:
+    """Mass fractions ``Y`` (n_species,) broadcast to every cell: shape (n_species,) + shape."""
+    return np.broadcast_to(np.asarray(Y, float).reshape((-1,) + (1,) * len(shape)), (len(Y),) + tuple(shape)).copy()
