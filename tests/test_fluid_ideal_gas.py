@@ -107,8 +107,8 @@ def test_closed_box_pushes_out_the_ideal_gas_mass():
     rho0 = P_OP * M / (R_J_molK * 300.0)
     rho1 = P_OP * M / (R_J_molK * T1)
     expected = float(np.sum((1.0 - alpha_s) * (rho0 - rho1))) * grid.cell_volume_m3
-    assert out == pytest.approx(expected, rel=1e-10)
-    assert abs(defect) < 1e-10 * expected
+    assert out == pytest.approx(expected, rel=1e-13)  # measured 7e-15 at tol 1e-12 (8e-12 at tol 1e-9)
+    assert abs(defect) < 1e-13 * expected
     assert out / m0 > 0.6  # most of the gas left
 
 

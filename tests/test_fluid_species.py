@@ -101,9 +101,9 @@ def test_species_mass_and_energy_ledgers_close():
     for _ in range(12):
         r = solver.step(state, [c], 0.1)
         assert r.converged
-        fl = r.phases["gas"]
-        net += fl.species_in_kg - fl.species_out_kg + fl.species_source_kg + fl.species_defect_kg
-        gross += fl.species_in_kg + fl.species_out_kg + fl.species_source_kg
+        fl = r.species["gas"]
+        net += fl.in_kg - fl.out_kg + fl.source_kg + fl.defect_kg
+        gross += fl.in_kg + fl.out_kg + fl.source_kg
         mass += r.mass_in_kg - r.mass_out_kg + r.mass_source_kg + r.mass_defect_kg
         energy += r.energy_in_J - r.energy_out_J + r.energy_source_J + r.energy_defect_J
         e_gross += abs(r.energy_in_J) + abs(r.energy_out_J) + abs(r.energy_source_J)  # h < 0: CO2, H2O

@@ -19,7 +19,7 @@
 from .interphase import PhasePair, gas_liquid_drag, gas_liquid_heat
 from .state import Coupling, FluidPhase, LiquidOutlet, PhaseFields, PhaseInlet, FlowState
 from .gas import IdealGas
-from .solver import FluidSolver, PhaseFlows, SolverSettings, StepReport
+from .solver import FluidSolver, PhaseFlows, SolverSettings, SpeciesFlows, StepReport
 
 __all__ = ["Coupling", "FluidPhase", "IdealGas", "LiquidOutlet", "PhaseFields", "PhaseInlet", "FlowState", "FluidSolver",
-           "PhaseFlows", "PhasePair", "SolverSettings", "StepReport", "gas_liquid_drag", "gas_liquid_heat"]
+           "PhaseFlows", "PhasePair", "SolverSettings", "SpeciesFlows", "StepReport", "gas_liquid_drag", "gas_liquid_heat"]

@@ -157,9 +157,8 @@ class PhaseFlows:
     other fluid phases. The defects are what the scheme itself created (the
     unconverged part of the primary's continuity, round-off clipping of alpha;
     the energy of the alpha floor): not flows, reported to show they are small.
-    An ideal-gas phase also has the same flows per species [kg], shape (n_species,)
-    in `toolkit.gasmix.SPECIES` order (None for other phases); its defects are
-    sum phi_P r dt of its continuity residual r (`transport`).
+    An ideal-gas phase's defects are sum phi_P r dt of its continuity residual r
+    (`transport`), its flows per species in `StepReport.species`.
     """
 
     mass_in_kg: float = 0.0
@@ -173,10 +172,18 @@ class PhaseFlows:
     energy_source_J: float = 0.0
     energy_exchange_J: float = 0.0
     energy_defect_J: float = 0.0
-    species_in_kg: np.ndarray | None = None
-    species_out_kg: np.ndarray | None = None
-    species_source_kg: np.ndarray | None = None
-    species_defect_kg: np.ndarray | None = None
+
+
+@dataclass
+class SpeciesFlows:
+    """Flows of each species of an ideal-gas phase over one step [kg], shape (n_species,) in
+    `toolkit.gasmix.SPECIES` order: through the box sides, from the coupling's sources, and the defect
+    sum Y_P r dt that the continuity residual r leaves (`transport`); stored change = in - out + source + defect."""
+
+    in_kg: np.ndarray
+    out_kg: np.ndarray
+    source_kg: np.ndarray
+    defect_kg: np.ndarray
 
 
 @dataclass
@@ -212,6 +219,8 @@ class StepReport:
     """Per phase, the temperature per cell [K] at which the step's implicit exchange H (T_p - T) was
     taken: the end temperature, over halved sub-steps their time mean (so that a caller can book
     the heat the particles gave exactly)."""
+    species: dict[str, SpeciesFlows] = field(default_factory=dict)
+    """Per ideal-gas phase, its flows per species (`SpeciesFlows`)."""
     sub_steps: int = 1
     """Steps the step was taken in (> 1 where it was halved: `SolverSettings.max_halvings`)."""
 
@@ -552,10 +561,10 @@ class FluidSolver:
         fl.energy_defect_J = transport.defect(f.h_J_kg, r, fluid) * dt
         ns = f.Y.shape[0]
         flows = [transport.boundary_flows(op, f.Y[i], {side: Y_b[i] for side, Y_b in Y_in.items()}) for i in range(ns)]
-        fl.species_in_kg = np.array([fi for fi, _ in flows]) * dt
-        fl.species_out_kg = np.array([fo for _, fo in flows]) * dt
-        fl.species_source_kg = np.array([float(np.sum(np.where(fluid, ctx.S_species[i], 0.0))) for i in range(ns)]) * V * dt
-        fl.species_defect_kg = np.array([transport.defect(f.Y[i], r, fluid) for i in range(ns)]) * dt
+        report.species[ph.name] = SpeciesFlows(
+            in_kg=np.array([fi for fi, _ in flows]) * dt, out_kg=np.array([fo for _, fo in flows]) * dt,
+            source_kg=np.array([float(np.sum(np.where(fluid, ctx.S_species[i], 0.0))) for i in range(ns)]) * V * dt,
+            defect_kg=np.array([transport.defect(f.Y[i], r, fluid) for i in range(ns)]) * dt)
         report.mean_temperature_K = [f.T_K.copy()]
         report.phases[ph.name] = fl
         report.mass_in_kg, report.mass_out_kg, report.mass_source_kg = fl.mass_in_kg, fl.mass_out_kg, fl.mass_source_kg
@@ -980,9 +989,11 @@ def merged_report(parts: list[StepReport]) -> StepReport:
     for key in _SUMMED:
         setattr(out, key, sum(getattr(r, key) for r in parts))
     for name in parts[0].phases:
-        out.phases[name] = PhaseFlows(**{k: None if getattr(parts[0].phases[name], k) is None
-                                         else sum(getattr(r.phases[name], k) for r in parts)
+        out.phases[name] = PhaseFlows(**{k: sum(getattr(r.phases[name], k) for r in parts)
                                          for k in PhaseFlows.__dataclass_fields__})
+    for name in parts[0].species:
+        out.species[name] = SpeciesFlows(**{k: sum(getattr(r.species[name], k) for r in parts)
+                                            for k in SpeciesFlows.__dataclass_fields__})
     w = 1.0 / len(parts)
     out.particle_force_N = {name: w * sum(r.particle_force_N[name] for r in parts) for name in parts[0].particle_force_N}
     out.mean_temperature_K = [w * sum(r.mean_temperature_K[q] for r in parts)
