@@ -150,4 +150,12 @@ def test_bad_input_refused_by_name():
     with pytest.raises(ConfigError, match="IdealGas composition.*sum to 0.9"):
         IdealGas(P_OP, {"N2": 0.9})
     assert IdealGas(P_OP, {"N2": 1.0 - 1e-7}).Y.sum() == 1.0  # inside gasmix's tolerance: normalised
+    closed = Grid((2, 1, 1), (0.2, 0.1, 0.1))
+    with pytest.raises(ConfigError, match="without an outlet.*need at least one 'outlet'"):
+        FluidSolver(closed).step(FlowState.at_rest(closed, [AIR_PHASE], [1.0], 300.0), [Coupling.none(closed)], 0.1)
+    water = FluidPhase("water", rho_kg_m3=998.2, mu_Pa_s=1e-3, cp_J_kgK=4182.0, k_W_mK=0.6)
+    open_ = Grid((2, 1, 1), (0.2, 0.1, 0.1), patches={"x+": Patch("outlet")})
+    with pytest.raises(ConfigError, match="an ideal gas must be phase 0 and the only fluid phase"):
+        FluidSolver(open_).step(FlowState.at_rest(open_, [water, AIR_PHASE], [0.5, 0.5], 300.0),
+                                [Coupling.none(open_), Coupling.none(open_)], 0.1)
     assert AIR == {"N2": 0.767, "O2": 0.233}

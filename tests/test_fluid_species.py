@@ -5,7 +5,8 @@
 - A uniform composition stays uniform under a strongly varying density (non-uniform heating around a
   packing, in 2D).
 - The ledger of every species (stored = in - out + sources + the continuity defect sum Y_P r dt) closes
-  to round-off with particle-like species sources in some cells; so do total mass and energy.
+  to round-off with particle-like species sources in a bed whose solid fraction changes in time; so do
+  total mass and energy.
 - Bad input refused by name.
 """
 import numpy as np
@@ -84,22 +85,27 @@ def test_species_mass_and_energy_ledgers_close():
                                                     "z+": Patch("symmetry")})
     inlet = {"gas": {"x-": PhaseInlet(velocity_m_s=0.4, alpha=1.0, T_K=500.0, mass_fractions=FLUE)}}
     solver = FluidSolver(grid, SolverSettings(max_outer=300, tol=1e-10), inlets=inlet)
-    alpha_s = np.zeros(grid.shape)
-    alpha_s[3:5, :, 0] = 0.4
+    bed = np.zeros(grid.shape, bool)
+    bed[3:5, :, 0] = True
     S = np.zeros((len(SPECIES),) + grid.shape)  # a drying, devolatilising particle bed: H2O, CO, CH4 into the gas
     S[SPECIES.index("H2O"), 3:5, :, 0] = 0.05
     S[SPECIES.index("CO"), 3:5, 1, 0] = 0.02
     S[SPECIES.index("CH4"), 4, 1, 0] = 0.01
-    c = Coupling.none(grid, alpha_s=alpha_s, S_species_kg_m3s=S, S_mass_kg_m3s=S.sum(axis=0),
-                      S_heat_W_m3=2e5 * (alpha_s > 0), H_pf_W_m3K=1e3 * (alpha_s > 0), T_p_K=700.0)
-    state = FlowState.at_rest(grid, [AIR], [1.0 - alpha_s], 300.0)
+    y = grid.centers_m(1)[None, :, None]
+
+    def coupling(step):  # the bed's solid fraction changes in time (particles moving), so does the gas's alpha
+        alpha_s = np.where(bed, 0.4 + 0.1 * np.sin(0.7 * step + 20.0 * y), 0.0)
+        return Coupling.none(grid, alpha_s=alpha_s, S_species_kg_m3s=S, S_mass_kg_m3s=S.sum(axis=0),
+                             S_heat_W_m3=2e5 * bed, H_pf_W_m3K=1e3 * bed, T_p_K=700.0)
+
+    state = FlowState.at_rest(grid, [AIR], [1.0 - coupling(0).alpha_s], 300.0)
     m_sp0 = species_inventory_kg(grid, state)
     m0, e0 = phase_inventory(grid, state, 0)
     net = np.zeros(len(SPECIES))
     gross = np.zeros(len(SPECIES))
     mass = energy = defect = e_gross = 0.0
-    for _ in range(12):
-        r = solver.step(state, [c], 0.1)
+    for step in range(1, 13):
+        r = solver.step(state, [coupling(step)], 0.1)
         assert r.converged
         fl = r.species["gas"]
         net += fl.in_kg - fl.out_kg + fl.source_kg + fl.defect_kg

@@ -350,6 +350,10 @@ class FluidSolver:
             raise ConfigError(f"ideal-gas phases at indices {gas_phases} of {len(state.phases)} phases; an ideal "
                               f"gas must be phase 0 and the only fluid phase (with secondaries: not supported)")
         f, c, g = state.fields[0], couplings[0], self.grid
+        if not g.has_pressure_patch():
+            raise ConfigError(f"ideal-gas phase {state.phases[0].name!r} in a domain without an outlet: patches "
+                              f"{ {k: v.kind for k, v in g.patches.items()} }; need at least one 'outlet' (a closed "
+                              f"domain needs a time-varying operating pressure, which the solver does not have)")
         ns = len(state.phases[0].ideal_gas.thermo.species)
         if f.Y is None or f.Y.shape != (ns,) + g.shape or f.rho_kg_m3 is None or f.T_K is None:
             raise ConfigError(f"ideal-gas phase {state.phases[0].name!r}: its fields need Y of shape {(ns,) + g.shape}, "
