@@ -27,7 +27,13 @@ from pathlib import Path
 
 import numpy as np
 
-from fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver, SolverSettings
+from fullmodel.fluids import (
+    Coupling,
+    FlowState,
+    FluidPhase,
+    FluidSolver,
+    SolverSettings,
+)
 from fullmodel.fluids.gas import IdealGas
 from fullmodel.grid import Grid, Patch
 

@@ -155,7 +155,7 @@ def test_bad_input_refused_by_name():
         FluidSolver(closed).step(FlowState.at_rest(closed, [AIR_PHASE], [1.0], 300.0), [Coupling.none(closed)], 0.1)
     water = FluidPhase("water", rho_kg_m3=998.2, mu_Pa_s=1e-3, cp_J_kgK=4182.0, k_W_mK=0.6)
     open_ = Grid((2, 1, 1), (0.2, 0.1, 0.1), patches={"x+": Patch("outlet")})
-    with pytest.raises(ConfigError, match="an ideal gas must be phase 0 and the only fluid phase"):
+    with pytest.raises(ConfigError, match=r"ideal-gas phases at indices \[1\]; an ideal gas must be phase 0"):
         FluidSolver(open_).step(FlowState.at_rest(open_, [water, AIR_PHASE], [0.5, 0.5], 300.0),
                                 [Coupling.none(open_), Coupling.none(open_)], 0.1)
     assert AIR == {"N2": 0.767, "O2": 0.233}

@@ -89,7 +89,8 @@ def gas_liquid_drag(gas: int, liquid: int, *, law: str = "gidaspow",
         alpha_l, d_l = _droplets(state, liquid, d_min_m)
         alpha_g = np.clip(state.fields[gas].alpha, ALPHA_Q_MIN, 1.0)
         mu_g = g.viscosity_Pa_s(state.temperature_K(gas))
-        k = K_law(alpha_l, alpha_g, g.rho_kg_m3, mu_g, d_l, slip_speed_m_s(state, gas, liquid))
+        rho_g = g.rho_kg_m3 if state.fields[gas].rho_kg_m3 is None else state.fields[gas].rho_kg_m3
+        k = K_law(alpha_l, alpha_g, rho_g, mu_g, d_l, slip_speed_m_s(state, gas, liquid))
         return np.where(state.grid.fluid, k, 0.0)
 
     return K
@@ -106,7 +107,8 @@ def gas_liquid_heat(gas: int, liquid: int, *, d_min_m: float = DROPLET_DIAMETER_
         g = state.phases[gas]
         alpha_l, d_l = _droplets(state, liquid, d_min_m)
         mu_g = g.viscosity_Pa_s(state.temperature_K(gas))
-        Re = reynolds(g.rho_kg_m3, slip_speed_m_s(state, gas, liquid), d_l, mu_g)
+        rho_g = g.rho_kg_m3 if state.fields[gas].rho_kg_m3 is None else state.fields[gas].rho_kg_m3
+        Re = reynolds(rho_g, slip_speed_m_s(state, gas, liquid), d_l, mu_g)
         h = nusselt_to_h(ranz_marshall(Re, prandtl(g.cp_J_kgK, mu_g, g.k_W_mK)), g.k_W_mK, d_l)
         # Q_lg per kelvin of T_l - T_g
         per_K = gas_liquid_heat_W_m3(h, interfacial_area_density_1_m(alpha_l, d_l), 1.0, 0.0)

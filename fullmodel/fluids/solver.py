@@ -44,17 +44,20 @@ naming the cell; so does one that ends with a cell over-full.
 Then all phases' enthalpies are solved together (heat between phases
 implicit). With one phase this is the one-phase SIMPLE(C) step.
 
-Ideal gas (a primary phase with `FluidPhase.ideal_gas`, the only fluid
-phase). Its density rho = p_op M(Y) / (R T) varies per cell; the mass fluxes
+Ideal gas (the primary phase with `FluidPhase.ideal_gas`; in a domain with
+an outlet). Its density rho = p_op M(Y) / (R T) varies per cell; the mass fluxes
 carry the upwind face density (an entering one the inlet's state), the
 momentum's inertia the start-of-step density, and the pressure correction
 makes the gas's mass continuity hold, (rho alpha - rho^n alpha^n) V/dt +
 sum_f F_f = S V, divided by its reference density ``rho_kg_m3`` (so the
-residuals stay volume flows). In every outer iteration, after the velocity
+residuals stay volume flows; secondary phases add their volumetric
+continuity as before). In every outer iteration, after the velocity
 correction, the species mass fractions and the enthalpy h(T, Y) are solved
-with the new mass fluxes (`transport`, `energy.assemble_gas_enthalpy`), T
-follows from h and Y, and the density from T and Y; the continuity residual
-taken with that density decides convergence by the same ``tol``. The
+with the new mass fluxes (`transport`, `energy.assemble_gas_enthalpy`; with
+secondary phases all enthalpies in one block, the gas's T linearised about
+its iterate in the exchange), T follows from h and Y, and the density from
+T and Y; the continuity residual taken with that density decides
+convergence by the same ``tol``. The
 species and the enthalpy are written in continuity-consistent form, so what
 the unconverged continuity leaves (r per cell) is booked per species and for
 energy as the defect sum phi_P r dt.
@@ -69,7 +72,7 @@ import numpy as np
 from toolkit.correlations import DRAG_PAIR
 from toolkit.errors import ConfigError, SolverDivergedError
 
-from ..grid import Grid, Patch, side_name, sl
+from ..grid import T_REF_K, Grid, Patch, side_name, sl
 from . import coupled, energy, linsolve, momentum, pressure, transport
 from .gas import uniform_Y
 from .interphase import PhasePair
@@ -236,6 +239,9 @@ class _GasContext:
     S_species: np.ndarray
     S_total: np.ndarray
     last: tuple | None = None
+    exchange: tuple | None = None
+    """With secondary phases: the heat exchange H [W/K] per ordered pair and every phase's temperature as
+    the last enthalpy solve took it (the gas's linearised about its iterate)."""
 
 
 def _check_finite(state: FlowState, what: str, arr: np.ndarray, limit: float):
@@ -333,7 +339,7 @@ class FluidSolver:
                                   f"alpha_s = {c.alpha_s[cell]:g}; the particle drag needs d_p_m > 0 there")
 
     def _check_gas(self, state: FlowState, couplings):
-        """An ideal-gas phase: the primary and the only phase; species inlets and sources well formed."""
+        """An ideal-gas phase: the primary, in a domain with an outlet; species inlets and sources well formed."""
         gas_phases = [q for q, ph in enumerate(state.phases) if ph.ideal_gas is not None]
         if not gas_phases:
             for name, sides in self.inlets.items():
@@ -346,9 +352,9 @@ class FluidSolver:
                     raise ConfigError(f"coupling of phase {state.phases[q].name!r}: S_species_kg_m3s given, but "
                                       f"the phase is not an ideal gas")
             return
-        if gas_phases != [0] or len(state.phases) > 1:
-            raise ConfigError(f"ideal-gas phases at indices {gas_phases} of {len(state.phases)} phases; an ideal "
-                              f"gas must be phase 0 and the only fluid phase (with secondaries: not supported)")
+        if gas_phases != [0]:
+            raise ConfigError(f"ideal-gas phases at indices {gas_phases}; an ideal gas must be phase 0 (the primary) "
+                              f"and the only ideal gas")
         f, c, g = state.fields[0], couplings[0], self.grid
         if not g.has_pressure_patch():
             raise ConfigError(f"ideal-gas phase {state.phases[0].name!r} in a domain without an outlet: patches "
@@ -511,10 +517,12 @@ class FluidSolver:
             - self._gas_ctx.S_total * g.cell_volume_m3
         return np.where(g.fluid, r, 0.0)
 
-    def _gas_transport(self, state: FlowState, old, coupling: Coupling, dt: float):
-        """Species, then enthalpy, of the gas with its stored mass fluxes (`transport`); then T(h, Y) and the
-        density p_op M / (R T), under-relaxed by ``IdealGas.relax_rho``."""
+    def _gas_transport(self, state: FlowState, old, couplings, views, removed, dt: float):
+        """Species, then enthalpy, of the gas with its stored mass fluxes (`transport`), with secondary phases
+        the enthalpies of all phases together; then T(h, Y) and the density p_op M / (R T), under-relaxed by
+        ``IdealGas.relax_rho``."""
         g, ph, ctx = self.grid, state.phases[0], self._gas_ctx
+        coupling = couplings[0]
         gas, f, fo, V = ph.ideal_gas, state.fields[0], old[0], self.grid.cell_volume_m3
         th = gas.thermo
         fluid = g.fluid
@@ -541,13 +549,53 @@ class FluidSolver:
         A_h, b_h, terms = energy.assemble_gas_enthalpy(
             g, op, alpha=f.alpha, k_eff=np.full(g.shape, ph.k_W_mK), h_old=fo.h_J_kg, T_star=T_star,
             h_star=h_star, cp_star=cp_star, coupling=coupling, boundary_h=h_b, inlet_T=inlet_T)
-        h = solve(A_h, b_h, method=self.settings.method, what=f"enthalpy of {ph.name}").reshape(g.shape)
+        if len(state.phases) == 1:
+            h = solve(A_h, b_h, method=self.settings.method, what=f"enthalpy of {ph.name}").reshape(g.shape)
+        else:
+            h = self._gas_with_secondaries(state, old, couplings, views, removed, dt, A_h, b_h, T_star, h_star, cp_star)
         _check_finite(state, f"{ph.name} enthalpy [J/kg]", h, np.inf)
         T = th.temperature_K(h, Y, T_star)
         rho = gas.density_kg_m3(T, Y)
         f.Y, f.h_J_kg, f.T_K = Y, h, T
         f.rho_kg_m3 = rho if gas.relax_rho == 1.0 else gas.relax_rho * rho + (1.0 - gas.relax_rho) * f.rho_kg_m3
         ctx.last = (op, terms, Y_in)
+
+    def _gas_with_secondaries(self, state, old, couplings, views, removed, dt, A_g, b_g, T_star, h_star, cp_star):
+        """Enthalpies of the gas and the secondary phases in one block (heat between phases implicit); sets the
+        secondaries' h, returns the gas's. The gas's T is linearised, T* + (h - h*)/c_p*, the others' T_ref + h/c_p,
+        so that the exchange H (T_r - T_q) the phases book sums to zero."""
+        g, s, V = self.grid, self.settings, self.grid.cell_volume_m3
+        N = len(state.phases)
+        H = {key: np.where(g.fluid, h, 0.0) * V for key, h in self._heat(state).items()}  # [W/K]
+        cp = [cp_star] + [ph.cp_J_kgK for ph in state.phases[1:]]
+        offset = [T_star - h_star / cp_star] + [T_REF_K] * (N - 1)  # T = offset + h / cp
+        A, b = [A_g], [b_g]
+        for q in range(1, N):
+            ph, f, fo, c = state.phases[q], state.fields[q], old[q], couplings[q]
+            R = ph.rho_kg_m3 * removed[q]
+            Aq, bq = energy.assemble_enthalpy(views[q], ph, alpha=f.alpha, alpha_old=fo.alpha, h_old=fo.h_J_kg,
+                                              mass_flux=f.mass_flux_kg_s, k_eff=np.full(g.shape, ph.k_W_mK),
+                                              coupling=c, dt=dt, removal_kg_s=R if np.any(R) else None,
+                                              alpha_floor=s.alpha_floor)
+            A.append(Aq)
+            b.append(bq)
+        for q in range(N):
+            mine = [(r, h) for (i, r), h in H.items() if i == q]
+            if mine:
+                A[q] = A[q].add_diagonal(sum(h for _, h in mine) / cp[q])
+                b[q] = b[q] + np.ravel(sum(h * (offset[r] - offset[q]) for r, h in mine) * np.ones(g.shape))
+        if H:
+            links = {(q, r): -h / cp[r] * np.ones(g.shape) for (q, r), h in H.items()}
+            new = coupled.solve_block(A, links, b, method=s.method, what="coupled enthalpy")
+        else:
+            new = [solve(Aq, bq, method=s.method, what=f"enthalpy of {ph.name}") for Aq, bq, ph in zip(A, b, state.phases)]
+        for q in range(1, N):
+            state.fields[q].h_J_kg = new[q].reshape(g.shape)
+            _check_finite(state, f"{state.phases[q].name} enthalpy [J/kg]", state.fields[q].h_J_kg, np.inf)
+        h = new[0].reshape(g.shape)
+        T_x = [offset[0] + h / cp_star] + [state.temperature_K(q) for q in range(1, N)]
+        self._gas_ctx.exchange = (H, T_x)
+        return h
 
     def _gas_book(self, state: FlowState, old, coupling: Coupling, dt: float, report: StepReport):
         """The gas's flows of the step, as its last transport solve booked them, and its defects sum phi_P r dt."""
@@ -569,11 +617,21 @@ class FluidSolver:
             in_kg=np.array([fi for fi, _ in flows]) * dt, out_kg=np.array([fo for _, fo in flows]) * dt,
             source_kg=np.array([float(np.sum(np.where(fluid, ctx.S_species[i], 0.0))) for i in range(ns)]) * V * dt,
             defect_kg=np.array([transport.defect(f.Y[i], r, fluid) for i in range(ns)]) * dt)
-        report.mean_temperature_K = [f.T_K.copy()]
+        if ctx.exchange is not None:
+            H, T_x = ctx.exchange
+            fl.energy_exchange_J = sum(float(np.sum(h * (T_x[r] - T_x[0]))) for (i, r), h in H.items() if i == 0) * dt
+        # the T at which the exchange H_pf (T_p - T) was booked: linearised about the last iterate (at
+        # convergence T(h, Y) but for the square of the last change)
+        report.mean_temperature_K = [terms.T_star + (f.h_J_kg - terms.h_star) / terms.cp_star]
         report.phases[ph.name] = fl
-        report.mass_in_kg, report.mass_out_kg, report.mass_source_kg = fl.mass_in_kg, fl.mass_out_kg, fl.mass_source_kg
-        report.energy_in_J, report.energy_out_J, report.energy_source_J = fl.energy_in_J, fl.energy_out_J, fl.energy_source_J
-        report.mass_defect_kg, report.energy_defect_J = fl.mass_defect_kg, fl.energy_defect_J
+        report.mass_in_kg += fl.mass_in_kg
+        report.mass_out_kg += fl.mass_out_kg
+        report.mass_source_kg += fl.mass_source_kg
+        report.energy_in_J += fl.energy_in_J
+        report.energy_out_J += fl.energy_out_J
+        report.energy_source_J += fl.energy_source_J + fl.energy_exchange_J
+        report.mass_defect_kg += fl.mass_defect_kg
+        report.energy_defect_J += fl.energy_defect_J
 
     # -- the step ----------------------------------------------------------------------------------------
 
@@ -662,6 +720,12 @@ class FluidSolver:
             self._energy(state, old, couplings, views, removed, residual, dt, report)
         else:
             self._gas_book(state, old, couplings[0], dt, report)
+            if N > 1:
+                H, T_exchange = self._gas_ctx.exchange
+                k_eff = [np.full(g.shape, ph.k_W_mK) for ph in state.phases]
+                self._book(state, old, couplings, views, removed, residual, dt, report, H, k_eff, T_exchange,
+                           range(1, N))
+                report.mean_temperature_K += [state.temperature_K(q) for q in range(1, N)]
         state.time_s += dt
         state.step += 1
         return report
@@ -726,6 +790,10 @@ class FluidSolver:
                 F = [rho_f[a] * fa[0][a] * g.face_area_m2(a) * state.fields[0].vel_m_s[a] for a in range(3)]
                 imbalance = self._gas_residual_kg_s(state, old, F, dt) / rho_ref
                 C = [rho_f[a] / rho_ref * fa[0][a] * g.face_area_m2(a) * D[0][a] for a in range(3)]
+                if N > 1:
+                    rest = self._residuals(state, old, fa, S_vol, dt)
+                    imbalance = imbalance + sum(rest[q] + removed[q] for q in range(1, N))
+                    C = [C[a] + sum(fa[q][a] * g.face_area_m2(a) * D[q][a] for q in range(1, N)) for a in range(3)]
             p_corr = pressure.solve_correction_faces(g, C, imbalance, method=s.method)
             for f, Dq in zip(state.fields, D):
                 du = pressure.velocity_correction(g, Dq, p_corr)
@@ -757,7 +825,7 @@ class FluidSolver:
                 for a in range(3):
                     _check_finite(state, f"{ph.name} velocity {'xyz'[a]} [m/s]", f.vel_m_s[a], s.max_speed_m_s)
             if self._gas_ctx is not None:  # species, enthalpy and density with these fluxes; their continuity
-                self._gas_transport(state, old, couplings[0], dt)
+                self._gas_transport(state, old, couplings, views, removed, dt)
                 residual = self._residuals(state, old, fa, S_vol, dt)
                 cont_rel = self._continuity_defect(residual, sinks)[0] / self._flow_scale(state, fa, dt)
             _check_finite(state, "pressure [Pa]", state.p_Pa, np.inf)
@@ -772,10 +840,16 @@ class FluidSolver:
         traps the primary in the cell and makes the iterates oscillate; its own continuity keeps it
         leaving. At convergence the two agree (the continuity residual measures their difference).
         """
+        density = None
+        if self._gas_ctx is not None:  # an ideal gas: its mass continuity, densities over the reference density
+            f, rho_ref = state.fields[0], state.phases[0].rho_kg_m3
+            density = (f.rho_kg_m3 / rho_ref, old[0].rho_kg_m3 / rho_ref,
+                       [r / rho_ref for r in self._gas_face_rho(state, f.vel_m_s)])
+            S_vol_1_s = self._gas_ctx.S_total / rho_ref
         return solve_volume_fraction(self.grid, alpha_old=old[0].alpha, vel=state.fields[0].vel_m_s,
                                      S_vol_1_s=S_vol_1_s, removal_rate_1_s=np.zeros(self.grid.shape),
                                      inflow_alpha=self._primary_inflow(state.phases[0].name, void), dt=dt,
-                                     method=self.settings.method, void=void)
+                                     method=self.settings.method, void=void, density=density)
 
     def _flux_alphas(self, state: FlowState, void: np.ndarray, alpha0: np.ndarray) -> list[list[np.ndarray]]:
         """Face fractions of every phase's flux; the primary's from ``alpha0`` (its own continuity's solution)."""
@@ -949,7 +1023,16 @@ class FluidSolver:
             _check_finite(state, f"{ph.name} enthalpy [J/kg]", f.h_J_kg, np.inf)
         T = [state.temperature_K(q) for q in range(len(state.phases))]
         report.mean_temperature_K = T
+        self._book(state, old, couplings, views, removed, residual, dt, report, H, k_eff, T, range(len(state.phases)))
+
+    def _book(self, state, old, couplings, views, removed, residual, dt: float, report: StepReport, H, k_eff, T,
+              phases):
+        """The flows of the phases ``phases`` (constant density) with their solved enthalpies, into ``report``;
+        ``H`` the exchange [W/K] between phases and ``T`` every phase's temperature as the exchange took it."""
+        g, s, V = self.grid, self.settings, self.grid.cell_volume_m3
         for q, (ph, f, fo, c) in enumerate(zip(state.phases, state.fields, old, couplings)):
+            if q not in phases:
+                continue
             fl = PhaseFlows()
             m_in, m_out = energy.boundary_mass_flow_kg_s(views[q], f.mass_flux_kg_s)
             e_in, e_out = energy.boundary_energy_flow_W(views[q], ph, alpha=f.alpha, h=f.h_J_kg,

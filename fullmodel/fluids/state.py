@@ -120,8 +120,8 @@ class PhaseFields:
         """Uniform fields at rest; ``Y`` (an ideal gas only): mass fractions in SPECIES order (default its
         composition)."""
         alpha = np.broadcast_to(np.asarray(alpha, float), grid.shape).copy()
-        faces = dict(vel_m_s=[np.zeros(grid.face_shape(a)) for a in range(3)],
-                     mass_flux_kg_s=[np.zeros(grid.face_shape(a)) for a in range(3)])
+        faces = {"vel_m_s": [np.zeros(grid.face_shape(a)) for a in range(3)],
+                 "mass_flux_kg_s": [np.zeros(grid.face_shape(a)) for a in range(3)]}
         gas = phase.ideal_gas
         if gas is None:
             if Y is not None:

@@ -57,7 +57,7 @@ def upwind_face_alpha(grid: Grid, alpha: np.ndarray, vel: list[np.ndarray], infl
 
 def solve_volume_fraction(grid: Grid, *, alpha_old: np.ndarray, vel: list[np.ndarray], S_vol_1_s: np.ndarray,
                           removal_rate_1_s: np.ndarray, inflow_alpha, dt: float, method: str = "direct",
-                          void: np.ndarray | None = None):
+                          void: np.ndarray | None = None, density=None):
     """New alpha of one phase from its own continuity (round-off negatives clipped to 0).
 
     Parameters
@@ -70,6 +70,9 @@ def solve_volume_fraction(grid: Grid, *, alpha_old: np.ndarray, vel: list[np.nda
     void : optional, per cell (1 - alpha_s)
         Given, a face carries the face void (cell mean) times the donor's share alpha / void
         (the primary phase's face fraction, see `solver`); the matrix stays an M-matrix.
+    density : optional, (rho, rho_old, rho_faces) relative to a reference density
+        A variable-density phase: its mass continuity (rho alpha - rho^n alpha^n) V/dt + sum_f rho_f Q_f
+        alpha_f = S V/rho_ref, with ``rho_faces`` the upwind face densities (so still an M-matrix).
 
     The clipping is a mass defect; `continuity_residual_m3_s` of the result shows it.
     """
@@ -80,9 +83,12 @@ def solve_volume_fraction(grid: Grid, *, alpha_old: np.ndarray, vel: list[np.nda
     cap = np.ones(n) if void is None else np.where(void > 0, void, 1.0)
     diag = (1.0 / dt + np.where(finite, removal_rate_1_s, 0.0)) * V * cap
     b = alpha_old * V / dt + S_vol_1_s * V
+    if density is not None:
+        diag = diag * density[0]
+        b = alpha_old * density[1] * V / dt + S_vol_1_s * V
     links = []
     for a in range(3):
-        Q0 = vel[a] * grid.face_area_m2(a)
+        Q0 = vel[a] * grid.face_area_m2(a) * (1.0 if density is None else density[2][a])
         Q = Q0 * (1.0 if void is None else to_faces(cap, a))
         lo, hi = sl(a, slice(None, -1)), sl(a, slice(1, None))
         Qi = Q[sl(a, slice(1, -1))]
