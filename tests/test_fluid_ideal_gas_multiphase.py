@@ -6,6 +6,8 @@
   and drains to a `LiquidOutlet`, the gas gives heat to the liquid (thesis Eq. 52–53 closures) and to the
   bed: every step converges, the fractions fill the void, the gas's species sum to 1, and the mass of each
   phase, each species and the energy of all phases close their ledgers to round-off.
+- A pool filling the void under a heated ideal gas (slow): the halved steps and the robust retry take it
+  through, bounded and conserving.
 """
 import numpy as np
 import pytest
@@ -19,7 +21,12 @@ from fullmodel.fluids import (
     SolverSettings,
 )
 from fullmodel.fluids.gas import IdealGas
-from fullmodel.fluids.interphase import PhasePair, gas_liquid_drag, gas_liquid_heat
+from fullmodel.fluids.interphase import (
+    ALPHA_Q_MIN,
+    PhasePair,
+    gas_liquid_drag,
+    gas_liquid_heat,
+)
 from fullmodel.fluids.solver import phase_inventory, species_inventory_kg
 from fullmodel.fluids.state import LiquidOutlet
 from fullmodel.grid import Grid, Patch
@@ -117,3 +124,42 @@ def test_hot_gas_through_draining_melt_closes_its_ledgers():
     assert T_g[0] > 800.0 and T_g[-1] < 500.0  # the gas cooled on its way up: its density varied
     assert state.fields[1].alpha[0, 5:12, 0].min() > 0.005  # the melt drains through the column
     assert exchange > 0.0  # the gas heats the liquid
+
+
+@pytest.mark.slow  # 31 s measured under load
+def test_a_pool_fills_the_void_under_a_heated_ideal_gas():
+    """Melt falls onto a closed bottom and fills the void while the gas above it is heated and leaves through
+    the top: the filling steps need the halving and the robust retry (the gas's own mass continuity for its
+    faces); every step converges, the liquid never exceeds the void, and both phases' mass balances close."""
+    grid = Grid((1, 6, 1), (0.02, 0.12, 0.02), patches={"y-": Patch("wall"), "y+": Patch("outlet", T_K=340.0),
+                                                       **SIDES_1D})
+    wax = FluidPhase("wax", 770.0, 2.76e-3, 3100.0, 0.12, viscosity_law="wax_liquid")
+    solver = FluidSolver(grid, SolverSettings(gravity_m_s2=(0.0, -G, 0.0), tol=1e-10, relax_alpha=0.5, max_halvings=2),
+                         pairs=[PhasePair(0, 1, gas_liquid_drag(0, 1), gas_liquid_heat(0, 1))],
+                         particle_drag={"wax": "gidaspow"})
+    state = FlowState.at_rest(grid, [GAS, wax], [1.0 - ALPHA_S, 0.0], 340.0)
+    S = np.where(np.arange(6) == 5, 600.0, 0.0)[None, :, None] * np.ones(grid.shape)
+    void = 1.0 - ALPHA_S
+    halved = 0
+    for _ in range(10):
+        a_g = np.clip(state.fields[0].alpha, ALPHA_Q_MIN, 1.0)
+        K = gidaspow_K(ALPHA_S, a_g, state.fields[0].rho_kg_m3, GAS.mu_Pa_s, D_S,
+                  np.linalg.norm(state.cell_velocity_m_s(0), axis=0))
+        couplings = [Coupling.none(grid, alpha_s=ALPHA_S, K_kg_m3s=K, S_heat_W_m3=5e4),
+                     Coupling.none(grid, alpha_s=ALPHA_S, d_p_m=D_S, S_mass_kg_m3s=S,
+                                   S_heat_W_m3=S * wax.enthalpy_J_kg(347.15))]
+        before = [phase_inventory(grid, state, q)[0] for q in range(2)]
+        r = solver.step(state, couplings, 0.25)
+        assert r.converged
+        halved += r.sub_steps > 1
+        a = state.fields[1].alpha
+        assert np.all(a >= 0) and np.all(a <= void * (1 + 1e-9)) and np.all(state.fields[0].alpha >= -1e-9)
+        g, w = r.phases["gas"], r.phases["wax"]
+        after = [phase_inventory(grid, state, q)[0] for q in range(2)]
+        assert after[1] - before[1] == pytest.approx(w.mass_source_kg - w.mass_out_kg, rel=1e-8)
+        assert after[0] - before[0] == pytest.approx(g.mass_in_kg - g.mass_out_kg + g.mass_source_kg
+                                                     + g.mass_defect_kg, rel=1e-9, abs=1e-15 * before[0])
+    assert halved >= 2
+    a = state.fields[1].alpha[0, :, 0]
+    assert np.all(a[:2] > 0.99 * void)  # two cells full
+    assert state.fields[0].T_K.max() > 400.0
