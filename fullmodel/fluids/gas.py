@@ -169,7 +169,7 @@ class IdealGas:
     """
 
     p_op_Pa: float = 101325.0
-    composition: dict = field(default_factory=lambda: dict(AIR))
+    composition: dict = field(default_factory=lambda: dict(AIR), hash=False)
     relax_rho: float = 1.0
 
     def __post_init__(self):
