@@ -25,7 +25,7 @@ import scipy.sparse.linalg as spla
 from scipy.linalg import lapack
 
 from ..grid import Grid, sl
-from .linsolve import BANDED_MAX_HALF_BANDWIDTH, StencilMatrix, _numbering, assemble
+from .linsolve import BANDED_MAX_HALF_BANDWIDTH, StencilMatrix, assemble
 
 _gbsv = lapack.get_lapack_funcs("gbsv", (np.zeros(1),))
 
@@ -111,8 +111,8 @@ def outflow_diag(op: AdvectiveOperator, boundary: dict) -> np.ndarray:
 def solve_many(A: StencilMatrix, B: np.ndarray) -> np.ndarray:
     """Solve A X = B for several right-hand sides B (n_rhs, n) with one factorisation."""
     B = np.atleast_2d(B)
-    num = _numbering(A.shape)
-    if num.half_band <= BANDED_MAX_HALF_BANDWIDTH:
+    # the half bandwidth of `linsolve`'s numbering (longest axis outermost): the points of one layer
+    if int(np.prod(A.shape)) // max(A.shape) <= BANDED_MAX_HALF_BANDWIDTH:
         ab, k, order = A.banded()
         rhs_ = np.empty((A.n, B.shape[0]))
         rhs_[order] = B.T
