@@ -150,6 +150,12 @@ def test_bad_input_refused_by_name():
     with pytest.raises(ConfigError, match="IdealGas composition.*sum to 0.9"):
         IdealGas(P_OP, {"N2": 0.9})
     assert IdealGas(P_OP, {"N2": 1.0 - 1e-7}).Y.sum() == 1.0  # inside gasmix's tolerance: normalised
+
+    class TwoSpecies:
+        species = ("N2", "O2")
+
+    with pytest.raises(ConfigError, match=r"mixture_thermo species = \('N2', 'O2'\); must be \('H2O'"):
+        IdealGas(P_OP, mixture_thermo=TwoSpecies())
     closed = Grid((2, 1, 1), (0.2, 0.1, 0.1))
     with pytest.raises(ConfigError, match="without an outlet.*need at least one 'outlet'"):
         FluidSolver(closed).step(FlowState.at_rest(closed, [AIR_PHASE], [1.0], 300.0), [Coupling.none(closed)], 0.1)

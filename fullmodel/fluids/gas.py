@@ -166,11 +166,14 @@ class IdealGas:
     relax_rho : float
         Under-relaxation (0, 1] of the density between outer iterations (the converged step does not
         depend on it).
+    mixture_thermo : `MixtureThermo`, optional
+        The thermo of the mixture (default `nasa_thermo`); its species must be `toolkit.gasmix.SPECIES`.
     """
 
     p_op_Pa: float = 101325.0
     composition: dict = field(default_factory=lambda: dict(AIR), hash=False)
     relax_rho: float = 1.0
+    mixture_thermo: MixtureThermo | None = field(default=None, compare=False, hash=False)
 
     def __post_init__(self):
         if not (np.isfinite(self.p_op_Pa) and self.p_op_Pa > 0):
@@ -178,6 +181,9 @@ class IdealGas:
         if not 0.0 < self.relax_rho <= 1.0:
             raise ConfigError(f"IdealGas relax_rho = {self.relax_rho}; must lie in (0, 1]")
         composition_vector(self.composition, "IdealGas composition")
+        if self.mixture_thermo is not None and tuple(self.mixture_thermo.species) != SPECIES:
+            raise ConfigError(f"IdealGas mixture_thermo species = {tuple(self.mixture_thermo.species)}; must be "
+                              f"{SPECIES} (the order of the mass fraction arrays)")
 
     @property
     def Y(self) -> np.ndarray:
@@ -186,7 +192,8 @@ class IdealGas:
 
     @property
     def thermo(self) -> MixtureThermo:
-        return nasa_thermo()
+        """The mixture thermo in use (``mixture_thermo``, else the shared `NasaThermo`)."""
+        return nasa_thermo() if self.mixture_thermo is None else self.mixture_thermo
 
     def density_kg_m3(self, T_K, Y) -> np.ndarray:
         """rho = p_op M(Y) / (R T) [kg/m^3], Y of shape (n_species,) + T.shape."""
