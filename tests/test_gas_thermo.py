@@ -6,9 +6,19 @@ import pytest
 from toolkit.chemistry import gas
 from toolkit.errors import ConfigError
 from toolkit.gas_thermo import (
-    GAS_CONSTANT_J_KMOL_K, SPECIES, density_kg_m3_nb, gas_thermo_data, mean_molar_mass_kg_kmol_nb, mixture_conductivity_W_mK_nb,
-    mixture_cp_J_kgK_nb, mixture_enthalpy_J_kg_nb, mixture_properties, mixture_viscosity_Pa_s_nb,
-    species_cp_J_kgK_nb, species_enthalpy_J_kg_nb, temperature_from_enthalpy_nb,
+    GAS_CONSTANT_J_KMOL_K,
+    SPECIES,
+    density_kg_m3_nb,
+    gas_thermo_data,
+    mean_molar_mass_kg_kmol_nb,
+    mixture_conductivity_W_mK_nb,
+    mixture_cp_J_kgK_nb,
+    mixture_enthalpy_J_kg_nb,
+    mixture_properties,
+    mixture_viscosity_Pa_s_nb,
+    species_cp_J_kgK_nb,
+    species_enthalpy_J_kg_nb,
+    temperature_from_enthalpy_nb,
 )
 
 TEMPERATURES_K = np.linspace(300.0, 2500.0, 23)
@@ -49,7 +59,7 @@ def test_mixture_properties_match_cantera():
     """h and c_p to 1e-12, density to 1e-13, Wilke viscosity and Mathur conductivity to 1e-10 relative."""
     d, g = gas_thermo_data(), gas()
     p = 2.0e5
-    worst = dict(cp=0.0, h=0.0, rho=0.0, W=0.0, mu=0.0, k=0.0)
+    worst = {"cp": 0.0, "h": 0.0, "rho": 0.0, "W": 0.0, "mu": 0.0, "k": 0.0}
     for Y in compositions():
         for T in TEMPERATURES_K:
             g.TPY = T, p, Y
@@ -60,7 +70,7 @@ def test_mixture_properties_match_cantera():
             worst["W"] = max(worst["W"], abs(mean_molar_mass_kg_kmol_nb(d, Y) / g.mean_molecular_weight - 1))
             worst["mu"] = max(worst["mu"], abs(mixture_viscosity_Pa_s_nb(d, T, Y) / g.viscosity - 1))
             worst["k"] = max(worst["k"], abs(mixture_conductivity_W_mK_nb(d, T, Y) / g.thermal_conductivity - 1))
-    limits = dict(cp=1e-12, h=1e-12, rho=1e-13, W=1e-13, mu=1e-10, k=1e-10)
+    limits = {"cp": 1e-12, "h": 1e-12, "rho": 1e-13, "W": 1e-13, "mu": 1e-10, "k": 1e-10}
     assert all(worst[q] < limits[q] for q in limits), worst
 
 

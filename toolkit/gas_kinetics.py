@@ -40,9 +40,18 @@ import numpy as np
 from toolkit import chemistry
 from toolkit.errors import ConfigError, SolverDivergedError
 from toolkit.gas_thermo import (
-    GasThermoData, N_SPECIES, SPECIES, checked_mass_fractions, checked_pressure, checked_temperature,
-    density_kg_m3_nb, gas_thermo_data, mean_molar_mass_kg_kmol_nb, mixture_enthalpy_J_kg_nb,
-    species_cp_h_nb, temperature_from_enthalpy_nb,
+    N_SPECIES,
+    SPECIES,
+    GasThermoData,
+    checked_mass_fractions,
+    checked_pressure,
+    checked_temperature,
+    density_kg_m3_nb,
+    gas_thermo_data,
+    mean_molar_mass_kg_kmol_nb,
+    mixture_enthalpy_J_kg_nb,
+    species_cp_h_nb,
+    temperature_from_enthalpy_nb,
 )
 
 RAMP_CONCENTRATION_KMOL_M3 = 1e-14
@@ -92,9 +101,9 @@ class KineticsData(NamedTuple):
 class ChemistrySettings(NamedTuple):
     """Tolerances and limits of the per-cell integrator."""
 
-    rtol: float = 1e-6
+    rtol: float = 1e-5
     """Relative tolerance on each mass fraction per sub-step."""
-    atol: float = 1e-12
+    atol: float = 1e-9
     """Absolute tolerance on each mass fraction per sub-step."""
     max_substeps: int = 20000
     """Accepted plus rejected sub-steps allowed per cell and call."""
@@ -417,6 +426,7 @@ def integrate_cell_nb(kin, settings, Y0, T0_K, p_Pa, dt_s, first_step_s, Y_out):
     rejected = 0
     status = STATUS_OK
     last_rejected = False
+    cause = STATUS_STEP_TOO_SMALL
     while t < dt_s:
         if accepted + rejected >= settings.max_substeps:
             status = STATUS_TOO_MANY_STEPS
@@ -426,7 +436,7 @@ def integrate_cell_nb(kin, settings, Y0, T0_K, p_Pa, dt_s, first_step_s, Y_out):
         if last:
             step = remaining
         elif step < settings.min_substep_s:
-            status = STATUS_STEP_TOO_SMALL
+            status = cause
             break
         _extent_jacobian_nb(kin, T, Y, p_Pa, g0, J, work)
         finite = True
@@ -439,6 +449,7 @@ def integrate_cell_nb(kin, settings, Y0, T0_K, p_Pa, dt_s, first_step_s, Y_out):
         code = _rodas3_step_nb(kin, Y, T, p_Pa, h_mix, step, g0, J, Y_new, err_Y, K, M, piv, g, xi, Ys)
         factor = 0.25
         accept = False
+        cause = code if code != STATUS_OK else STATUS_STEP_TOO_SMALL
         if code == STATUS_OK:
             norm = 0.0
             for k in range(n_s):
@@ -459,7 +470,7 @@ def integrate_cell_nb(kin, settings, Y0, T0_K, p_Pa, dt_s, first_step_s, Y_out):
                         factor = max(0.1, min(0.5, 0.9 * worst))
         if accept:
             for k in range(n_s):
-                Y[k] = Y_new[k] if Y_new[k] > 0.0 else 0.0
+                Y[k] = max(0.0, Y_new[k])
             T, ok = temperature_from_enthalpy_nb(kin.thermo, h_mix, Y, T)
             if not ok:
                 status = STATUS_TEMPERATURE_RANGE
@@ -535,7 +546,7 @@ class ReactedCells(NamedTuple):
     """Last trial sub-step of each cell: a good ``first_substep_s`` for its next call."""
 
 
-def react_cells(Y, T_K, p_Pa, dt_s, settings=ChemistrySettings(), first_substep_s=None,
+def react_cells(Y, T_K, p_Pa, dt_s, settings=None, first_substep_s=None,
                 raise_on_failure=True, n_threads=None) -> ReactedCells:
     """Advance n closed adiabatic constant-pressure cells of the mechanism over dt_s.
 
@@ -549,7 +560,8 @@ def react_cells(Y, T_K, p_Pa, dt_s, settings=ChemistrySettings(), first_substep_
         Constant pressure of each cell [Pa].
     dt_s : float
         Step [s], > 0.
-    settings : ChemistrySettings
+    settings : ChemistrySettings, optional
+        Default ``ChemistrySettings()``.
     first_substep_s : array_like, shape (n,), optional
         First trial sub-step per cell (default ``settings.first_substep_s``).
     raise_on_failure : bool
@@ -570,6 +582,7 @@ def react_cells(Y, T_K, p_Pa, dt_s, settings=ChemistrySettings(), first_substep_
     p = np.ascontiguousarray(np.broadcast_to(np.atleast_1d(checked_pressure(p_Pa)), (n,)), dtype=float)
     if not (np.isfinite(dt_s) and dt_s > 0.0):
         raise ConfigError(f"chemistry step dt_s = {dt_s}, must be finite and > 0")
+    settings = ChemistrySettings() if settings is None else settings
     _check_settings(settings)
     Y = np.ascontiguousarray(Y / Y.sum(axis=1, keepdims=True))
     first = np.full(n, settings.first_substep_s) if first_substep_s is None else \
