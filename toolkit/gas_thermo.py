@@ -118,7 +118,8 @@ def checked_mass_fractions(Y, name="Y"):
     off = np.abs(total - 1.0) > MASS_FRACTION_SUM_TOLERANCE
     if np.any(off):
         i = int(np.argmax(np.atleast_1d(off)))
-        raise ConfigError(f"{name} (row {i}) sums to {np.atleast_1d(total)[i]:.10g}, must be 1 within "
+        where = f" (row {i})" if arr.ndim == 2 else ""
+        raise ConfigError(f"{name}{where} sums to {np.atleast_1d(total)[i]:.10g}, must be 1 within "
                           f"{MASS_FRACTION_SUM_TOLERANCE}")
     return arr
 
@@ -327,3 +328,22 @@ def mixture_properties(T_K, Y, p_Pa=101325.0):
     out = np.empty((T.shape[0], len(MIXTURE_PROPERTY_FIELDS)))
     mixture_properties_nb(gas_thermo_data(), T, np.ascontiguousarray(Y), p, out)
     return out
+
+
+@nb.njit(cache=True)
+def temperatures_from_enthalpy_nb(data, h_J_kg, Y, T_guess_K, T_out):
+    """:func:`temperature_from_enthalpy_nb` per state (h (n,), Y (n, 8), guesses (n,)); returns -1 or the
+    first state whose inversion failed."""
+    for i in range(h_J_kg.shape[0]):
+        T, ok = temperature_from_enthalpy_nb(data, h_J_kg[i], Y[i], T_guess_K[i])
+        T_out[i] = T
+        if not ok:
+            return i
+    return -1
+
+
+@nb.njit(cache=True)
+def mixture_enthalpies_nb(data, T_K, Y, h_out):
+    """:func:`mixture_enthalpy_J_kg_nb` per state (T (n,), Y (n, 8))."""
+    for i in range(T_K.shape[0]):
+        h_out[i] = mixture_enthalpy_J_kg_nb(data, T_K[i], Y[i])
