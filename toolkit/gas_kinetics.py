@@ -177,6 +177,14 @@ def _factor_nb(kind, order, c, ramp):
 
 
 @nb.njit(cache=True)
+def _rate_constant_nb(kin, r, T_K):
+    """A T^b exp(-E/(R T)) of reaction r."""
+    k = kin.pre_exponential[r] * math.exp(-kin.activation_temperature_K[r] / T_K)
+    b = kin.temperature_exponent[r]
+    return k if b == 0.0 else k * T_K ** b
+
+
+@nb.njit(cache=True)
 def _concentrations_nb(kin, T_K, Y, p_Pa, c):
     rho = density_kg_m3_nb(kin.thermo, T_K, Y, p_Pa)
     for k in range(Y.shape[0]):
@@ -191,8 +199,7 @@ def rates_of_progress_nb(kin, T_K, Y, p_Pa, q):
     c = np.empty(n_s)
     rho = _concentrations_nb(kin, T_K, Y, p_Pa, c)
     for r in range(n_r):
-        v = (kin.pre_exponential[r] * T_K ** kin.temperature_exponent[r]
-             * math.exp(-kin.activation_temperature_K[r] / T_K))
+        v = _rate_constant_nb(kin, r, T_K)
         for k in range(n_s):
             if kin.factor_kind[k, r] != FACTOR_NONE:
                 v *= _factor_nb(kin.factor_kind[k, r], kin.order[k, r], c[k], kin.ramp_kmol_m3)[0]
@@ -243,8 +250,7 @@ def _extent_jacobian_nb(kin, T_K, Y, p_Pa, g, J, work):
         cp += Y[k] * cp_k[k]
     G = np.zeros((n_r, n_s))
     for r in range(n_r):
-        k_r = (kin.pre_exponential[r] * T_K ** kin.temperature_exponent[r]
-               * math.exp(-kin.activation_temperature_K[r] / T_K))
+        k_r = _rate_constant_nb(kin, r, T_K)
         q = k_r
         for k in range(n_s):
             dq_dc[k] = k_r

@@ -212,35 +212,63 @@ def density_kg_m3_nb(data, T_K, Y, p_Pa):
 
 
 @nb.njit(cache=True)
+def _mixture_h_cp_nb(data, T_K, Y):
+    """Mixture absolute enthalpy [J/kg] and c_p [J/(kg K)] in one pass over the species."""
+    h_RT = 0.0
+    cp_R = 0.0
+    for k in range(Y.shape[0]):
+        a = _coefficients_nb(data, k, T_K)
+        w = Y[k] / data.molar_mass_kg_kmol[k]
+        cp_R += w * (a[0] + T_K * (a[1] + T_K * (a[2] + T_K * (a[3] + T_K * a[4]))))
+        h_RT += w * (a[0] + T_K * (a[1] / 2.0 + T_K * (a[2] / 3.0 + T_K * (a[3] / 4.0 + T_K * a[4] / 5.0)))
+                     + a[5] / T_K)
+    R = data.gas_constant_J_kmolK
+    return h_RT * R * T_K, cp_R * R
+
+
+@nb.njit(cache=True)
 def temperature_from_enthalpy_nb(data, h_J_kg, Y, T_guess_K):
     """Temperature [K] at which the mixture Y has absolute enthalpy h, by Newton with bisection.
 
     h(T) increases strictly with T (c_p > 0), so the root in [T_min, T_max]
-    is unique; Newton steps that leave the current bracket are replaced by
-    bisection. Returns ``(T_K, ok)``; ``ok`` is False when h lies outside
+    is unique. Newton from the guess; a step that leaves the bracket known so
+    far (initially [T_min, T_max]) is replaced by bisection, so it always
+    converges. Returns ``(T_K, ok)``; ``ok`` is False when h lies outside
     [h(T_min), h(T_max)] (T is then the nearer end) or Newton did not meet
     ``TEMPERATURE_TOLERANCE_K`` in 100 iterations.
     """
     lo, hi = data.T_min_K, data.T_max_K
-    if mixture_enthalpy_J_kg_nb(data, lo, Y) > h_J_kg:
-        return lo, False
-    if mixture_enthalpy_J_kg_nb(data, hi, Y) < h_J_kg:
-        return hi, False
     T = min(max(T_guess_K, lo), hi)
     for _ in range(100):
-        r = mixture_enthalpy_J_kg_nb(data, T, Y) - h_J_kg
+        h, cp = _mixture_h_cp_nb(data, T, Y)
+        r = h - h_J_kg
         if r > 0.0:
             hi = T
         else:
             lo = T
-        dT = -r / mixture_cp_J_kgK_nb(data, T, Y)
+        dT = -r / cp
         if abs(dT) <= TEMPERATURE_TOLERANCE_K * T:
-            return T + dT, True
+            T_root = T + dT
+            if data.T_min_K <= T_root <= data.T_max_K:
+                return T_root, True
+            return min(max(T_root, data.T_min_K), data.T_max_K), False
         T_new = T + dT
         if not (lo < T_new < hi):
+            if hi - lo <= TEMPERATURE_TOLERANCE_K * T:
+                return _snap_to_range_nb(data, T), False
             T_new = 0.5 * (lo + hi)
         T = T_new
-    return T, False
+    return _snap_to_range_nb(data, T), False
+
+
+@nb.njit(cache=True)
+def _snap_to_range_nb(data, T_K):
+    """T, or the end of [T_min, T_max] it lies within the Newton tolerance of."""
+    if abs(T_K - data.T_min_K) <= TEMPERATURE_TOLERANCE_K * T_K:
+        return data.T_min_K
+    if abs(T_K - data.T_max_K) <= TEMPERATURE_TOLERANCE_K * T_K:
+        return data.T_max_K
+    return T_K
 
 
 @nb.njit(cache=True)
