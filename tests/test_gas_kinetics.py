@@ -18,6 +18,7 @@ from toolkit.gas_kinetics import (
     _rodas3_step_nb,
     element_mass_matrix,
     kinetics_data,
+    mass_production_nb,
     rates_of_progress_nb,
     react_cells,
 )
@@ -209,3 +210,40 @@ def test_bad_input_is_refused_naming_key_value_and_range():
         react_cells(Y, 1000.0, ATM, -1.0)
     with pytest.raises(ConfigError, match="rtol = 2"):
         react_cells(Y, 1000.0, ATM, 1e-3, ChemistrySettings(rtol=2.0))
+
+
+def mass_fractions(**named):
+    Y = np.zeros(len(SPECIES))
+    for s, v in named.items():
+        Y[SPECIES.index(s)] = v
+    return Y
+
+
+def test_steam_cracking_stops_when_the_steam_is_gone():
+    """Table 6.2's cracking is order 0 in H2O: Cantera runs it on without steam (H2O and CO2 negative);
+    here it stops when the steam is used up, having cracked one benzene per 5 H2O."""
+    dry = mass_fractions(C6H6=0.1, N2=0.9)
+    res = react_cells(dry, 1500.0, ATM, 100.0)
+    assert np.array_equal(res.Y[0], dry) and res.T_K[0] == 1500.0
+    _, reactor, network = cantera_reactor(1500.0, "C6H6:1, N2:25")
+    network.advance(1.0)
+    assert reactor.phase.Y[SPECIES.index("H2O")] < -1e-3  # the mechanism as Cantera runs it
+    wet = mass_fractions(C6H6=0.1, H2O=0.01, N2=0.89)
+    res = react_cells(wet, 1500.0, ATM, 100.0)
+    W = kinetics_data().thermo.molar_mass_kg_kmol
+    cracked_kmol = (wet - res.Y[0])[SPECIES.index("C6H6")] / W[SPECIES.index("C6H6")]
+    steam_kmol = wet[SPECIES.index("H2O")] / W[SPECIES.index("H2O")]
+    assert res.Y.min() >= 0.0 and res.Y[0, SPECIES.index("H2O")] < 1e-15
+    assert abs(cracked_kmol / (steam_kmol / 5.0) - 1.0) < 1e-3
+
+
+def test_mass_production_matches_cantera():
+    kin, g = kinetics_data(), gas()
+    Y, T = random_cells(10, seed=9)
+    for i in range(10):
+        g.TPY = T[i], ATM, Y[i]
+        omega = np.empty(8)
+        rho = mass_production_nb(kin, T[i], Y[i], ATM, omega)
+        reference = g.net_production_rates * g.molecular_weights
+        assert abs(rho / g.density - 1.0) < 1e-13
+        assert np.max(np.abs(omega - reference)) < 1e-11 * np.max(np.abs(reference))
