@@ -21,6 +21,7 @@ from toolkit.gas_kinetics import (
     mass_production_nb,
     rates_of_progress_nb,
     react_cells,
+    rodas_work_nb,
 )
 from toolkit.gas_thermo import (
     SPECIES,
@@ -107,13 +108,11 @@ def test_rodas3_step_has_order_three():
     errors = []
     for n in (4, 8, 16, 32):
         Y, T, dt = Y0.copy(), T0, t_end / n
-        scratch = [np.empty(8), np.empty((8, 8)), np.empty(8), np.empty(8), np.empty((4, 8)), np.empty((8, 8)),
-                   np.empty(8, np.int64), np.empty(8), np.empty(8), np.empty(8)]
-        g0, J, Y_new, err, K, M, piv, g, xi, Ys = scratch
+        w = rodas_work_nb(8, 8)
         for _ in range(n):
-            _extent_jacobian_nb(kin, T, Y, ATM, g0, J, np.empty((4, 8)))
-            assert _rodas3_step_nb(kin, Y, T, ATM, h, dt, g0, J, Y_new, err, K, M, piv, g, xi, Ys) == 0
-            Y = Y_new.copy()
+            _extent_jacobian_nb(kin, T, Y, ATM, w.g0, w.J, w.species_scratch)
+            assert _rodas3_step_nb(kin, Y, T, ATM, h, dt, w) == 0
+            Y = w.Y_new.copy()
             T, _ = temperature_from_enthalpy_nb(kin.thermo, h, Y, T)
         errors.append(np.max(np.abs(Y - reactor.phase.Y)))
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))

@@ -346,6 +346,37 @@ RODAS3_NEW_F = np.array([False, False, True, True])
 RODAS3_ERROR_ORDER = 3.0
 
 
+class RodasWork(NamedTuple):
+    """Scratch arrays of one Rodas3 step (built by :func:`rodas_work_nb`)."""
+
+    g0: np.ndarray
+    """Extent rates at the step's start, shape (reactions,)."""
+    J: np.ndarray
+    """Their Jacobian d g / d xi at constant p and h, shape (reactions, reactions)."""
+    Y_new: np.ndarray
+    err_Y: np.ndarray
+    """Mass fractions at the step's end and their error estimate, shape (species,)."""
+    K: np.ndarray
+    """Stage increments of the extents, shape (4, reactions)."""
+    M: np.ndarray
+    """LU factors of I / (gamma h) - J."""
+    piv: np.ndarray
+    g: np.ndarray
+    xi: np.ndarray
+    Ys: np.ndarray
+    species_scratch: np.ndarray
+    """Shape (4, species), for the Jacobian."""
+
+
+@nb.njit(cache=True)
+def rodas_work_nb(n_species, n_reactions):
+    """A fresh :class:`RodasWork`."""
+    return RodasWork(np.empty(n_reactions), np.empty((n_reactions, n_reactions)), np.empty(n_species),
+                     np.empty(n_species), np.empty((4, n_reactions)), np.empty((n_reactions, n_reactions)),
+                     np.empty(n_reactions, dtype=np.int64), np.empty(n_reactions), np.empty(n_reactions),
+                     np.empty(n_species), np.empty((4, n_species)))
+
+
 @nb.njit(cache=True)
 def _species_from_extents_nb(kin, Y, dxi, out):
     n_s, n_r = kin.stoich_kg_kmol.shape
@@ -357,8 +388,12 @@ def _species_from_extents_nb(kin, Y, dxi, out):
 
 
 @nb.njit(cache=True)
-def _rodas3_step_nb(kin, Y, T_K, p_Pa, h_J_kg, step_s, g0, J, Y_new, err_Y, K, M, piv, g, xi, Ys):
-    """One Rodas3 step of length step_s from (Y, T); fills Y_new and err_Y. Returns a status."""
+def _rodas3_step_nb(kin, Y, T_K, p_Pa, h_J_kg, step_s, w):
+    """One Rodas3 step of length step_s from (Y, T) with ``w.g0``, ``w.J`` at (Y, T) filled.
+
+    Fills ``w.Y_new`` and ``w.err_Y``; returns a ``STATUS_*``.
+    """
+    g0, J, Y_new, err_Y, K, M, piv, g, xi, Ys = w.g0, w.J, w.Y_new, w.err_Y, w.K, w.M, w.piv, w.g, w.xi, w.Ys
     n_r = g0.shape[0]
     inv = 1.0 / (RODAS3_GAMMA * step_s)
     for r in range(n_r):
@@ -415,17 +450,8 @@ def integrate_cell_nb(kin, settings, Y0, T0_K, p_Pa, dt_s, first_step_s, Y_out):
     h_mix = mixture_enthalpy_J_kg_nb(kin.thermo, T0_K, Y0)
     Y = Y0.copy()
     T = T0_K
-    Y_new = np.empty(n_s)
-    err_Y = np.empty(n_s)
-    Ys = np.empty(n_s)
-    g0 = np.empty(n_r)
-    g = np.empty(n_r)
-    xi = np.empty(n_r)
-    J = np.empty((n_r, n_r))
-    M = np.empty((n_r, n_r))
-    K = np.empty((4, n_r))
-    piv = np.empty(n_r, dtype=np.int64)
-    work = np.empty((4, n_s))
+    w = rodas_work_nb(n_s, n_r)
+    Y_new, err_Y, g0 = w.Y_new, w.err_Y, w.g0
     t = 0.0
     step = min(first_step_s, dt_s)
     accepted = 0
@@ -444,7 +470,7 @@ def integrate_cell_nb(kin, settings, Y0, T0_K, p_Pa, dt_s, first_step_s, Y_out):
         elif step < settings.min_substep_s:
             status = cause
             break
-        _extent_jacobian_nb(kin, T, Y, p_Pa, g0, J, work)
+        _extent_jacobian_nb(kin, T, Y, p_Pa, g0, w.J, w.species_scratch)
         finite = True
         for r in range(n_r):
             if not math.isfinite(g0[r]):
@@ -452,7 +478,7 @@ def integrate_cell_nb(kin, settings, Y0, T0_K, p_Pa, dt_s, first_step_s, Y_out):
         if not finite:
             status = STATUS_NOT_FINITE
             break
-        code = _rodas3_step_nb(kin, Y, T, p_Pa, h_mix, step, g0, J, Y_new, err_Y, K, M, piv, g, xi, Ys)
+        code = _rodas3_step_nb(kin, Y, T, p_Pa, h_mix, step, w)
         factor = 0.25
         accept = False
         cause = code if code != STATUS_OK else STATUS_STEP_TOO_SMALL
