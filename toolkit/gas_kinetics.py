@@ -585,7 +585,9 @@ def react_cells(Y, T_K, p_Pa, dt_s, settings=None, first_substep_s=None,
     Parameters
     ----------
     Y : array_like, shape (n, 8) or (8,)
-        Mass fractions in ``SPECIES`` order, >= 0, summing to 1 within 1e-6.
+        Mass fractions in ``SPECIES`` order, >= 0, summing to 1 within 1e-6;
+        used as given (not renormalised), so each cell's element masses and
+        enthalpy are those it came with.
     T_K : float or array_like, shape (n,)
         Temperatures, 200-6000 K.
     p_Pa : float or array_like, shape (n,)
@@ -616,7 +618,7 @@ def react_cells(Y, T_K, p_Pa, dt_s, settings=None, first_substep_s=None,
         raise ConfigError(f"chemistry step dt_s = {dt_s}, must be finite and > 0")
     settings = ChemistrySettings() if settings is None else settings
     _check_settings(settings)
-    Y = np.ascontiguousarray(Y / Y.sum(axis=1, keepdims=True))
+    Y = np.ascontiguousarray(Y)
     first = np.full(n, settings.first_substep_s) if first_substep_s is None else \
         np.array(np.broadcast_to(first_substep_s, (n,)), dtype=float)
     Y_out, T_out = np.empty_like(Y), np.empty(n)
