@@ -13,7 +13,8 @@ Integrator: Rodas3 (Sandu et al., Atmos. Environ. 31 (1997) 3459, the
 embedded order-2 estimate), with the analytic Jacobian, on the reaction
 extents xi_r [kmol/kg]: Y = Y0 + sum_r W nu_r xi_r, so every step changes Y
 only along the stoichiometric vectors and elements are conserved to
-round-off whatever the linear solves do. Step size from the error estimate
+round-off (one rounding of Y + W nu xi per sub-step) whatever the linear
+solves do. Step size from the error estimate
 (rtol, atol on Y); a step that would leave a mass fraction below
 ``-NEGATIVE_FRACTION_CLIP`` is rejected and shortened; values in
 ``[-NEGATIVE_FRACTION_CLIP, 0)`` are set to 0.
@@ -25,6 +26,9 @@ Cantera would let run into negative steam) is c^order above
 ``RAMP_CONCENTRATION_KMOL_M3`` and falls linearly to 0 below it, so each rate
 is Lipschitz and stops when a reactant it consumes is gone. Above that
 concentration the rates are Cantera's to round-off.
+
+Cells run on threads (``n_threads``; the kernel releases the GIL), each cell
+independently, so the result does not depend on the thread count.
 """
 
 from __future__ import annotations
