@@ -246,3 +246,22 @@ def test_mass_production_matches_cantera():
         reference = g.net_production_rates * g.molecular_weights
         assert abs(rho / g.density - 1.0) < 1e-13
         assert np.max(np.abs(omega - reference)) < 1e-11 * np.max(np.abs(reference))
+
+
+def test_pure_species_pairs_and_sparse_mixtures_at_high_pressure_all_succeed():
+    """Every pure species, every 50/50 pair and sparse random mixtures at 800-2500 K, 0.1-30 bar, 10 ms:
+    no failure, no negative fraction (traces that run out within a sub-step are used up exactly)."""
+    rng = np.random.default_rng(5)
+    rows = list(np.eye(8))
+    for i, j in itertools.combinations(range(8), 2):
+        rows.append(0.5 * (np.eye(8)[i] + np.eye(8)[j]))
+    for _ in range(30):
+        y = rng.random(8) * (rng.random(8) < 0.5)
+        if y.sum() > 0.0:
+            rows.append(y / y.sum())
+    Y = np.array(rows)
+    for T in (800.0, 1500.0, 2500.0):
+        for p in (1e4, 3e6):
+            res = react_cells(Y, T, p, 1e-2, raise_on_failure=False)
+            assert np.all(res.status == STATUS_OK), (T, p, np.flatnonzero(res.status))
+            assert np.all(np.isfinite(res.Y)) and res.Y.min() >= 0.0

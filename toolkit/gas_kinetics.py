@@ -15,9 +15,14 @@ extents xi_r [kmol/kg]: Y = Y0 + sum_r W nu_r xi_r, so every step changes Y
 only along the stoichiometric vectors and elements are conserved to
 round-off (one rounding of Y + W nu xi per sub-step) whatever the linear
 solves do. Step size from the error estimate
-(rtol, atol on Y); a step that would leave a mass fraction below
-``-NEGATIVE_FRACTION_CLIP`` is rejected and shortened; values in
-``[-NEGATIVE_FRACTION_CLIP, 0)`` are set to 0.
+(rtol, atol on Y). A step that would leave a mass fraction below
+``-NEGATIVE_FRACTION_CLIP`` is retried with the secant slope c^order / c
+for the factors of order < 1 in the Jacobian (a W-method step, positive for
+a consumed reactant at any step length; the error estimate still decides),
+and if it still would, the trace that runs out (its whole loss within
+10 atol) is used up by an explicit step of the current rates to the instant
+it hits 0 (along the extents, so elements stay conserved); else the step is
+shortened. Values in ``[-NEGATIVE_FRACTION_CLIP, 0)`` are set to 0.
 
 Exhausted reactants: concentrations enter at max(c, 0), and every
 concentration factor of order below 1 (CO oxidation's O2^0.25 and H2O^0.5,
@@ -160,8 +165,8 @@ def element_mass_matrix():
 
 
 @nb.njit(cache=True)
-def _factor_nb(kind, order, c, ramp):
-    """Concentration factor and its derivative d/dc."""
+def _factor_nb(kind, order, c, ramp, secant=False):
+    """Concentration factor and its derivative d/dc (``secant``: the slope f(c)/c for orders < 1)."""
     if kind == FACTOR_NONE:
         return 1.0, 0.0
     if kind == FACTOR_POWER:
@@ -174,7 +179,7 @@ def _factor_nb(kind, order, c, ramp):
     slope = ramp ** (order - 1.0)
     if c >= ramp:
         v = c ** order
-        return v, order * v / c
+        return v, (v / c if secant else order * v / c)
     if c <= 0.0:
         return 0.0, slope
     return slope * c, slope
@@ -234,11 +239,15 @@ def _extent_rates_nb(kin, T_K, Y, p_Pa, g):
 
 
 @nb.njit(cache=True)
-def _extent_jacobian_nb(kin, T_K, Y, p_Pa, g, J, work):
+def _extent_jacobian_nb(kin, T_K, Y, p_Pa, g, J, work, secant=False):
     """Fill g (extent rates) and J = dg/dxi at constant p and h (T follows Y), shape (8, 8).
 
     dg/dY at fixed T plus dg/dT times dT/dY_j = -h_j / c_p, then times the
     stoichiometric matrix. ``work`` has shape (4, 8) (species scratch).
+    ``secant``: each factor c^order of order < 1 enters with the slope
+    c^order / c instead of its derivative, which makes the linearly implicit
+    consumption of a reactant y / (1 + h rate / y) > 0 at any step (the exact
+    derivative, order c^order / c, overshoots to (1 - 1/order) y as h grows).
     """
     th = kin.thermo
     n_s, n_r = kin.order.shape
@@ -262,7 +271,7 @@ def _extent_jacobian_nb(kin, T_K, Y, p_Pa, g, J, work):
             kind = kin.factor_kind[k, r]
             if kind == FACTOR_NONE:
                 continue
-            v, dv = _factor_nb(kind, kin.order[k, r], c[k], kin.ramp_kmol_m3)
+            v, dv = _factor_nb(kind, kin.order[k, r], c[k], kin.ramp_kmol_m3, secant)
             q *= v
             for j in range(n_s):
                 dq_dc[j] *= dv if j == k else v
@@ -442,6 +451,53 @@ def _rodas3_step_nb(kin, Y, T_K, p_Pa, h_J_kg, step_s, w):
 
 
 @nb.njit(cache=True)
+def _exhaustion_time_nb(kin, Y, g0, max_time_s, max_change):
+    """Time until the first species with a net loss runs out at the rates g0, if short and small.
+
+    Returns tau > 0 when tau <= max_time_s and no mass fraction changes by
+    more than max_change over it; else 0.
+    """
+    n_s, n_r = kin.stoich_kg_kmol.shape
+    tau = max_time_s
+    found = False
+    for k in range(n_s):
+        rate = 0.0
+        for r in range(n_r):
+            rate += kin.stoich_kg_kmol[k, r] * g0[r]
+        if Y[k] > 0.0 and rate < 0.0 and Y[k] / -rate <= tau:
+            tau = Y[k] / -rate
+            found = True
+    if not found:
+        return 0.0
+    for k in range(n_s):
+        rate = 0.0
+        for r in range(n_r):
+            rate += kin.stoich_kg_kmol[k, r] * g0[r]
+        if abs(rate) * tau > max_change:
+            return 0.0
+    return tau
+
+
+@nb.njit(cache=True)
+def _exhaust_nb(kin, Y, g0, tau, scratch):
+    """Advance Y in place along the extents g0 tau (explicit); the species that runs out is set to 0.
+
+    The one that runs out comes within round-off of 0 (by the choice of tau);
+    it and any other value in [-NEGATIVE_FRACTION_CLIP, 0) become 0.
+    """
+    n_s, n_r = kin.stoich_kg_kmol.shape
+    xi = np.empty(n_r)
+    for r in range(n_r):
+        xi[r] = g0[r] * tau
+    _species_from_extents_nb(kin, Y, xi, scratch)
+    for k in range(n_s):
+        v = scratch[k]
+        if v < 0.0 or (Y[k] > 0.0 and v <= 4.0 * np.finfo(np.float64).eps * Y[k]):
+            v = 0.0
+        Y[k] = v
+
+
+@nb.njit(cache=True)
 def integrate_cell_nb(kin, settings, Y0, T0_K, p_Pa, dt_s, first_step_s, Y_out):
     """Advance one closed adiabatic constant-pressure cell over dt_s.
 
@@ -463,6 +519,7 @@ def integrate_cell_nb(kin, settings, Y0, T0_K, p_Pa, dt_s, first_step_s, Y_out):
     status = STATUS_OK
     last_rejected = False
     cause = STATUS_STEP_TOO_SMALL
+    secant = False
     while t < dt_s:
         if accepted + rejected >= settings.max_substeps:
             status = STATUS_TOO_MANY_STEPS
@@ -474,7 +531,7 @@ def integrate_cell_nb(kin, settings, Y0, T0_K, p_Pa, dt_s, first_step_s, Y_out):
         elif step < settings.min_substep_s:
             status = cause
             break
-        _extent_jacobian_nb(kin, T, Y, p_Pa, g0, w.J, w.species_scratch)
+        _extent_jacobian_nb(kin, T, Y, p_Pa, g0, w.J, w.species_scratch, secant)
         finite = True
         for r in range(n_r):
             if not math.isfinite(g0[r]):
@@ -504,7 +561,23 @@ def integrate_cell_nb(kin, settings, Y0, T0_K, p_Pa, dt_s, first_step_s, Y_out):
                             worst = min(worst, theta)
                     if not accept:
                         factor = max(0.1, min(0.5, 0.9 * worst))
+                        if not secant:
+                            secant = True
+                            factor = 1.0
+                        else:
+                            tau = _exhaustion_time_nb(kin, Y, g0, min(step, dt_s - t), 10.0 * settings.atol)
+                            if tau > 0.0:
+                                _exhaust_nb(kin, Y, g0, tau, w.Ys)
+                                T, ok = temperature_from_enthalpy_nb(kin.thermo, h_mix, Y, T)
+                                if not ok:
+                                    status = STATUS_TEMPERATURE_RANGE
+                                    break
+                                t = min(t + tau, dt_s)
+                                accepted += 1
+                                secant = False
+                                continue
         if accept:
+            secant = False
             for k in range(n_s):
                 Y[k] = max(0.0, Y_new[k])
             T, ok = temperature_from_enthalpy_nb(kin.thermo, h_mix, Y, T)
@@ -521,7 +594,8 @@ def integrate_cell_nb(kin, settings, Y0, T0_K, p_Pa, dt_s, first_step_s, Y_out):
         else:
             rejected += 1
             last_rejected = True
-            step *= min(factor, 0.5)
+            if factor < 1.0:
+                step *= min(factor, 0.5)
     for k in range(n_s):
         Y_out[k] = Y[k]
     return T, accepted, rejected, status, step
