@@ -108,7 +108,11 @@ class KineticsData(NamedTuple):
 
 
 class ChemistrySettings(NamedTuple):
-    """Tolerances and limits of the per-cell integrator."""
+    """Tolerances and limits of the per-cell integrator.
+
+    The default tolerances are those at which the closed-cell tests hold every
+    mass fraction within 1e-4 and T within 1 K of Cantera with a margin.
+    """
 
     rtol: float = 1e-5
     """Relative tolerance on each mass fraction per sub-step."""
@@ -501,7 +505,8 @@ def _exhaust_nb(kin, Y, g0, tau, scratch):
 def integrate_cell_nb(kin, settings, Y0, T0_K, p_Pa, dt_s, first_step_s, Y_out):
     """Advance one closed adiabatic constant-pressure cell over dt_s.
 
-    Returns ``(T_K, accepted_substeps, rejected_substeps, status, last_step_s)``;
+    Returns ``(T_K, accepted_substeps, rejected_substeps, status, next_step_s)``
+    (the sub-step the error control proposes next, not cut to the step's end);
     ``Y_out`` (shape (8,)) receives the mass fractions. On a status other than
     ``STATUS_OK`` the state returned is the last accepted one (finite).
     """
@@ -520,6 +525,7 @@ def integrate_cell_nb(kin, settings, Y0, T0_K, p_Pa, dt_s, first_step_s, Y_out):
     last_rejected = False
     cause = STATUS_STEP_TOO_SMALL
     secant = False
+    next_step = step
     while t < dt_s:
         if accepted + rejected >= settings.max_substeps:
             status = STATUS_TOO_MANY_STEPS
@@ -589,8 +595,9 @@ def integrate_cell_nb(kin, settings, Y0, T0_K, p_Pa, dt_s, first_step_s, Y_out):
             if last_rejected:
                 factor = min(factor, 1.0)
             last_rejected = False
+            next_step = step * factor
             if not last:
-                step *= factor
+                step = next_step
         else:
             rejected += 1
             last_rejected = True
@@ -598,14 +605,14 @@ def integrate_cell_nb(kin, settings, Y0, T0_K, p_Pa, dt_s, first_step_s, Y_out):
                 step *= min(factor, 0.5)
     for k in range(n_s):
         Y_out[k] = Y[k]
-    return T, accepted, rejected, status, step
+    return T, accepted, rejected, status, (next_step if status == STATUS_OK else step)
 
 
 @nb.njit(cache=True, nogil=True)
 def react_cells_nb(kin, settings, Y, T_K, p_Pa, dt_s, first_step_s, out):
     """:func:`integrate_cell_nb` over cells ``out.first_cell`` to ``out.stop_cell - 1``; releases the GIL.
 
-    ``first_step_s`` (n,) is overwritten with each cell's last trial step.
+    ``first_step_s`` (n,) is overwritten with each cell's proposed next sub-step.
     """
     for i in range(out.first_cell, out.stop_cell):
         T_new, acc, rej, st, last = integrate_cell_nb(kin, settings, Y[i], T_K[i], p_Pa[i], dt_s,
@@ -653,7 +660,7 @@ class ReactedCells(NamedTuple):
     status: np.ndarray
     """``STATUS_*`` of each cell (0 = ok), int64."""
     last_substep_s: np.ndarray
-    """Last trial sub-step of each cell: a good ``first_substep_s`` for its next call."""
+    """Sub-step each cell's error control proposes next: a good ``first_substep_s`` for its next call."""
 
 
 def react_cells(Y, T_K, p_Pa, dt_s, settings=None, first_substep_s=None,

@@ -325,7 +325,7 @@ def mixture_conductivity_W_mK_nb(data, T_K, Y):
     return 0.5 * (s1 + 1.0 / s2)
 
 
-@nb.njit(cache=True, parallel=False)
+@nb.njit(cache=True)
 def mixture_properties_nb(data, T_K, Y, p_Pa, out):
     """Fill ``out`` (shape (n, 5)) with rho, c_p, h, mu, lambda of each state (T (n,), Y (n, 8), p (n,))."""
     for i in range(T_K.shape[0]):
