@@ -106,3 +106,29 @@ def test_front_end_matches_kernels_and_refuses_bad_input():
         mixture_properties(1000.0, np.array([[0.6, 0.5, -0.1, 0, 0, 0, 0, 0]]))
     with pytest.raises(ConfigError, match="p_Pa"):
         mixture_properties(1000.0, {"N2": 1.0}, p_Pa=-1.0)
+
+
+def test_numba_mixture_thermo_on_cell_arrays_matches_cantera():
+    """Species on the first axis, cells (3, 4): h, c_p against Cantera, T(h) back to T, range refused."""
+    from toolkit.errors import ModelRangeError
+    from toolkit.gas_thermo import NumbaMixtureThermo
+
+    thermo, g = NumbaMixtureThermo(), gas()
+    rng = np.random.default_rng(3)
+    T = rng.uniform(300.0, 2500.0, (3, 4))
+    Y = rng.random((8, 3, 4))
+    Y /= Y.sum(axis=0)
+    h, cp = thermo.enthalpy_J_kg(T, Y), thermo.cp_J_kgK(T, Y)
+    for idx in np.ndindex(T.shape):
+        g.TPY = T[idx], 101325.0, Y[(slice(None),) + idx]
+        assert abs(h[idx] - g.enthalpy_mass) < 1e-12 * max(abs(g.enthalpy_mass), g.cp_mass * T[idx])
+        assert abs(cp[idx] / g.cp_mass - 1.0) < 1e-12
+    T_back = thermo.temperature_K(h, Y, np.full(T.shape, 1000.0))
+    assert np.max(np.abs(T_back - T) / T) < 1e-11
+    assert thermo.species == SPECIES and thermo.T_range_K == (200.0, 6000.0)
+    T_bad = T.copy()
+    T_bad[1, 2] = 7000.0
+    with pytest.raises(ModelRangeError, match=r"7000 K at cell \(1, 2\)"):
+        thermo.enthalpy_J_kg(T_bad, Y)
+    with pytest.raises(ModelRangeError, match=r"at cell \(0, 0\)"):
+        thermo.temperature_K(np.full(T.shape, -1e9), Y, T)

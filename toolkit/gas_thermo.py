@@ -29,7 +29,7 @@ import numba as nb
 import numpy as np
 
 from toolkit import chemistry
-from toolkit.errors import ConfigError
+from toolkit.errors import ConfigError, ModelRangeError
 from toolkit.gasmix import MASS_FRACTION_SUM_TOLERANCE, SPECIES, mass_fraction_vector
 
 N_SPECIES = len(SPECIES)
@@ -375,3 +375,78 @@ def mixture_enthalpies_nb(data, T_K, Y, h_out):
     """:func:`mixture_enthalpy_J_kg_nb` per state (T (n,), Y (n, 8))."""
     for i in range(T_K.shape[0]):
         h_out[i] = mixture_enthalpy_J_kg_nb(data, T_K[i], Y[i])
+
+
+def _cell_index(flat_index, shape):
+    return tuple(int(j) for j in np.unravel_index(flat_index, shape))
+
+
+class NumbaMixtureThermo:
+    """Mixture thermo of the 8 gasifier species on whole cell arrays, species on the first axis.
+
+    The interface a variable-density gas solver asks of a mixture's thermo:
+    ``species``, ``molar_mass_kg_mol``, ``T_range_K`` and h(T, Y), c_p(T, Y),
+    T(h, Y) on arrays, Y of shape (8,) + cell shape, evaluated by the numba
+    kernels of this module (NASA-7 of the mechanism's Solution). A
+    temperature outside 200-6000 K (given, or reached by the inversion) raises
+    ModelRangeError naming the cell.
+
+    Example: ``NumbaMixtureThermo().enthalpy_J_kg(np.array([298.15]), Y)`` with
+    Y of pure CO2 (shape (8, 1)) is -8.94e6 J/kg, its formation enthalpy.
+    """
+
+    def __init__(self):
+        self._data = gas_thermo_data()
+        self.species = SPECIES
+        self.molar_mass_kg_mol = self._data.molar_mass_kg_kmol * 1e-3
+        self.T_range_K = (self._data.T_min_K, self._data.T_max_K)
+
+    def _cells(self, T, Y):
+        T = np.asarray(T, dtype=float)
+        Y = np.asarray(Y, dtype=float)
+        if Y.shape != (N_SPECIES,) + T.shape:
+            raise ConfigError(f"mass fractions of shape {Y.shape}, expected {(N_SPECIES,) + T.shape}")
+        return T, np.ascontiguousarray(Y.reshape(N_SPECIES, -1).T)
+
+    def _check(self, T):
+        lo, hi = self.T_range_K
+        bad = ~(np.isfinite(T) & (T >= lo) & (T <= hi))
+        if np.any(bad):
+            i = int(np.flatnonzero(bad)[0])
+            raise ModelRangeError(f"gas temperature {T.flat[i]:g} K at cell {_cell_index(i, T.shape)} is "
+                                  f"outside the NASA-polynomial range [{lo}, {hi}] K")
+
+    def enthalpy_J_kg(self, T_K, Y):
+        """Mixture absolute enthalpy [J/kg] (formation included), shape of T."""
+        T, Yc = self._cells(T_K, Y)
+        self._check(T)
+        out = np.empty(T.size)
+        mixture_enthalpies_nb(self._data, np.ascontiguousarray(T.ravel()), Yc, out)
+        return out.reshape(T.shape)
+
+    def cp_J_kgK(self, T_K, Y):
+        """Mixture c_p [J/(kg K)], shape of T."""
+        T, Yc = self._cells(T_K, Y)
+        self._check(T)
+        out = np.empty(T.size)
+        mixture_cps_nb(self._data, np.ascontiguousarray(T.ravel()), Yc, out)
+        return out.reshape(T.shape)
+
+    def temperature_K(self, h_J_kg, Y, T_guess_K):
+        """T [K] with h(T, Y) = h (safeguarded Newton from the guess), shape of h."""
+        h = np.asarray(h_J_kg, dtype=float)
+        _, Yc = self._cells(h, Y)
+        guess = np.ascontiguousarray(np.broadcast_to(np.asarray(T_guess_K, dtype=float), h.shape).ravel())
+        out = np.empty(h.size)
+        bad = temperatures_from_enthalpy_nb(self._data, np.ascontiguousarray(h.ravel()), Yc, guess, out)
+        if bad >= 0:
+            raise ModelRangeError(f"gas enthalpy {h.flat[bad]:.6g} J/kg at cell {_cell_index(bad, h.shape)} "
+                                  f"lies outside h(T) for T in [{self.T_range_K[0]}, {self.T_range_K[1]}] K")
+        return out.reshape(h.shape)
+
+
+@nb.njit(cache=True)
+def mixture_cps_nb(data, T_K, Y, cp_out):
+    """:func:`mixture_cp_J_kgK_nb` per state (T (n,), Y (n, 8))."""
+    for i in range(T_K.shape[0]):
+        cp_out[i] = mixture_cp_J_kgK_nb(data, T_K[i], Y[i])
