@@ -1,4 +1,4 @@
-"""Mass and energy ledger of a run (DESIGN.md §6, issue 6 item 4).
+"""Mass and energy ledger of a run: what is stored, what crossed the boundary, the closure error.
 
 Every step records what is stored (per account: fluid phases, particles,
 latent heat, ...) at the end of the step and what crossed the system boundary

@@ -33,6 +33,8 @@ import numpy as np
 
 from toolkit import correlations, gasmix, melting
 from toolkit import particle_laws as pl
+from toolkit.particle_laws import (WATER, VOLATILE, CHAR, ASH, N_MASSES, STATE_T_K, STATE_ACCOUNT_J,
+    STATE_M_SOLIDUS_KG, STATE_RHO_SOLIDUS_KG_M3)
 from toolkit.errors import ConfigError
 from toolkit.gasmix import SPECIES
 
@@ -124,7 +126,7 @@ class ReactiveResult:
     element_closure: float          # max |C, H, O, N in - out| / max element amount
     state: np.ndarray               # final particle state (``particle_laws.STATE_FIELDS``)
     dm_gas_kg: np.ndarray = field(default_factory=lambda: np.zeros(len(SPECIES)))  # total gas exchanged
-    melt_kg: np.ndarray = field(default_factory=lambda: np.zeros(4))               # total melt per component
+    melt_kg: np.ndarray = field(default_factory=lambda: np.zeros(N_MASSES))               # total melt per component
 
     def law_sequence(self) -> list[str]:
         """Names of the laws in the order they became active (consecutive repeats dropped)."""
@@ -176,10 +178,10 @@ class _Gas:
 
 
 def _diameter_m(state, cls) -> float:
-    m = state[:4].sum()
-    if state[7] > 0.0:
-        return float(melting.sphere_diameter_m(state[8], m))
-    return float(melting.sphere_diameter_m(pl.particle_density_kg_m3_nb(state[:4], cls.component_density_kg_m3),
+    m = state[:N_MASSES].sum()
+    if state[STATE_M_SOLIDUS_KG] > 0.0:
+        return float(melting.sphere_diameter_m(state[STATE_RHO_SOLIDUS_KG_M3], m))
+    return float(melting.sphere_diameter_m(pl.particle_density_kg_m3_nb(state[:N_MASSES], cls.component_density_kg_m3),
                                            m))
 
 
@@ -196,9 +198,10 @@ def integrate(setup: ReactiveSetup) -> ReactiveResult:
     state = pl.new_particle_state(s.particle_class, s.diameter_m, s.T0_K)
     first = state.copy()
     heat = gas_H = melt_H = 0.0
-    dm_gas_sum, melt = np.zeros(len(SPECIES)), np.zeros(4)
-    rows = [(0.0, state[4], float(np.interp(0.0, sched_t, sched_T)), _diameter_m(state, cls), state[:4].sum(),
-             *state[:4], -1, 0.0, 0.0, 0.0)]
+    dm_gas_sum, melt = np.zeros(len(SPECIES)), np.zeros(N_MASSES)
+    rows = [(0.0, state[STATE_T_K], float(np.interp(0.0, sched_t, sched_T)), _diameter_m(state, cls),
+             state[:N_MASSES].sum(),
+             *state[:N_MASSES], -1, 0.0, 0.0, 0.0)]
     events = dict(dry=math.nan, devol=math.nan, char=math.nan, solidus=math.nan, removed=math.nan)
     t, removed = 0.0, False
     n_steps = int(math.ceil(s.t_end_s / s.dt_s - 1e-9))
@@ -210,7 +213,7 @@ def integrate(setup: ReactiveSetup) -> ReactiveResult:
         if s.film:
             Re = rho_f * s.slip_m_s * d / mu_f
             Sh = np.array([correlations.ranz_marshall(Re, mu_f / (rho_f * Dj)) for Dj in D])
-            film = np.asarray(pl.film_conductance_kg_m2sPa(Sh, D, d, 0.5 * (state[4] + T_gas)), dtype=float)
+            film = np.asarray(pl.film_conductance_kg_m2sPa(Sh, D, d, 0.5 * (state[STATE_T_K] + T_gas)), dtype=float)
         else:
             film = pl.NO_FILM_LIMIT
         new, law, q, dm_gas, ge, melt_ash, melt_char, melt_J, removed = pl.particle_step_nb(
@@ -221,17 +224,18 @@ def integrate(setup: ReactiveSetup) -> ReactiveResult:
         gas_H += ge
         melt_H += melt_J
         dm_gas_sum += dm_gas
-        melt[pl.ASH] += melt_ash
-        melt[pl.CHAR] += melt_char
-        for key, i in (("dry", pl.WATER), ("devol", pl.VOLATILE), ("char", pl.CHAR)):
+        melt[ASH] += melt_ash
+        melt[CHAR] += melt_char
+        for key, i in (("dry", WATER), ("devol", VOLATILE), ("char", CHAR)):
             if math.isnan(events[key]) and state[i] > 0.0 and new[i] == 0.0:
                 events[key] = t
-        if math.isnan(events["solidus"]) and new[7] > 0.0:
+        if math.isnan(events["solidus"]) and new[STATE_M_SOLIDUS_KG] > 0.0:
             events["solidus"] = t
         state = new
-        m = state[:4].sum()
-        beta = 1.0 - m / state[7] if state[7] > 0.0 else 0.0
-        rows.append((t, state[4], T_gas, _diameter_m(state, cls) if m > 0.0 else 0.0, m, *state[:4], law, beta,
+        m = state[:N_MASSES].sum()
+        beta = 1.0 - m / state[STATE_M_SOLIDUS_KG] if state[STATE_M_SOLIDUS_KG] > 0.0 else 0.0
+        rows.append((t, state[STATE_T_K], T_gas, _diameter_m(state, cls) if m > 0.0 else 0.0, m, *state[:N_MASSES],
+                     law, beta,
                      heat, melt.sum()))
         if removed:
             events["removed"] = t
@@ -239,17 +243,17 @@ def integrate(setup: ReactiveSetup) -> ReactiveResult:
     out = np.array(rows, dtype=float)
     cols = {name: out[:, j] for j, name in enumerate(COLUMNS)}
     H0 = pl.particle_state_enthalpy_J_nb(data, cls, first)
-    H1 = pl.particle_state_enthalpy_J_nb(data, cls, state) if state[:4].sum() > 0.0 else state[5]
+    H1 = pl.particle_state_enthalpy_J_nb(data, cls, state) if state[:N_MASSES].sum() > 0.0 else state[STATE_ACCOUNT_J]
     energy = abs((H1 + melt_H - H0) - (heat - gas_H)) / (abs(H0) + abs(heat) + abs(gas_H))
-    before = pl.component_elements_kmol(first[:4])
-    after = pl.component_elements_kmol(state[:4]) + pl.component_elements_kmol(melt) + pl.species_elements_kmol(
+    before = pl.component_elements_kmol(first[:N_MASSES])
+    after = pl.component_elements_kmol(state[:N_MASSES]) + pl.component_elements_kmol(melt) + pl.species_elements_kmol(
         dm_gas_sum)
     scale = np.max(before)
     elements = float(np.max(np.abs(after - before)) / scale) if scale > 0.0 else float(np.max(np.abs(after)))
     return ReactiveResult(
         columns=cols, law_names=dict(LAW_NAMES), t_drying_end_s=events["dry"],
         t_devolatilization_end_s=events["devol"], t_char_burnout_s=events["char"], t_solidus_s=events["solidus"],
-        t_removed_s=events["removed"], T_removed_K=float(state[4]) if removed else math.nan,
+        t_removed_s=events["removed"], T_removed_K=float(state[STATE_T_K]) if removed else math.nan,
         energy_closure=float(energy), element_closure=elements, state=state, dm_gas_kg=dm_gas_sum, melt_kg=melt)
 
 

@@ -2,8 +2,8 @@
 
 A model consumes a :class:`FluidState`: one constant set of density, heat
 capacity, conductivity and viscosity at a temperature. :func:`coolprop_state`
-gives one from CoolProp's low-level ``AbstractState`` (HEOS backend; about 15x
-faster per state than ``PropsSI``). Inner loops never call CoolProp: they use a
+gives one from CoolProp's low-level ``AbstractState`` (HEOS backend, cheaper per
+state than ``PropsSI``). Inner loops never call CoolProp: they use a
 :class:`PropertyTable`, a uniform temperature grid interpolated linearly by
 :meth:`PropertyTable.eval` (numpy) or :func:`interp_uniform_nb` (numba).
 

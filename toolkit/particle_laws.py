@@ -133,6 +133,12 @@ STATE_FIELDS = ("m_water_kg", "m_volatile_kg", "m_char_kg", "m_ash_kg", "T_K", "
 """Entries of a particle state vector. The last four are 0 until the particle first reaches
 its solidus; then they hold its diameter, mass, density and c_p there (§3.3.2 storage array)."""
 N_STATE = len(STATE_FIELDS)
+N_MASSES = len(COMPONENTS)
+"""The first ``N_MASSES`` state entries are the component masses, slots ``WATER`` ... ``ASH``."""
+(STATE_T_K, STATE_ACCOUNT_J, STATE_D_SOLIDUS_M, STATE_M_SOLIDUS_KG, STATE_RHO_SOLIDUS_KG_M3,
+ STATE_CP_SOLIDUS_J_KGK) = (STATE_FIELDS.index(f) for f in STATE_FIELDS[N_MASSES:])
+"""Slots of the temperature, the melting account and the solidus record in a state vector."""
+assert STATE_FIELDS[:N_MASSES] == tuple(f"m_{c}_kg" for c in COMPONENTS)
 
 
 class LawData(NamedTuple):
@@ -322,8 +328,8 @@ def new_particle_state(name: str, diameter_m: float, T_K: float, mass_fractions=
         raise ConfigError(f"particle mass fractions {mass_fractions} must be >= 0 and sum to 1")
     rho = 1.0 / np.sum(y / cls.component_density_kg_m3)
     state = np.zeros(N_STATE)
-    state[:4] = y * melting.sphere_mass_kg(rho, diameter_m)
-    state[4] = T_K
+    state[:N_MASSES] = y * melting.sphere_mass_kg(rho, diameter_m)
+    state[STATE_T_K] = T_K
     return state
 
 
@@ -788,7 +794,7 @@ def select_law_nb(state):
         return LAW_VAPORIZATION
     if state[VOLATILE] > 0.0:
         return LAW_DEVOLATILIZATION
-    if state[7] > 0.0:
+    if state[STATE_M_SOLIDUS_KG] > 0.0:
         return LAW_COMBUSTION_MELTING
     if state[CHAR] > 0.0:
         return LAW_SURFACE_REACTIONS
@@ -798,10 +804,11 @@ def select_law_nb(state):
 @nb.njit(cache=True)
 def particle_state_enthalpy_J_nb(data, cls, state):
     """Enthalpy of a particle state [J], account included (the ledger's H + account)."""
-    masses = state[:4]
-    if state[7] > 0.0:
-        return melting_stage_enthalpy_J_nb(data, masses, state[4], state[9], cls.T_solidus_K) + state[5]
-    return particle_enthalpy_J_nb(data, masses, state[4]) + state[5]
+    masses = state[:N_MASSES]
+    if state[STATE_M_SOLIDUS_KG] > 0.0:
+        return (melting_stage_enthalpy_J_nb(data, masses, state[STATE_T_K], state[STATE_CP_SOLIDUS_J_KGK],
+                                            cls.T_solidus_K) + state[STATE_ACCOUNT_J])
+    return particle_enthalpy_J_nb(data, masses, state[STATE_T_K]) + state[STATE_ACCOUNT_J]
 
 
 @nb.njit(cache=True)
@@ -838,8 +845,8 @@ def particle_step_nb(data, cls, state, h_W_m2K, T_gas_K, X, p_Pa, dt_s, film_kg_
         (beta = 1 - m/m0, Appendix B step 8): hand its state to the liquid.
     """
     law = select_law_nb(state)
-    masses = state[:4].copy()
-    T = state[4]
+    masses = state[:N_MASSES].copy()
+    T = state[STATE_T_K]
     rho_c = cls.component_density_kg_m3
     new_state = state.copy()
     melt_ash = 0.0
@@ -847,10 +854,11 @@ def particle_step_nb(data, cls, state, h_W_m2K, T_gas_K, X, p_Pa, dt_s, film_kg_
     melt_enthalpy = 0.0
     if law == LAW_COMBUSTION_MELTING:
         new, T_new, account, heat, dm_gas, gas_enthalpy, melt_ash, melt_char, melt_enthalpy = \
-            combustion_melting_step_nb(data, masses, T, state[5], state[6], state[8], state[9], latent_J_kg,
+            combustion_melting_step_nb(data, masses, T, state[STATE_ACCOUNT_J], state[STATE_D_SOLIDUS_M],
+                                       state[STATE_RHO_SOLIDUS_KG_M3], state[STATE_CP_SOLIDUS_J_KGK], latent_J_kg,
                                        cls.T_solidus_K, cls.T_liquidus_K, h_W_m2K, T_gas_K, X, p_Pa, dt_s,
                                        cls.char_A, cls.char_E_J_mol, film_kg_m2sPa, f_h, mode)
-        new_state[5] = account
+        new_state[STATE_ACCOUNT_J] = account
     else:
         if law == LAW_VAPORIZATION:
             new, T_new, heat, dm_gas, gas_enthalpy = vaporization_step_nb(
@@ -869,16 +877,17 @@ def particle_step_nb(data, cls, state, h_W_m2K, T_gas_K, X, p_Pa, dt_s, film_kg_
         if (cls.melts and new[WATER] == 0.0 and new[VOLATILE] == 0.0 and T_new >= cls.T_solidus_K
                 and m_new > 0.0):
             T_s = cls.T_solidus_K
-            new_state[5] = (state[5] + particle_enthalpy_J_nb(data, new, T_new)
+            new_state[STATE_ACCOUNT_J] = (state[STATE_ACCOUNT_J] + particle_enthalpy_J_nb(data, new, T_new)
                             - particle_enthalpy_J_nb(data, new, T_s))
             T_new = T_s
             rho = particle_density_kg_m3_nb(new, rho_c)
-            new_state[6] = melting.sphere_diameter_m(rho, m_new)
-            new_state[7] = m_new
-            new_state[8] = rho
-            new_state[9] = particle_cp_J_kgK_nb(data, new, T_s)
-    new_state[:4] = new
-    new_state[4] = T_new
+            new_state[STATE_D_SOLIDUS_M] = melting.sphere_diameter_m(rho, m_new)
+            new_state[STATE_M_SOLIDUS_KG] = m_new
+            new_state[STATE_RHO_SOLIDUS_KG_M3] = rho
+            new_state[STATE_CP_SOLIDUS_J_KGK] = particle_cp_J_kgK_nb(data, new, T_s)
+    new_state[:N_MASSES] = new
+    new_state[STATE_T_K] = T_new
     m = new.sum()
-    removed = m <= 0.0 or (new_state[7] > 0.0 and 1.0 - m / new_state[7] >= melting.REMOVAL_BETA)
+    m_solidus = new_state[STATE_M_SOLIDUS_KG]
+    removed = m <= 0.0 or (m_solidus > 0.0 and 1.0 - m / m_solidus >= melting.REMOVAL_BETA)
     return new_state, law, heat, dm_gas, gas_enthalpy, melt_ash, melt_char, melt_enthalpy, removed

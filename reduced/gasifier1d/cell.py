@@ -1,40 +1,11 @@
 """One cell of the shaft in one time step: gas from below, the cohorts in the cell, wall loss, kinetics.
 
-The gas the solids of a cell see is the cell's mixed gas before its
-homogeneous kinetics (operator split: exchange, then kinetics over the gas
-residence time). Its temperature T is the root of
-
-    T_mix(T) - T = 0,
-
-where T_mix is the temperature of inflow + exact particle-law sources of the
-step taken against T - wall loss U A (T - T_amb). Where the solids only take
-heat, their uptake grows with T, T_mix falls with T and the root is unique
-(where char burns that argument does not hold; no second root has been
-found). The root is walked to by secant steps from the cell's last
-temperature and slope (:func:`secant_root`), or, where that walk does not
-arrive, bracketed outward from there and found by Brent.
-
-Char exchange, implicit in the same solve: the cohorts whose law takes gas
-from their char do so linearly in the mole fractions,
-r_j = K_j x_j [kmol C/s] (:func:`.cohorts.char_conductance_nb`), so with the
-outflow moles N the cell's mole fractions solve
-
-    x_O2  = a_O2 / (N + K_O2),
-    x_CO2 = (a_CO2 + K_O2 x_O2) / (N + K_CO2),
-    x_H2O = a_H2O / (N + K_H2O),   N = a + K_CO2 x_CO2 + K_H2O x_H2O,
-
-(a: moles arriving, inflow plus the X-independent sources of the other
-cohorts): the char can never take more O2, CO2 or H2O than the cell holds, and
-the particle laws called with these x take exactly K_j x_j (less for a cohort
-whose char runs out within the step). No flow is ever clipped: a negative
-flow beyond round-off raises :class:`SolverDivergedError` naming the term and
-the cell.
-
-A cell that holds no cohorts (the freeboard: most cells) has flows and mole
-fractions that do not depend on T; its solve takes them once and evaluates
-only the wall loss and the temperature of the enthalpy per trial T, with the
-same operations as the general evaluation, so its root and results are the
-same to the bit (on the scene the step then took 0.82 of its former wall time, commit c5ebd7b).
+The gas temperature T is the root of T_mix(T) - T = 0 (inflow plus the particle-law sources of the
+step taken at T, less the wall loss), found by :func:`secant_root` from the cell's last temperature
+and slope, else bracketed and solved by Brent. The char's uptake K_j x_j of O2, CO2, H2O is implicit in
+the same solve (:func:`implicit_char_mole_fractions`), so no flow is clipped; a negative flow beyond
+round-off raises :class:`SolverDivergedError` naming the term and the cell. The equations:
+``docs/notes/gasifier1d.md`` (section ``cell``).
 """
 
 from __future__ import annotations
@@ -48,6 +19,7 @@ from scipy.optimize import brentq
 from toolkit import particle_laws as pl
 from toolkit.errors import CdmeltError, SolverDivergedError
 from reduced.gasifier1d import gas as gasmod
+from reduced.gasifier1d.gas import N_SPECIES
 from reduced.gasifier1d.cohorts import char_conductance_nb, step_cohorts_nb, char_takers_nb
 
 O2, CO2, CO, H2O, H2 = (gasmod.SPECIES.index(s) for s in ("O2", "CO2", "CO", "H2O", "H2"))
@@ -61,8 +33,8 @@ class CellResult(NamedTuple):
     """Species flows leaving the cell after the kinetics."""
     H_W: float
     wall_W: float
-    gas_props: tuple
-    """rho, mu, k, cp, superficial speed and the (3,) diffusivities of O2, CO2, H2O the cohorts saw."""
+    gas_props: gasmod.GasProps
+    """Properties of the gas the cohorts saw."""
     dm_kg_s: np.ndarray
     """Species sources of the solids [kg/s]."""
     solid_energy_W: float
@@ -130,7 +102,7 @@ class CellSolver:
         m_in = F_in.sum()
         rho, mu, k, cp, diff = gasmod.properties(g, T, X_guess, p)
         U = m_in / (rho * self.grid.area_m2[i])
-        dm = np.zeros(8)
+        dm = np.zeros(N_SPECIES)
         totals = np.zeros(5)   # gas energy, melt ash, melt char, melt enthalpy, h A of the cell's cohorts
 
         def advance(c, states, counts, which, X):
@@ -158,7 +130,8 @@ class CellSolver:
         F = F_in + dm / dt
         gasmod.check_flows(F, "the char reactions", i)
         r, H, wall = self._balance(i, T, F, H_in, ge / dt, trial)
-        return r, (X, F, H, wall, (rho, mu, k, cp, U, diff), dm / dt, ge / dt, ma / dt, mc / dt, mH / dt, hA)
+        props = gasmod.GasProps(rho, mu, k, cp, U, diff)
+        return r, (X, F, H, wall, props, dm / dt, ge / dt, ma / dt, mc / dt, mH / dt, hA)
 
     def _balance(self, i, T, F, H_in, solids_W, trial):
         """T_mix(T) - T of gas flows F with the inflow enthalpy H_in, the solids' energy source and the wall
@@ -186,7 +159,8 @@ class CellSolver:
             rho, mu, k, cp, diff = gasmod.properties(self.g, T, X_guess, self.p.pressure_Pa)
             U = F_in.sum() / (rho * self.grid.area_m2[i])
             r, H, wall = self._balance(i, T, F, H_in, 0.0, False)
-            return r, (X, F, H, wall, (rho, mu, k, cp, U, diff), np.zeros(8), 0.0, 0.0, 0.0, 0.0, 0.0)
+            props = gasmod.GasProps(rho, mu, k, cp, U, diff)
+            return r, (X, F, H, wall, props, np.zeros(N_SPECIES), 0.0, 0.0, 0.0, 0.0, 0.0)
         return evaluate
 
     def solve(self, i, F_in, H_in, T_guess, X_guess, cohorts, dt, new_states, removed, eps_gas, cond_K_s=0.0):
@@ -252,8 +226,8 @@ def secant_root(f, T0, slope, lo_K=255.0, hi_K=5800.0):
 
     Each step is -f(T) / s with s the secant slope of the last two evaluations, at most ROOT_MAX_STEP_K long;
     once f has taken both signs, a step that leaves the bracket is replaced by its midpoint. Converged when
-    the next step, with a slope measured on this root (not the last step's alone), is below ROOT_XTOL_K +
-    ROOT_RTOL T: the last point evaluated is returned, so its evaluation is the root's (superlinear
+    the next step, with a slope from two evaluations of this root (not the last step's alone), is below
+    ROOT_XTOL_K + ROOT_RTOL T: the last point evaluated is returned, so its evaluation is the root's (superlinear
     convergence: its error is well below that step). Returns (T, slope), or (None, None) after
     ROOT_MAX_EVALUATIONS evaluations or where the walk is held at a bound of [lo_K, hi_K] with f != 0 (the
     caller's bracket then raises, naming the cell).
@@ -261,8 +235,7 @@ def secant_root(f, T0, slope, lo_K=255.0, hi_K=5800.0):
     The steps are short so that, should f have more than one root (where char burns the uniqueness argument
     of the module docstring does not hold), the walk stops at the first one from the last temperature, the
     state the cell continues from; a root farther than the walk reaches is left to the caller's bracket and
-    Brent, as before. On the scene's steady march this takes 3-4 evaluations where bracketing and Brent took
-    6-8 (cProfile of 30 steps of the scene at its steady state, before and after).
+    Brent.
     """
     lo, hi = -np.inf, np.inf             # f(lo) > 0 > f(hi) once found
     T, fT = T0, f(T0)

@@ -1,18 +1,9 @@
 """Numba kernels for the particle cohorts of one cell: one time step of the toolkit particle laws.
 
-A cohort is the particles of one class fed in one time step (count N,
-identical state); they descend together. In a step each cohort of the cell
-takes one :func:`toolkit.particle_laws.particle_step_nb` call of length dt
-against the cell's gas, so its char uptake is linear in the gas mole
-fractions with the conductance :func:`char_conductance_nb` returns (particle
-temperature and area at the start of the step, as the char law takes them):
-this is what lets the gas solve the char-O2/CO2/H2O exchange implicitly
-(:mod:`reduced.gasifier1d.cell`).
-
-Heat transfer: Wakao-Kaguei Nu on the superficial velocity; mass transfer by
-the same law with Sc for Pr (heat-mass analogy), giving the film conductance
-of :func:`toolkit.particle_laws.film_conductance_kg_m2sPa` (written out here
-inside numba).
+A cohort is the particles of one class fed in one step (count N, one state). Each takes one
+:func:`toolkit.particle_laws.particle_step_nb` call against the cell's gas; its char uptake is linear in
+the mole fractions with the conductance :func:`char_conductance_nb`, which lets :mod:`.cell` solve the
+exchange implicitly. Heat transfer: Wakao-Kaguei; mass transfer by the heat-mass analogy.
 """
 
 from __future__ import annotations
@@ -24,26 +15,31 @@ import numpy as np
 
 from toolkit import melting
 from toolkit import particle_laws as pl
+from toolkit.particle_laws import (WATER, VOLATILE, CHAR, ASH, N_MASSES, STATE_T_K, STATE_M_SOLIDUS_KG,
+    STATE_RHO_SOLIDUS_KG_M3)
 from toolkit.correlations import wakao_kaguei_nb
+from reduced.gasifier1d.gas import N_SPECIES
 
 
 @nb.njit(cache=True)
 def particle_diameter_m_nb(cls, state):
     """Diameter of a cohort's particle [m] (solidus density once melting has begun), as the laws take it."""
-    m = state[0] + state[1] + state[2] + state[3]
+    m = state[WATER] + state[VOLATILE] + state[CHAR] + state[ASH]
     if m <= 0.0:
         return 0.0
-    rho = state[8] if state[7] > 0.0 else pl.particle_density_kg_m3_nb(state[:4], cls.component_density_kg_m3)
+    rho = state[STATE_RHO_SOLIDUS_KG_M3] if state[STATE_M_SOLIDUS_KG] > 0.0 else \
+        pl.particle_density_kg_m3_nb(state[:N_MASSES], cls.component_density_kg_m3)
     return melting.sphere_diameter_m(rho, m)
 
 
 @nb.njit(cache=True)
 def particle_volume_m3_nb(cls, state):
     """Volume of one particle of a cohort [m3]."""
-    m = state[0] + state[1] + state[2] + state[3]
+    m = state[WATER] + state[VOLATILE] + state[CHAR] + state[ASH]
     if m <= 0.0:
         return 0.0
-    rho = state[8] if state[7] > 0.0 else pl.particle_density_kg_m3_nb(state[:4], cls.component_density_kg_m3)
+    rho = state[STATE_RHO_SOLIDUS_KG_M3] if state[STATE_M_SOLIDUS_KG] > 0.0 else \
+        pl.particle_density_kg_m3_nb(state[:N_MASSES], cls.component_density_kg_m3)
     return m / rho
 
 
@@ -53,7 +49,7 @@ def _transfer_nb(data, cls, state, T_gas_K, rho_g, mu_g, k_g, cp_g, U_sup_m_s, d
     d = particle_diameter_m_nb(cls, state)
     Re = rho_g * U_sup_m_s * d / mu_g
     h = wakao_kaguei_nb(Re, mu_g * cp_g / k_g) * k_g / d
-    T_film = 0.5 * (state[4] + T_gas_K)
+    T_film = 0.5 * (state[STATE_T_K] + T_gas_K)
     film = np.empty(3)
     for j in range(3):
         if film_on:
@@ -71,7 +67,7 @@ def takes_char_gas_nb(state):
     law = pl.select_law_nb(state)
     if law == pl.LAW_SURFACE_REACTIONS:
         return True
-    return law == pl.LAW_COMBUSTION_MELTING and state[2] > 0.0
+    return law == pl.LAW_COMBUSTION_MELTING and state[CHAR] > 0.0
 
 
 @nb.njit(cache=True)
@@ -101,7 +97,7 @@ def char_conductance_nb(data, cls, states, counts, select, T_gas_K, p_Pa, rho_g,
         _h, film, area = _transfer_nb(data, cls, st, T_gas_K, rho_g, mu_g, k_g, cp_g, U_sup_m_s, diff_m2_s,
                                       film_on)
         for j in range(3):
-            k_j = cls.char_A[j] * math.exp(-cls.char_E_J_mol[j] * 1000.0 / (pl.GAS_CONSTANT_J_KMOL_K * st[4]))
+            k_j = cls.char_A[j] * math.exp(-cls.char_E_J_mol[j] * 1000.0 / (pl.GAS_CONSTANT_J_KMOL_K * st[STATE_T_K]))
             if k_j > 0.0:
                 K[j] += counts[c] * area * p_Pa / (1.0 / k_j + 1.0 / film[j]) / data.carbon_molar_mass
     return K
@@ -126,11 +122,11 @@ def step_cohorts_nb(data, cls, states, counts, select, dt_s, T_gas_K, X, p_Pa, r
 
     Returns
     -------
-    dm_gas_kg (8,), gas_energy_J, melt_ash_kg, melt_char_kg, melt_enthalpy_J, hA_W_K
+    dm_gas_kg (N_SPECIES,), gas_energy_J, melt_ash_kg, melt_char_kg, melt_enthalpy_J, hA_W_K
         Sums over the cohorts (count times per particle) for the step; the gas
         energy is sum N (gas_enthalpy - heat_from_gas), what the gas gains.
     """
-    dm = np.zeros(8)
+    dm = np.zeros(N_SPECIES)
     ge = 0.0
     ma = 0.0
     mc = 0.0
@@ -146,7 +142,8 @@ def step_cohorts_nb(data, cls, states, counts, select, dt_s, T_gas_K, X, p_Pa, r
         hA += N * h * area
         src = 0.0
         if cond_K_s != 0.0:
-            src = pl.particle_cp_J_kgK_nb(data, st[:4], st[4]) * (st[0] + st[1] + st[2] + st[3]) * cond_K_s
+            src = (pl.particle_cp_J_kgK_nb(data, st[:N_MASSES], st[STATE_T_K])
+                   * (st[WATER] + st[VOLATILE] + st[CHAR] + st[ASH]) * cond_K_s)
         new, _law, heat, dmg, gas_h, a, ch, H, gone = pl.particle_step_nb(
             data, cls, st, h, T_gas_K + src / (h * area), X, p_Pa, dt_s, film, latent_J_kg, f_h, mode, T_boil_K)
         dm += N * dmg

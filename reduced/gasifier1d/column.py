@@ -1,31 +1,10 @@
-"""The solids column: layers of cohorts stacked on the main-tuyere level (the burden rests on the hearth).
+"""The solids column: layers of particle cohorts stacked on the main-tuyere level, fed one layer a step.
 
-Every time step one layer is fed at the top: one cohort per class (MSW, coal,
-slag) with N dt particles of the feed state. Layers keep their order (plug
-flow of the mixture, no segregation); a layer's height follows from the bulk
-volume of the layers below it, sum of particle volumes / (1 - eps), filled
-into the shaft from the main tuyeres up. So the bed surface is a result, and
-the burden always meets the main-tuyere gas at the bottom. A cohort leaves
-the column only through its particle law (burnt out, or removed to the melt
-at beta >= 0.95); a layer whose cohorts are all gone is dropped.
-
-Spreading over the cells (:meth:`Column.spread`): a layer spans a bulk-volume
-interval that in general overlaps two (or more) cells. It is cut into pieces,
-one per cell it overlaps, each with the layer's particle state and the
-layer's count times the overlapping share of its bulk volume; each piece
-steps against its own cell's gas. After the step the pieces stay apart where
-they lie in different cells (they become layers of their own, with the feed
-time of the layer they came from), and the pieces of one feed layer that lie
-in the same cell are merged (:func:`merge_pieces_nb`: count-weighted
-component masses and the pieces' total enthalpy, so the merge conserves every
-element and the energy exactly). So a feed layer is at most one layer per
-cell it overlaps, and nothing is mixed across a cell face (a fixed bed keeps
-its front). Assigning each layer whole to the cell of its centre instead
-made the cells' solids jump as layers crossed a face: the state of the shaft
-never settled (the step's accumulation swung by 0.1-0.8 of the throughput);
-the spread makes the step a continuous function of the state. Pieces that
-straddle the solidus (some melting, some not) are not merged: the melting
-ones form a layer of their own, below.
+Layers keep their order (plug flow, no segregation); their heights follow from the bulk volume below
+them, so the bed surface is a result. :meth:`Column.spread` cuts each layer into one piece per cell it
+overlaps; after the step the pieces of one feed layer in one cell are merged conservatively
+(:func:`merge_pieces_nb`). A cohort leaves only through its particle law (burnt out, or removed to the
+melt). Details: ``docs/notes/gasifier1d.md`` (section ``column``).
 """
 
 from __future__ import annotations
@@ -36,6 +15,8 @@ import numba as nb
 import numpy as np
 
 from toolkit import particle_laws as pl
+from toolkit.particle_laws import (WATER, VOLATILE, CHAR, ASH, N_MASSES, STATE_T_K, STATE_ACCOUNT_J,
+    STATE_D_SOLIDUS_M, STATE_M_SOLIDUS_KG, STATE_RHO_SOLIDUS_KG_M3, STATE_CP_SOLIDUS_J_KGK)
 from toolkit.errors import SolverDivergedError
 from toolkit import melting
 from reduced.gasifier1d.cohorts import particle_diameter_m_nb, particle_volume_m3_nb
@@ -59,7 +40,7 @@ def feed_states(params):
     feeds = {"msw": params.msw_feed_kg_h, "coal": params.coal_feed_kg_h, "slag": params.slag_recycle_kg_h}
     diam = {"msw": params.msw_diameter_m, "coal": params.coal_diameter_m, "slag": params.slag_diameter_m}
     states = np.array([pl.new_particle_state(c, diam[c], params.feed_T_K) for c in CLASSES])
-    rates = np.array([feeds[c] / 3600.0 / states[i, :4].sum() for i, c in enumerate(CLASSES)])
+    rates = np.array([feeds[c] / 3600.0 / states[i, :N_MASSES].sum() for i, c in enumerate(CLASSES)])
     return states, rates
 
 
@@ -124,9 +105,10 @@ def _heat_capacities_nb(data, states, counts):
     out = np.zeros((states.shape[0], 2))
     for j in range(states.shape[0]):
         if counts[j] > 0.0:
-            C = counts[j] * pl.particle_cp_J_kgK_nb(data, states[j, :4], states[j, 4]) * states[j, :4].sum()
+            C = (counts[j] * pl.particle_cp_J_kgK_nb(data, states[j, :N_MASSES], states[j, STATE_T_K])
+                 * states[j, :N_MASSES].sum())
             out[j, 0] = C
-            out[j, 1] = C * states[j, 4]
+            out[j, 1] = C * states[j, STATE_T_K]
     return out
 
 
@@ -256,36 +238,41 @@ def _merge_group_nb(data, cls, states, counts, select, out):
     H = 0.0
     for p in select:
         w = counts[p] / N
-        out[:4] += w * states[p, :4]
-        out[5] += w * states[p, 5]
+        out[:N_MASSES] += w * states[p, :N_MASSES]
+        out[STATE_ACCOUNT_J] += w * states[p, STATE_ACCOUNT_J]
         H += w * pl.particle_state_enthalpy_J_nb(data, cls, states[p])
-    m = out[0] + out[1] + out[2] + out[3]
-    if states[select[0], 7] > 0.0:
+    m = out[WATER] + out[VOLATILE] + out[CHAR] + out[ASH]
+    if states[select[0], STATE_M_SOLIDUS_KG] > 0.0:
         # melting stage: H = sum m_c h_c(T_s) + m c_p0 (T - T_s) + account; the mass-weighted c_p0 makes T - T_s
         # the (m c_p0)-weighted mean of the pieces' (in [T_s, T_l] as each is)
         mcp = 0.0
         for p in select:
             w = counts[p] / N
-            out[7] += w * states[p, 7]
-            out[8] += w * states[p, 8]
-            mcp += w * (states[p, 0] + states[p, 1] + states[p, 2] + states[p, 3]) * states[p, 9]
-        out[9] = mcp / m
-        out[6] = melting.sphere_diameter_m(out[8], out[7])
-        H_s = pl.melting_stage_enthalpy_J_nb(data, out[:4], cls.T_solidus_K, out[9], cls.T_solidus_K)
-        out[4] = cls.T_solidus_K + (H - out[5] - H_s) / mcp
-        out[5] = H - pl.melting_stage_enthalpy_J_nb(data, out[:4], out[4], out[9], cls.T_solidus_K)
+            out[STATE_M_SOLIDUS_KG] += w * states[p, STATE_M_SOLIDUS_KG]
+            out[STATE_RHO_SOLIDUS_KG_M3] += w * states[p, STATE_RHO_SOLIDUS_KG_M3]
+            mcp += (w * (states[p, WATER] + states[p, VOLATILE] + states[p, CHAR] + states[p, ASH])
+                    * states[p, STATE_CP_SOLIDUS_J_KGK])
+        out[STATE_CP_SOLIDUS_J_KGK] = mcp / m
+        out[STATE_D_SOLIDUS_M] = melting.sphere_diameter_m(out[STATE_RHO_SOLIDUS_KG_M3], out[STATE_M_SOLIDUS_KG])
+        H_s = pl.melting_stage_enthalpy_J_nb(data, out[:N_MASSES], cls.T_solidus_K, out[STATE_CP_SOLIDUS_J_KGK],
+                                             cls.T_solidus_K)
+        out[STATE_T_K] = cls.T_solidus_K + (H - out[STATE_ACCOUNT_J] - H_s) / mcp
+        out[STATE_ACCOUNT_J] = H - pl.melting_stage_enthalpy_J_nb(data, out[:N_MASSES], out[STATE_T_K],
+                                                                  out[STATE_CP_SOLIDUS_J_KGK], cls.T_solidus_K)
         return N
     T = 0.0
     for p in select:
-        T += counts[p] / N * states[p, 4]
-    target = H - out[5]
+        T += counts[p] / N * states[p, STATE_T_K]
+    target = H - out[STATE_ACCOUNT_J]
     for _ in range(50):   # Newton on the sensible enthalpy (c_p > 0)
-        dT = (target - pl.particle_enthalpy_J_nb(data, out[:4], T)) / (m * pl.particle_cp_J_kgK_nb(data, out[:4], T))
+        dT = ((target - pl.particle_enthalpy_J_nb(data, out[:N_MASSES], T))
+              / (m * pl.particle_cp_J_kgK_nb(data, out[:N_MASSES], T)))
         T += dT
         if abs(dT) < 1e-10 * T:
             break
-    out[4] = T
-    out[5] = H - pl.particle_enthalpy_J_nb(data, out[:4], T)   # the Newton round-off stays in the account
+    out[STATE_T_K] = T
+    # the Newton round-off stays in the account
+    out[STATE_ACCOUNT_J] = H - pl.particle_enthalpy_J_nb(data, out[:N_MASSES], T)
     return N
 
 
@@ -300,7 +287,7 @@ def merge_pieces_nb(data, cls, states, counts, removed, starts, out, out_counts,
         past = []
         for p in range(starts[j], starts[j + 1]):
             if counts[p] > 0.0 and not removed[p]:
-                if states[p, 7] > 0.0:
+                if states[p, STATE_M_SOLIDUS_KG] > 0.0:
                     past.append(p)
                 else:
                     pre.append(p)

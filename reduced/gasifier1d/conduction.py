@@ -1,21 +1,10 @@
-"""Axial heat transport in the solid bed between cells: radiation between particles in series with conduction
-through them, implicit over the step, conservative.
+"""Axial heat transport in the solid bed between cells: radiation in series with conduction, implicit.
 
-Each cell's solids are lumped at their heat-capacity-weighted mean
-temperature T_i (C_i = sum N m c_p of its cohorts). Neighbouring cells that
-both hold solids exchange through the face between their centres with the
-conductance G = A_face / (dz_i/(2 k_i) + dz_j/(2 k_j)), k from
-:func:`toolkit.correlations.breitbach_barthels_conductivity_W_mK` at the
-cell's T_i and Sauter diameter (lagged: taken at the start of the step). The
-step is backward Euler on the conduction alone (operator split),
-
-    C_i (T_i' - T_i) / dt = sum_faces G (T_j' - T_i'),
-
-and the heat each cell receives is Q_i = sum_faces G (T_j' - T_i'): what one
-cell loses its neighbour gains, so sum Q_i = 0 to round-off and the ledger
-needs no term. Q_i goes to the cohorts of cell i in proportion to their
-N m c_p (:func:`.cohorts.step_cohorts_nb` takes the rate Q_i / C_i [K/s]).
-The shaft bottom (main tuyeres) and the bed surface are adiabatic for it.
+Each cell's solids are lumped at their heat-capacity-weighted mean temperature; neighbours exchange
+through G = A / (dz_i/(2 k_i) + dz_j/(2 k_j)), k from
+:func:`toolkit.correlations.breitbach_barthels_conductivity_W_mK`; backward Euler on the conduction
+alone, so the heats sum to zero to round-off. Details: ``docs/notes/gasifier1d.md`` (section
+``conduction``).
 """
 
 from __future__ import annotations

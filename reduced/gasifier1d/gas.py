@@ -12,6 +12,7 @@ reactions move no element and no energy.
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import NamedTuple
 
 import cantera as ct
 import numba as nb
@@ -24,6 +25,26 @@ from reduced.gasifier1d.params import NORMAL_P_PA, NORMAL_T_K
 
 O2, N2 = SPECIES.index("O2"), SPECIES.index("N2")
 CHAR_REACTANTS = np.array([SPECIES.index(s) for s in ("O2", "CO2", "H2O")])
+
+N_SPECIES = len(SPECIES)
+"""Gas species of the flow and mole-fraction arrays, in the order of ``SPECIES``."""
+
+
+class GasProps(NamedTuple):
+    """Properties of the gas a cell's cohorts see (SI units)."""
+    rho_kg_m3: float
+    mu_Pa_s: float
+    k_W_mK: float
+    cp_J_kgK: float
+    u_superficial_m_s: float
+    diff_m2_s: np.ndarray
+    """(3,) mixture diffusivities of O2, CO2, H2O."""
+
+
+PROPS_FIELDS = GasProps._fields[:5]
+"""Columns of a (cells, ``N_PROPS``) array of the scalar :class:`GasProps` fields."""
+N_PROPS = len(PROPS_FIELDS)
+PROP_RHO, PROP_MU, PROP_K, PROP_CP, PROP_U = range(N_PROPS)
 
 NEGATIVE_ROUNDOFF = 1e-10
 """Negative mass fraction (or relative species flow) accepted as integration and projection round-off: it is

@@ -1,18 +1,7 @@
 """Axial cells of the shaft, uniform from the main tuyeres (where the burden rests) to the gas outlet.
 
-Grid dependence (benchmarks/results/gasifier1d_grid.csv and .md): the bed is
-only 0.2-0.3 m deep, so 40 cells (9.6 cm) give it three or four cells. The
-main-tuyere gas enters the bottom cell at tuyere_gas_T_K (300 K) and each
-cell's solids see its mixed gas; without axial heat transport in the solid
-bed a fine bottom cell is quenched by the blast (160 cells: bottom gas 321 K
-at 5000-5600 s). The bed conduction of :mod:`.conduction` (radiation between
-particles in series with conduction through them) holds the bottom layers
-hot. At 5000-5600 s (the thesis's window, still inside the start-up: the
-coke bed burns down for another ~15000 s) the tap is 1607 / 1634 / 1674 K at
-40 / 80 / 160 cells. At the steady state it is 1489 K at 40 cells and 1483 K
-at 80, while the gas temperatures (bed surface 1035 / 1133 K) and the bed
-height (0.43 / 0.35 m) still move with the grid; 160 cells did not settle
-within 40000 s (tap 1467 K there).
+Grid dependence of the results: ``benchmarks/results/gasifier1d_grid.md`` and
+``gasifier1d_grid_steady.csv`` (``benchmarks/bench_gasifier1d.py grid | gridsteady``).
 """
 
 from __future__ import annotations

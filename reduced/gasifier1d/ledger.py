@@ -1,23 +1,10 @@
 """Whole-gasifier balances per step: elements C, H, O, N and absolute enthalpy, in = out + accumulated.
 
-Inventory: the cohorts of the column (masses, enthalpy with their melting
-accounts), the melt handed over in the step (it joins the liquid in the next
-step) and the liquid held up in the bed. The gas holds none (quasi-steady).
-Closure error: |in - out - accumulated| divided by the flow in (elements) or by the heat scale (energy): the sensible
-enthalpy the exit gas carries above 298.15 K + the wall loss + the sensible
-enthalpy of the tapped slag above 298.15 K. The absolute enthalpies carry the
-formation terms, which are large and cancel; dividing by their sum would hide
-an error of the heat terms, so the scale is the heat the gasifier moves.
-
-Ash: the inert mass the element ledger cannot see (slag, the ash of MSW),
-booked beside it: fed = tapped + accumulated (column, melt handed over,
-hold-up).
-
-Steady residual: |accumulated| / (flow in) for the elements and the ash and
-|accumulated| / (heat scale) for energy, per step: zero at a steady state, so
-an unconverged state fails :func:`steady_residual` < tol. Over a window of
-steps (:func:`window_residual`): the signed accumulations summed over the
-window, relative to the flows summed over it.
+Inventory: the column's cohorts, the melt handed over in the step and the liquid hold-up (the gas holds
+none). Closure error: |in - out - accumulated| over the flow in (elements) or over the heat scale
+(energy: exit-gas sensible enthalpy + wall loss + tapped slag's sensible enthalpy). Ash is booked
+beside them. :func:`steady_residual` and :func:`window_residual` measure accumulation per step and
+over a window. Details: ``docs/notes/gasifier1d.md`` (section ``ledger``).
 """
 
 from __future__ import annotations

@@ -1,23 +1,9 @@
 """One feed layer's life through a frozen gas field (numba): the steady column, layer by layer from the top.
 
-At a steady state with a constant step the column repeats itself from step
-to step, so the layer of age k dt is the feed layer after k steps: the
-whole column is one feed layer's life. :func:`march_life_nb` builds it by
-marching the feed layer down, one step at a time, each step exactly as the
-transient takes it (:mod:`.transient` items 2 and 5, :mod:`.column`): the
-layer's sub-layers (one per cell it overlapped, plus the melting splits)
-are placed by bulk volume, cut into pieces by the cells they overlap, each
-piece stepped with :func:`.cohorts.step_cohorts_nb` against its cell's gas,
-and the pieces in one cell merged with :func:`.column.merge_pieces_nb`.
-
-What the transient takes from the other layers is frozen: the gas each cell's
-solids see (temperature, mole fractions, properties and speed) and the
-bed-conduction rate of the cell. The place of the layer of age k follows from
-the bulk volume below it, which at a steady state is the total bulk volume of
-the column, ``V_total_m3``, less that of the layers younger than it and its
-own (all computed before it in the march): so the march needs the column's
-total only, and returns the total it found (equal at the steady state). A
-layer that would reach below the main tuyeres rests on them.
+At a steady state with a constant step the layer of age k dt is the feed layer after k steps, so
+:func:`march_life_nb` builds the column by marching the feed layer down step by step exactly as the
+transient does, with the gas and the bed-conduction rate of each cell frozen. Details:
+``docs/notes/gasifier1d.md`` (section ``life``).
 """
 
 from __future__ import annotations
@@ -26,6 +12,7 @@ import numba as nb
 import numpy as np
 
 from reduced.gasifier1d.cohorts import step_cohorts_nb, takes_char_gas_nb
+from reduced.gasifier1d.gas import PROP_CP, PROP_K, PROP_MU, PROP_RHO, PROP_U
 from reduced.gasifier1d.column import merge_pieces_nb, pieces_nb, volumes_nb
 
 LIFE_OK, LIFE_TOO_LONG, LIFE_OVERFLOW = 0, 1, 2
@@ -54,10 +41,11 @@ def march_life_nb(data, classes, feed_states, feed_counts, cum_m3, voidage, V_to
     feed_states : (3, N_STATE) fed particle states; feed_counts : (3,) particles fed per step
     cum_m3 : (n + 1,) cumulative cell volumes from the main tuyeres [m3]; voidage : bed voidage [-]
     V_total_m3 : bulk volume of the column at the start of a step, the new layer included [m3]
-    gas_T_K, gas_X, char_X, props, diff_m2_s : (n,), (n, 8), (n, 8), (n, 5), (n, 3) gas of each cell as the
+    gas_T_K, gas_X, char_X, props, diff_m2_s : (n,), (n, N_SPECIES), (n, N_SPECIES), (n, N_PROPS),
+        (n, 3) gas of each cell as the
         transient's cohorts see it: temperature [K], mole fractions for the cohorts that take no gas from
         their char and for those that do (:mod:`.cell`: the previous step's and the implicit ones; the same
-        at a steady state), rho, mu, k, c_p, superficial speed, diffusivities of O2, CO2, H2O [SI]
+        at a steady state), the :class:`.gas.GasProps` (columns ``PROP_*``), diffusivities of O2, CO2, H2O [SI]
     cond_K_s : (n,) bed-conduction rate of each cell [K/s]
     p_Pa, dt_s, film_on, latent_J_kg, f_h, mode, T_boil_K : as :func:`.cohorts.step_cohorts_nb`
     max_ages, max_rows : limits of the life (steps) and of the sub-layers stored
@@ -119,8 +107,9 @@ def march_life_nb(data, classes, feed_states, feed_counts, cum_m3, voidage, V_to
                 i = cell[q]
                 one[0] = q
                 X = char_X[i] if takes_char_gas_nb(st[q]) else gas_X[i]
-                step_cohorts_nb(data, classes[c], st, cnt, one, dt_s, gas_T_K[i], X, p_Pa, props[i, 0],
-                                props[i, 1], props[i, 2], props[i, 3], props[i, 4], diff_m2_s[i], film_on,
+                step_cohorts_nb(data, classes[c], st, cnt, one, dt_s, gas_T_K[i], X, p_Pa, props[i, PROP_RHO],
+                                props[i, PROP_MU], props[i, PROP_K], props[i, PROP_CP], props[i, PROP_U],
+                                diff_m2_s[i], film_on,
                                 latent_J_kg, f_h, mode, T_boil_K, cond_K_s[i], new, removed)
             o, oc = np.zeros((G, N)), np.zeros(G)
             om, omc = np.zeros((G, N)), np.zeros(G)

@@ -1,31 +1,9 @@
 """Molten slag: collected from the melting particles, held up in the bed as it percolates down, tapped.
 
-State per cell: the liquid's ash and char masses [kg] and its absolute
-enthalpy [J] (the particle ledger's basis). Liquid enthalpy per kg above the
-solidus as the particle ledger's melt: w_a h_ash(T_s) + w_c h_char(T_s) +
-c_l (T - T_s) + L, with c_l = c_p,ash(T_s) (ASSUMED: Table 6.1 gives no liquid
-c_p; the ledger freezes c_p at the solidus). Below the solidus the same
-linear relation is kept (the liquid is not refrozen; the run reports the
-coldest liquid).
-
-Percolation: the liquid of a cell leaves downward at r = w / dz [1/s], w the
-quasi-steady downward speed of :func:`reduced.bed1d.liquid.liquid_speed_nb`
-(gravity against the liquid-solid Gidaspow/Ergun drag on the cell's Sauter
-diameter, the gas's drag on the droplets of Eq. 51 and the gas's pressure
-gradient; liquid volume fraction from the hold-up). The film law makes the
-flux grow as the cube of the hold-up, so the hold-up is what carries the
-melt: a viscous slag is held up more. One step is backward Euler, marched
-from the top cell down (implicit upwind), so no hold-up can go negative
-whatever dt:
-
-    M' (1 + dt r(M')) = M + dt (inflow from above + melt of the cell),
-
-a scalar root per cell (the flux M r(M) rises with M); ash, char and enthalpy
-leave at the same rate r(M'). The heat from the gas, f_w h A (T_g - T_l'),
-(a wetted share f_w of the solid surface, ASSUMED) is implicit in T_l' and
-linear, so the enthalpy follows in closed form. The gas temperature and the
-gas-side speeds are those of the previous step; the heat is taken from the
-gas of this step (transient.py), so the energy ledger closes exactly.
+State per cell: ash and char masses [kg] and absolute enthalpy [J]. Percolation at the quasi-steady
+film speed of :func:`reduced.bed1d.liquid.liquid_speed_nb`, backward Euler marched from the top cell
+down (no hold-up can go negative); the liquid's c_p is frozen at the solidus (ASSUMED). Details:
+``docs/notes/gasifier1d.md`` (section ``liquid``).
 """
 
 from __future__ import annotations

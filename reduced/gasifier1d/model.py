@@ -1,65 +1,11 @@
 """Steady state of the shaft: march the transient in physical time until nothing accumulates.
 
-At a steady state with a constant step the column repeats itself exactly
-from step to step (a layer of age a has the same state and place as the
-layer of age a one step before), so the step's accumulation of every element
-and of enthalpy is zero. The steady residual of a step is its largest
-relative accumulation (:func:`reduced.gasifier1d.ledger.steady_residual`:
-C, H, O, N over what flowed in, energy over the heat the gasifier moves, ash
-over the ash fed). With the layers spread over the cells they overlap
-(:mod:`.column`) and the kinetics limiter continuous in the inflow
-(:mod:`.gas`), the residual decays smoothly; what takes the time is the
-slowest inventory, the coke (coal) bed, which relaxes from the ASSUMED
-start-up bed over several thousand seconds. This is physical time, not a
-relaxation of the equations, so a state that never settles is reported as
-such (or stops with the error that names the term and the cell).
-
-Two criteria (``criterion``), both with the tolerance ``steady_tol``
-(1e-3 by default):
-
-``"consecutive"``: the step's residual below the tolerance for
-``SETTLE_STEPS`` consecutive steps (the reference).
-
-``"window"``: the accumulations summed, signed, over the last
-``WINDOW_STEPS`` steps, relative to what flowed through over those steps
-(:func:`reduced.gasifier1d.ledger.window_residual`: C, H, O, N, energy, ash,
-the largest), below the tolerance; judged once ``WINDOW_STEPS`` steps have
-been marched: the state is steady in the mean over 600 s. It was made for
-a march that did not repeat itself: before the kinetics limiter located an
-exhaustion by what was left of the reactant (:mod:`.gas`, commit 23d9c54),
-a trace of a species could switch a cell's O2 between burnt and half left,
-and the per-step accumulation scattered (measured then, 400 steps after the
-swept start: standard deviation C 1.2e-3, energy 2.2e-3, ash 1.7e-3 of the
-throughput, half the steps above 1e-3; the window mean of 30 steps 4.8e-4 for
-energy). Since then the march converges to a state that repeats itself
-exactly: from the swept start the step residual is 7e-4 at 600 steps, 5e-5
-at 1000, 9e-7 at 1650 and 1e-9 at 3000 (``benchmarks/bench_gasifier1d.py
-converge``, results/gasifier1d_converged.csv: the slag particles' hold-up
-52.9293 kg, coal 57.3221 kg, tap 1488.272 K), with a slowest time constant
-of about 170 steps; the inventories that drift longest are the coke bed
-(its oldest particles about 11 900 s old) and the slag melting slowly just
-above its solidus in the cell above the tuyeres (how they couple was not
-examined).
-Both criteria now measure the distance from that state; the window one needs
-30 steps, the consecutive one 10.
-
-The starts (``start``, :func:`starting_shaft`): ``"startup"`` marches from
-the ASSUMED start-up bed (the reference: the coke bed of the start-up burns
-out over ~20 000 s); ``"sweep"`` from a state built by a few steady sweeps
-(:mod:`.steady`: the feed layer's life through the gas, the gas through that
-column), which cuts the start-up but leaves the slow coupled mode where the
-sweeps happen to stop: from 1 to 12 sweeps the window criterion took 187 to
-909 steps (``benchmarks/bench_gasifier1d.py spread``); ``"relaxed"`` from the
-swept state relaxed by :func:`reduced.gasifier1d.steady.relax` (short
-marches, each followed by the older layers' life in their mean gas) and
-marched on without the freeboard (0.4-0.5 of the cost of a step), until the bed's
-window residual is half the tolerance; then the full march judges it: from 1
-to 12 sweeps 191-305 steps of start and the 30 judged, 2.85-4.54 s (median
-3.55 s, one thread; ``spread``; 2.87-3.87 s in another run of the same
-steps), the slag particles' hold-up within 0.025 kg
-of the converged 52.929 kg (the swept start's states: 52.52-53.16 kg). The
-march and its ledger (fresh from the start) are the same for all, so the
-steady state is the same; only the path to it is shorter.
+:func:`solve_steady` marches from a start (``"startup"``, ``"sweep"`` or ``"relaxed"``:
+:func:`starting_shaft`) until the steady residual (:func:`reduced.gasifier1d.ledger.steady_residual`,
+relative accumulation of C, H, O, N, energy and ash) is below ``steady_tol``: for ``SETTLE_STEPS``
+consecutive steps (``criterion="consecutive"``) or summed over the last ``WINDOW_STEPS`` steps
+(``"window"``). A state that never settles is reported as such. Details: ``docs/notes/gasifier1d.md``
+(section ``model``).
 """
 
 from __future__ import annotations

@@ -25,6 +25,7 @@ from typing import NamedTuple
 import numpy as np
 
 from toolkit import particle_laws as pl
+from toolkit.particle_laws import WATER, VOLATILE, CHAR, ASH, STATE_T_K
 from toolkit.gasmix import SPECIES
 from reduced.gasifier1d import gas as gasmod
 from reduced.gasifier1d.column import CLASSES
@@ -32,7 +33,7 @@ from reduced.gasifier1d.grid import height_of_bulk_volume_m
 from reduced.gasifier1d.ledger import steady_residual, window_accumulation
 from reduced.gasifier1d.model import SteadyState, run_to_steady, starting_shaft
 from reduced.gasifier1d.params import GasifierParams, params_from_scene
-from reduced.gasifier1d.transient import Shaft, branch
+from reduced.gasifier1d.transient import REMOVAL_FIELDS, Shaft, branch
 
 LAW_NAMES = {v: k for k, v in pl.LAWS.items()}
 
@@ -112,10 +113,11 @@ def particle_life(sh: Shaft) -> dict:
     centre = np.cumsum(vol) - 0.5 * vol
     z = height_of_bulk_volume_m(grid, centre)[alive][::-1]
     law = np.array([pl.select_law_nb(s) for s in st], dtype=float)
-    rem = np.array([r for r in sh.removals if r[1] == c]).reshape(-1, 6)
-    return dict(t_s=age, T_K=st[:, 4], m_water_kg=st[:, 0], m_volatile_kg=st[:, 1], m_char_kg=st[:, 2],
-                m_ash_kg=st[:, 3], law=law, z_m=z, removal_t_s=rem[:, 0], removal_T_K=rem[:, 2],
-                removal_age_s=rem[:, 3], removal_z_m=rem[:, 4], removal_count=rem[:, 5])
+    cls_col = REMOVAL_FIELDS.index("class")
+    rem = np.array([r for r in sh.removals if r[cls_col] == c]).reshape(-1, len(REMOVAL_FIELDS))
+    removal = {f"removal_{f}": rem[:, i] for i, f in enumerate(REMOVAL_FIELDS) if i != cls_col}
+    return dict(t_s=age, T_K=st[:, STATE_T_K], m_water_kg=st[:, WATER], m_volatile_kg=st[:, VOLATILE],
+                m_char_kg=st[:, CHAR], m_ash_kg=st[:, ASH], law=law, z_m=z, **removal)
 
 
 def _weighted_mean_std(values, weights):

@@ -1,52 +1,10 @@
 """A start for the steady march: the solids' life down through the gas, the gas up through it, a few times.
 
-A steady state is a fixed point of the transient step (:mod:`.transient`):
-stepping it changes nothing, so its step accumulates nothing. Marching in
-physical time from the ASSUMED start-up bed reaches it only as fast as the
-start-up's memory (the coke bed) burns out, over ~20000 s. This module
-builds a state near the fixed point by alternating two half-sweeps
-(:func:`sweep`):
-
-1. the solids: one feed layer marched through its whole life in the frozen
-   gas field (:func:`.life.march_life_nb`), which at a steady state is the
-   column (the layer of age k dt is the feed layer after k steps);
-2. the gas: one transient step of that column (:meth:`.transient.Shaft.step`:
-   the cell solves bottom-up, bed conduction, kinetics, all as the transient),
-   with the liquid hold-up taken to its steady state for the melt it gets:
-   the liquid's backward Euler, M' (1 + dt r(M')) = M + dt (inflow), has the
-   steady state M r(M) = inflow (and likewise for the enthalpy) whatever its
-   step, so the liquid takes a step ``LIQUID_STEADY_DT_S`` long enough to
-   leave nothing of its old hold-up.
-
-What passes from the gas half to the solids' half is the gas each cell's
-solids see (T, mole fractions, properties, speed, diffusivities), the cell's
-bed-conduction rate and the column's total bulk volume (where the layers
-sit: :mod:`.life`).
-
-The iteration does not converge by itself: from the time-marched steady state
-it drifts off again within a few sweeps, and from the start-up it hovers about
-the steady state (bed bulk volume 0.25-0.28 m3 against 0.23 m3, gas
-temperatures in the cells at the bed surface jumping by 200-500 K from sweep
-to sweep as the surface moves across a cell face: a cell's frozen gas is that
-of the previous sweep's bed, and the fresh feed reacts strongly to it).
-Neither Anderson mixing, nor under-relaxation of the gas field, the melt
-sources and the bulk volume, nor an inner iteration that made the life's char
-uptake consistent with the moles arriving at each cell cured it. So the
-sweeps are only a start: :func:`.model.solve_steady` (``start="sweep"``)
-marches the transient from the swept state, with a fresh ledger, to the
-unchanged criterion of the time march. The steady state is the transient's
-by construction; only the path to it is shorter. How much shorter depends
-on where the hovering sweeps happen to stop: from 1 to 12 sweeps the march
-took 187 to 909 steps (``benchmarks/bench_gasifier1d.py spread``; the 8 of
-``START_SWEEPS`` is the shortest). (Before commit 23d9c54 the step's
-accumulation also scattered, from the kinetics limiter; the march now
-converges to a state that repeats itself, :mod:`.model`.)
-
-:func:`relax` takes the swept state on (``start="relaxed"``): short marches
-without the freeboard, each followed by the life of the layers older than
-the march in the gas it averaged, so the march keeps the top of the bed and
-the life clears what only time would otherwise clear from below (the coke
-bed, the slag melting slowly above its solidus).
+:func:`sweep` alternates the solids' half (one feed layer's life through the frozen gas field,
+:func:`.life.march_life_nb`) and the gas half (one transient step of that column, the liquid hold-up
+taken to its steady state). The sweeps do not converge by themselves; they only start
+:func:`.model.solve_steady` (``start="sweep"``), and :func:`relax` takes them on for
+``start="relaxed"``. Details: ``docs/notes/gasifier1d.md`` (section ``steady``).
 """
 
 from __future__ import annotations
@@ -57,6 +15,7 @@ from typing import NamedTuple
 import numpy as np
 
 from toolkit import particle_laws as pl
+from toolkit.particle_laws import N_MASSES
 from toolkit.errors import SolverDivergedError
 from reduced.gasifier1d.column import CLASSES
 from reduced.gasifier1d.ledger import Ledger
@@ -215,13 +174,13 @@ def _total_bulk_m3(sh: Shaft) -> float:
     """Bulk volume of the shaft's column with the next feed layer on it [m3]."""
     col = sh.column
     vol = col.solid_volumes_m3().sum() if col.n_layers else 0.0
-    feed = sum(sh.feed_rate_1_s[c] * sh.params.dt_s * sh.feed_state[c, :4].sum()
+    feed = sum(sh.feed_rate_1_s[c] * sh.params.dt_s * sh.feed_state[c, :N_MASSES].sum()
                / _density(sh, c) for c in range(len(CLASSES)))
     return float((vol + feed) / (1.0 - sh.params.bed_voidage))
 
 
 def _density(sh, c):
-    return pl.particle_density_kg_m3(sh.feed_state[c, :4], sh.classes[c].component_density_kg_m3)
+    return pl.particle_density_kg_m3(sh.feed_state[c, :N_MASSES], sh.classes[c].component_density_kg_m3)
 
 
 def fresh_ledger(sh: Shaft) -> None:

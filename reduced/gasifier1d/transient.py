@@ -1,38 +1,11 @@
 """Time stepping of the 1D shaft: feed a layer, place the column, liquid, gas march with the cell solves.
 
-One step of length dt:
-
-1. a layer of fresh cohorts is fed at the top of the column (:mod:`.column`);
-2. the layers are placed in the cells (bulk volume filled from the main tuyeres), each spread over the
-   cells it overlaps (:meth:`.column.Column.spread`);
-3. the melt the cohorts handed over in the previous step joins the liquid
-   held up in the bed, which percolates down and is tapped (:mod:`.liquid`),
-   exchanging heat with the gas of the previous step; that heat is taken from
-   the gas of this step (the hold-up and the melt handed over are in the
-   ledger's inventory);
-4. the bed conduction between cells is solved implicitly on the solids'
-   temperatures at the start of the step (:mod:`.conduction`), its heat
-   handed to each cell's cohorts;
-5. the gas marches up the cells; each cell is solved with its cohorts (the
-   layers' pieces in it) implicitly (:mod:`.cell`), which advances them by dt;
-   the pieces of one feed layer in one cell are merged (conservatively), those
-   in different cells become layers of their own;
-6. the ledger (:mod:`.ledger`) books in, out and the change of inventory.
-
-The gas is quasi-steady (its residence time, about a second, is far below
-dt): it holds no inventory.
-
-A step may leave the freeboard out (``freeboard=False``): the gas is solved
-only up to ``FREEBOARD_MARGIN`` cells above the highest cell that holds
-solids, and the cells above keep the gas of the last full step. Nothing
-below depends on them (the gas marches up, the solids see their own cells,
-the liquid and the conduction live in the bed), so the column, the liquid
-and the gas of the bed cells step exactly as in a full step; but the exit gas
-and the freeboard's wall loss are not known, so such a step books nothing in
-the ledger. The steady solver's start (:mod:`.steady`) takes such steps: on
-the scene (37 of the 40 cells are freeboard at the steady state) one takes
-0.4-0.5 of a full step (8.45 against 17.0 ms, benchmarks/results/gasifier1d_timing.csv;
-8.2 against 21.4 ms in an earlier probe).
+One step of length dt (:meth:`Shaft.step`): feed a layer (:mod:`.column`), spread the layers over the
+cells, step the liquid hold-up (:mod:`.liquid`) and the bed conduction (:mod:`.conduction`), march the
+gas up the cells with each cell solved with its cohorts (:mod:`.cell`), merge the pieces, book the
+ledger (:mod:`.ledger`). The gas is quasi-steady and holds no inventory. ``freeboard=False`` solves the
+gas only up to ``FREEBOARD_MARGIN`` cells above the bed and books nothing. Details:
+``docs/notes/gasifier1d.md`` (section ``transient``).
 """
 
 from __future__ import annotations
@@ -43,14 +16,19 @@ import numpy as np
 
 from toolkit import melting
 from toolkit import particle_laws as pl
+from toolkit.particle_laws import N_MASSES, STATE_T_K
 from toolkit.errors import ConfigError, SolverDivergedError
 from reduced.gasifier1d import gas as gasmod
+from reduced.gasifier1d.gas import N_PROPS, N_SPECIES, PROP_MU, PROP_RHO, PROP_U
 from reduced.gasifier1d.cell import CellSolver
 from reduced.gasifier1d.column import CLASSES, Column, feed_states
 from reduced.gasifier1d.conduction import bed_conduction_W, face_conductances_W_K
 from reduced.gasifier1d.grid import build_grid, height_of_bulk_volume_m
 from reduced.gasifier1d.ledger import Ledger
 from reduced.gasifier1d.liquid import Holdup, Percolation
+
+REMOVAL_FIELDS = ("t_s", "class", "T_K", "age_s", "z_m", "count")
+"""Entries of each tuple of :attr:`Shaft.removals` (time, class index, temperature, age, height, count)."""
 
 FREEBOARD_MARGIN = 2
 """Cells above the highest one holding solids that a step without the freeboard still solves (the bed surface
@@ -62,16 +40,17 @@ class GasState(NamedTuple):
     T_K: np.ndarray
     """(n,) temperature of the mixed gas each cell's solids see [K]."""
     X: np.ndarray
-    """(n, 8) mole fractions of that gas."""
+    """(n, ``N_SPECIES``) mole fractions of that gas."""
     T_out_K: np.ndarray
     """(n,) temperature leaving each cell (after its kinetics) [K]."""
     X_out: np.ndarray
     mass_flow_kg_s: np.ndarray
-    """(n, 8) species flows leaving each cell upward."""
+    """(n, ``N_SPECIES``) species flows leaving each cell upward [kg/s]."""
     enthalpy_flow_W: np.ndarray
     wall_loss_W: np.ndarray
     props: np.ndarray
-    """(n, 5) rho, mu, k, cp, superficial speed of the gas the cohorts saw (nan before the first step)."""
+    """(n, ``N_PROPS``) the scalar :class:`.gas.GasProps` of the gas the cohorts saw, columns ``PROP_*``
+    (nan before the first step)."""
     diff_m2_s: np.ndarray
     """(n, 3) diffusivities of O2, CO2, H2O in that gas."""
 
@@ -108,7 +87,7 @@ class Shaft:
         self.liquid = None
         self.ledger = Ledger(self)
         self.removals = []
-        """(t_s, class, T_K, age_s, z_m, count) of each cohort piece handed to the melt."""
+        """``REMOVAL_FIELDS`` of each cohort piece handed to the melt."""
         self.conduction_W = np.zeros(n)
         """(n,) bed-conduction heat each cell's solids received in the last step [W] (sums to 0)."""
         self.conduction_K_s = np.zeros(n)
@@ -125,7 +104,8 @@ class Shaft:
         bulk_target = np.interp(p.main_tuyere_height_m + p.initial_bed_height_m,
                                 np.concatenate([self.grid.z_lo_m[:1], self.grid.z_hi_m]),
                                 np.concatenate([[0.0], np.cumsum(self.grid.volume_m3)]))
-        v_one = coal[:4].sum() / pl.particle_density_kg_m3(coal[:4], self.classes[1].component_density_kg_m3)
+        v_one = (coal[:N_MASSES].sum()
+                 / pl.particle_density_kg_m3(coal[:N_MASSES], self.classes[1].component_density_kg_m3))
         n_layers = max(int(np.ceil(4.0 * bulk_target / self.grid.volume_m3.min())), 1)  # ~4 layers per cell
         per_layer = bulk_target * (1.0 - p.bed_voidage) / v_one / n_layers
         zero = np.zeros(pl.N_STATE)
@@ -138,12 +118,13 @@ class Shaft:
         F = np.cumsum(self.inj_F, axis=0)
         H = np.cumsum(self.inj_H)
         T = np.empty(n)
-        X = np.empty((n, 8))
+        X = np.empty((n, N_SPECIES))
         for i in range(n):
             T[i] = gasmod.set_HP(g, H[i] / F[i].sum(), F[i], self.params.pressure_Pa, i)
             X[i] = g.X
         T = np.maximum(T, self.params.initial_bed_T_K)
-        return GasState(T, X, T.copy(), X.copy(), F, H, np.zeros(n), np.full((n, 5), np.nan), np.full((n, 3), np.nan))
+        return GasState(T, X, T.copy(), X.copy(), F, H, np.zeros(n), np.full((n, N_PROPS), np.nan),
+                        np.full((n, 3), np.nan))
 
     def _feed(self):
         counts = self.feed_rate_1_s * self.params.dt_s
@@ -174,7 +155,7 @@ class Shaft:
         self.liquid = self.percolation.step(self.holdup, dt if liquid_dt_s is None else liquid_dt_s,
                                             src.melt_ash_kg_s, src.melt_char_kg_s, src.melt_enthalpy_W, alpha_s,
                                             d_sauter,
-                                            props[:, 0], props[:, 1], props[:, 4], src.hA_W_K, self.gas.T_K)
+                                            props[:, PROP_RHO], props[:, PROP_MU], props[:, PROP_U], src.hA_W_K, self.gas.T_K)
         self.holdup = self.liquid.holdup
         eps_gas = 1.0 - alpha_s - self.holdup.mass_kg() / (p.liquid_slag_density_kg_m3 * grid.volume_m3)
         n = grid.n
@@ -185,11 +166,11 @@ class Shaft:
             self.conduction_W = bed_conduction_W(C, T_solid, G, dt)
             np.divide(self.conduction_W, C, out=cond_K_s, where=C > 0.0)
         self.conduction_K_s = cond_K_s
-        T, X = np.empty(n), np.empty((n, 8))
-        T_out, X_out = np.empty(n), np.empty((n, 8))
-        Fo, Ho, wall = np.empty((n, 8)), np.empty(n), np.empty(n)
+        T, X = np.empty(n), np.empty((n, N_SPECIES))
+        T_out, X_out = np.empty(n), np.empty((n, N_SPECIES))
+        Fo, Ho, wall = np.empty((n, N_SPECIES)), np.empty(n), np.empty(n)
         ma, mc, mH, hA = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
-        props, diff = np.empty((n, 5)), np.empty((n, 3))
+        props, diff = np.empty((n, N_PROPS)), np.empty((n, 3))
         # the pieces of the layers (column.Spread): states, counts and their step's results, per class
         piece_states = [np.ascontiguousarray(s[spread.layer]) for s in col.states]
         piece_counts = [np.ascontiguousarray(col.counts[spread.layer, c] * spread.weight) for c in range(3)]
@@ -206,7 +187,7 @@ class Shaft:
             Fo[solved:], Ho[solved:], wall[solved:] = (old.mass_flow_kg_s[solved:], old.enthalpy_flow_W[solved:],
                                                        old.wall_loss_W[solved:])
             props[solved:], diff[solved:] = old.props[solved:], old.diff_m2_s[solved:]
-        F = np.zeros(8)
+        F = np.zeros(N_SPECIES)
         H = 0.0
         g = gasmod.solution()
         for i in range(solved):
@@ -221,11 +202,12 @@ class Shaft:
             T_out[i], X_out[i] = g.T, g.X
             Fo[i], Ho[i], wall[i] = F, H, r.wall_W
             ma[i], mc[i], mH[i], hA[i] = r.melt_ash_kg_s, r.melt_char_kg_s, r.melt_enthalpy_W, r.hA_W_K
-            props[i], diff[i] = r.gas_props[:5], r.gas_props[5]
+            props[i], diff[i] = r.gas_props[:N_PROPS], r.gas_props.diff_m2_s
         for c in range(3):
             for k in np.flatnonzero(removed[c] & (piece_counts[c] > 0.0)):
                 j = spread.layer[k]
-                self.removals.append((self.t_s + dt, c, float(new_states[c][k, 4]), self.t_s + dt - col.fed_t_s[j],
+                self.removals.append((self.t_s + dt, c, float(new_states[c][k, STATE_T_K]),
+                                      self.t_s + dt - col.fed_t_s[j],
                                       float(grid.z_m[spread.cell[k]]), float(piece_counts[c][k])))
         col.merge(self.data, spread, new_states, piece_counts, removed)
         col.drop_empty()
