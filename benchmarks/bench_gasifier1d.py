@@ -2,7 +2,7 @@
 
 1. The numba kernels are compiled (or loaded from cache) by a 1-step warm-up run, not timed.
 2. Start-up with recycling from the ASSUMED coke bed to 5000 s (the thesis's initiation period).
-3. 600 s with and 600 s without recycling from that state (issue 9 target: under 1 minute each).
+3. 600 s with and 600 s without recycling from that state (target: under 1 minute each).
 4. A long run with recycling to 24000 s (past the thesis's 5600 s): wall time and the per-step cost.
 5. Steady state (reduced.gasifier1d.model.solve_steady), the transient marched until steady by one of two criteria
    with the tolerance 1e-3 (model.py docstring): "consecutive" (the relative accumulation per step below it for
@@ -10,7 +10,7 @@
    relative to the throughput over them below it: a statistically steady state); (a) from the ASSUMED start-up
    bed, (b) from the swept start of reduced.gasifier1d.steady (start="sweep"), (c) from the relaxed start
    (start="relaxed": the sweeps, then steady.relax and steps without the freeboard), each with both criteria. Wall
-   times (start included) against the issue's target of 5 s, their ratios to the reference (same run), and the
+   times (start included) against the target of 5 s, their ratios to the reference (same run), and the
    steady states side by side (means over the steps each criterion judged), printed.
 
 Usage::

@@ -54,13 +54,13 @@ def wax_bed_1d(out: Path) -> CaseResult:
         for q in ("mass", "energy"):
             res.checks.append(check_below(f"{q} ledger closure ({label})", "bed1d",
                                           runs[label].ledger[f"{q}_closure_error"], 1e-8,
-                                          "in = out + stored, every account", "issue 4: 1e-8 relative"))
+                                          "in = out + stored, every account", "required closure: 1e-8 relative"))
         res.ledger[f"bed1d {label}"] = runs[label].ledger["energy_closure_error"]
     r = runs["Wakao-Kaguei"]
     p_ergun = _ergun_probe_pressure_Pa(scene)
     res.checks.append(check_rel("base pressure at y = 0.05 m [Pa]", "bed1d", r.timeseries["p_probe_Pa"][0], p_ergun,
                                 1e-6, "Ergun summed over the layers above the probe (toolkit.correlations)",
-                                "issue 4: equal to Ergun to 1e-6"))
+                                "required: equal to Ergun to 1e-6"))
     base = refdata.stated("wax_bed_base_pressure_mbar")
     melt = refdata.stated("wax_bed_melting_time_s")
     res.checks.append(reported("base pressure at y = 0.05 m [mbar]", "bed1d", r.metrics["p_probe_base_mbar"],
@@ -135,7 +135,7 @@ def ice_bed_1d(out: Path) -> CaseResult:
                                  temperature, "ordering", "thesis §4.3.2: experiments and CD-MELT"))
     for name, err in res.ledger.items():
         res.checks.append(check_below(f"energy ledger closure ({name})", "bed1d", err, 1e-8,
-                                      "in = out + stored", "issue 4: 1e-8 relative"))
+                                      "in = out + stored", "required closure: 1e-8 relative"))
     ax.set_xlabel("t [s]"), ax.set_ylabel("ice in the bed [kg]"), ax.legend(fontsize=7)
     res.plots.append(save(fig, out, "ice_bed_mass.png"))
     return res

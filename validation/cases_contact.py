@@ -30,7 +30,7 @@ def contact_law(out: Path) -> CaseResult:
         t_coll = float(contact.collision_time_s(SPRING_N_M, m12, eta))
         hit = contact.integrate_head_on_collision(ICE_MASS_KG, ICE_MASS_KG, SPRING_N_M, eta, 0.1, t_coll / 200)
         res.checks.append(check_rel(f"restitution (eta = {eta})", "toolkit.contact", hit.restitution, eta, 5e-3,
-                                    "the eta given (Eq. 23)", "issue 2: within 0.5 %"))
+                                    "the eta given (Eq. 23)", "required: within 0.5 %"))
         res.checks.append(check_rel(f"contact duration [s] (eta = {eta})", "toolkit.contact",
                                     hit.contact_duration_s, t_coll, 1e-2, "Eq. 25", "one step in 200 is 0.5 %"))
     steps = [1.5, 2, 3, 4, 5, 8, 15, 30]

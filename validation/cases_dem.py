@@ -29,7 +29,7 @@ def dem_engine(out: Path) -> CaseResult:
     for eta in (0.3, 0.6, 0.8, 0.9):
         r = stability.head_on_restitution(eta, 400, phases=4)
         res.checks.append(check_rel(f"restitution through the engine (eta = {eta})", "fullmodel.dem",
-                                    float(np.mean(r)), eta, 0.01, "the eta given (Eq. 23)", "issue 5: within 1 %"))
+                                    float(np.mean(r)), eta, 0.01, "the eta given (Eq. 23)", "required: within 1 %"))
     t0 = time.perf_counter()
     eta = 0.6
     heap = stability.settled_heap(eta)
@@ -57,7 +57,7 @@ def dem_engine(out: Path) -> CaseResult:
                                  "thesis §4.3.3 and toolkit.contact.MIN_STEPS_PER_COLLISION"))
     res.checks.append(check_true("a step far above the limit stops with a diagnostic, not NaN", "fullmodel.dem",
                                  1.5, outcome_at[1.5] == "stopped with diagnostic", "SolverDivergedError",
-                                 "issue 5: stop with a clear error before any NaN"))
+                                 "required: stop with a clear error before any NaN"))
     fig, ax = figure()
     ns = sorted(outcome_at)
     ax.semilogy(ns, [max(r["value"], 1e-16) for r in res.stability], "o-")
@@ -93,7 +93,7 @@ def packing_s123(out: Path) -> CaseResult:
     results = run_s123(out / "packing_S123.json", log=None, packing_dir=out, spring_factor=SPRING_FACTOR)
     res.wall_s["S1-S3 pour, settle and compact"] = time.perf_counter() - t0
     ref = results["packing_S1"]
-    why = "issue 5: interfaces and solid volume within 5 % between S1, S2, S3"
+    why = "required: interfaces and solid volume within 5 % between S1, S2, S3"
     for name in ("packing_S2", "packing_S3"):
         r = results[name]
         for k, label in enumerate(("glass/wax interface", "wax/glass interface")):

@@ -1,4 +1,4 @@
-"""Full CFD-DEM cases (issue 6): the single ice sphere of thesis §4.2 against the lumped model on two
+"""Full CFD-DEM cases: the single ice sphere of thesis §4.2 against the lumped model on two
 meshes and two kernels, and the floating ice bed of §4.3.1 against the 1D bed model.
 
 Both compare models on the same scene; nothing is tuned to the other model or to the thesis.
@@ -189,7 +189,7 @@ def full_single_ice_sphere(out: Path) -> CaseResult:
             continue
         for q in ("mass", "energy"):
             res.checks.append(check_below(f"{q} ledger closure ({label})", "full", e[f"ledger_{q}"], 1e-6,
-                                          "stored change = inflow - outflow", "issue 6: 1e-6 relative"))
+                                          "stored change = inflow - outflow", "required closure: 1e-6 relative"))
         res.checks.append(reported(f"removal time vs lumped ({label}) [-]", "full", e["removal_vs_lumped"],
                                    "lumped model, same toolkit laws, slip = inlet speed"))
         res.wall_s[f"full {label}"] = e["wall_s"]
@@ -209,7 +209,7 @@ def full_floating_ice_bed(out: Path) -> CaseResult:
     res.plots.append(n["plot"])
     for q, v in n["ledger"].items():
         res.checks.append(check_below(f"{q} ledger closure", "full", v, 1e-6, "stored change = inflow - outflow",
-                                      "issue 6: 1e-6 relative"))
+                                      "required closure: 1e-6 relative"))
     res.checks.append(reported("half-mass time, full [s]", "full", n["half_mass_s_full"],
                                "1D bed on the same scene", n["half_mass_s_bed1d"]))
     res.checks.append(reported("largest packed-bed mass difference / initial [-]", "full",

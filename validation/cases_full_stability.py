@@ -1,4 +1,4 @@
-"""Full CFD-DEM (issue 6): stability where the methods fail, and the non-floating bed of thesis §4.3.3.
+"""Full CFD-DEM: stability where the methods fail, and the non-floating bed of thesis §4.3.3.
 
 Stability (case ``full_stability``), each path either runs stably or stops with a diagnostic
 before any NaN; every run is recorded as a stability row (stable / inaccurate / stopped with
@@ -257,7 +257,7 @@ HANDOVER_BETA = 0.5
 #: Fluid steps of the step-size sweep on the floating bed [s] (the scene's is 0.1 s), and the simulated time.
 STEP_SIZES_S = (0.05, 0.1, 0.5, 1.0, 2.0, 5.0)
 STEP_WINDOW_S = 20.0
-#: A ledger closure above this is a conservation failure (issue 6: 1e-6 relative).
+#: A ledger closure above this is a conservation failure (1e-6 relative).
 LEDGER_LIMIT = 1e-6
 KERNEL_CODE = {"cell": 0.0, "gaussian": 1.0, "gaussian, cell scale only": 2.0}
 HANDOVER_CODE = {"instant": 0.0, "relaxed": 1.0}
@@ -636,7 +636,7 @@ def full_stability(out: Path) -> CaseResult:
     diverged = [r for r in st["rows"] if r["outcome"] == "diverged"]
     res.checks.append(check_true("no path ends in NaN or an undiagnosed failure", "full", len(diverged),
                                  not diverged, "0 'diverged' rows",
-                                 "issue 6: stable, or a clear diagnostic before NaN"))
+                                 "required: stable, or a clear diagnostic before NaN"))
     cell_small = [e for e in st["ratio"]["runs"] if e["kernel"] == "cell" and e["ratio"] < 0.8]
     res.checks.append(check_true("cell kernel with the sphere larger than its cell stops before the first step",
                                  "full", len(cell_small), all(e["outcome"] == "stopped with diagnostic"
@@ -681,7 +681,7 @@ def full_stability(out: Path) -> CaseResult:
                                        f"{e['ratio']:.2f}) [-]", "full", e["error_vs_lumped"],
                                        "lumped model, same toolkit laws, slip = inlet speed"))
     res.checks.append(check_below("largest ledger closure of the runs that ran", "full", _max_ledger(st), LEDGER_LIMIT,
-                                  "stored change = inflow - outflow", "issue 6: 1e-6 relative"))
+                                  "stored change = inflow - outflow", "required closure: 1e-6 relative"))
     res.ledger["full (stability runs)"] = _max_ledger(st)
     return res
 
@@ -707,7 +707,7 @@ def full_nonfloating_bed(out: Path) -> CaseResult:
                                        f"{f['t_s']:.0f} s [m]", "full", f["interface_mean_x_m"], "this run"))
         for q, v in e["ledger_max_relative_error"].items():
             res.checks.append(check_below(f"{label}: {q} ledger closure", "full", v, LEDGER_LIMIT,
-                                          "stored change = inflow - outflow", "issue 6: 1e-6 relative"))
+                                          "stored change = inflow - outflow", "required closure: 1e-6 relative"))
     for t, s in n["spread"].items():
         if not s["porosity_pairs_with_bed"]:
             res.notes.append(f"at {t[1:]} s no pair has a cell with alpha_f <= 0.8: the bed has melted below one "

@@ -169,7 +169,7 @@ def gasifier_recycling(out: Path) -> CaseResult:
         res.checks.append(reported(f"{tag} steady: reached (accumulation over {WINDOW_STEPS} steps < "
                                    f"{params.steady_tol:g} of the throughput) at t [s]", MODEL, st.t_steady_s,
                                    f"{st.start_steps} steps of start + {st.steps} of march, {st.wall_time_s:.1f} s "
-                                   "wall; issue 9 target: steady state in under 5 s (wall)"))
+                                   "wall; target: steady state in under 5 s (wall)"))
         if tag == "NR from R":
             continue
         for key, what, ref in (("slag_tap_T_K", "slag tap temperature [K]", obs.value),

@@ -69,7 +69,7 @@ def particle_analytic(out: Path) -> CaseResult:
     order = float(np.polyfit(np.log(dts), np.log(errs), 1)[0])
     res.checks.append(check_rel("observed order in dt", "lumped", order, 1.0, 0.2,
                                 "exact splitting of each step; area held over the step -> first order",
-                                "issue 3: asserted within +-0.2 of the scheme's order"))
+                                "asserted within +-0.2 of the scheme's order"))
     # (c) preheating from 257.15 K at constant Nu
     h = 50.0 * 0.62 / 0.036
     t_pre = analytic.lumped_preheat_time_s(920.0, 2100.0, R0, h, 257.15, 273.15, 299.15)
@@ -80,7 +80,7 @@ def particle_analytic(out: Path) -> CaseResult:
                                 "exponential integration is exact; only the step at the crossing (1 ms) remains"))
     for name, err in res.ledger.items():
         res.checks.append(check_below(f"energy ledger error ({name})", "lumped", err, 1e-9,
-                                      "heat in = dH solid + melt enthalpy + hand-over", "issue 3 (e)"))
+                                      "heat in = dH solid + melt enthalpy + hand-over", "required: the energy ledger closes"))
     fig, ax = figure()
     ax.loglog(dts, errs, "o-", label="lumped, Ranz-Marshall")
     ax.loglog(dts, errs[-1] * (np.array(dts) / dts[-1]), "k--", lw=0.8, label="slope 1")
@@ -126,7 +126,7 @@ def single_ice_sphere(out: Path) -> CaseResult:
                                  "ordering", "Nu at Re = 2686, Pr = 5.4: 46.7 < 56.5 < 65.4 (toolkit.correlations)"))
     for name, err in res.ledger.items():
         res.checks.append(check_below(f"energy ledger error ({name})", "lumped", err, 1e-9,
-                                      "heat in = dH solid + melt enthalpy + hand-over", "issue 3 (e)"))
+                                      "heat in = dH solid + melt enthalpy + hand-over", "required: the energy ledger closes"))
     ax1.set_xlabel("t [s]"), ax1.set_ylabel("diameter [mm]"), ax1.legend()
     ax2.set_xlabel("t [s]"), ax2.set_ylabel("heat rate to particle [W]")
     res.plots.append(save(fig, out, "ice_sphere_histories.png"))
@@ -171,7 +171,7 @@ def wax_particle(out: Path) -> CaseResult:
                                  "to latent heat", "latent heat is 2.5x the sensible heat of the range"))
     for name, err in res.ledger.items():
         res.checks.append(check_below(f"energy ledger error ({name})", "lumped", err, 1e-9,
-                                      "heat in = dH solid + melt enthalpy + account + hand-over", "issue 3 (e)"))
+                                      "heat in = dH solid + melt enthalpy + account + hand-over", "required: the energy ledger closes"))
     fig, (ax1, ax2) = figure(ncols=2)
     for label, rr in runs.items():
         ax1.plot(rr.columns["t_s"], rr.columns["T_K"], label=label)
@@ -229,7 +229,7 @@ def coarse_graining_reduced(out: Path) -> CaseResult:
         res.checks.append(reported(f"time to removal [s] ({label})", "lumped", runs[label].per_class["wax"].t_removed_s,
                                    "no digitised data (Figure 5.6)"))
         res.checks.append(check_below(f"energy ledger error ({label})", "lumped", res.ledger[label], 1e-9,
-                                      "heat in = dH solid + melt enthalpy + account + hand-over", "issue 3 (e)"))
+                                      "heat in = dH solid + melt enthalpy + account + hand-over", "required: the energy ledger closes"))
     fig, (ax1, ax2) = figure(ncols=2)
     for label in runs:
         ax1.plot(t, per_particle(label) * 1e3, label=label)

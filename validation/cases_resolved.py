@@ -58,7 +58,7 @@ def resolved_particle(out: Path) -> CaseResult:
         if (n, dt) == (40, 0.25):
             res.checks.append(check_below("resolved 40 cells dt=0.25 s: melt-time error vs reference [-]", "resolved",
                                           err, 0.01, f"resolved {REFERENCE[0]} cells dt={REFERENCE[1]} s",
-                                          "issue 3: the resolved answer at 1 % accuracy"))
+                                          "required: the resolved answer at 1 % accuracy"))
             res.wall_s["resolved 40 cells dt=0.25 s"] = wall
     for dt in LUMPED_STEPS_S:
         r, wall = _best_wall(lumped.integrate, dataclasses.replace(base, dt_s=dt))
@@ -91,7 +91,7 @@ def resolved_particle(out: Path) -> CaseResult:
     lump_fine = lumped.integrate(dataclasses.replace(base, dt_s=0.005))
     res.checks.append(check_rel(f"melt time, k = {k_big:g} W/m K (Bi = {plan.numbers['Bi'] / 300:.3f}) [s]",
                                 "resolved", small.t_removed_s, lump_fine.t_removed_s, 0.01,
-                                "lumped model, dt = 5 ms", "issue 3 (d): approaches the lumped result as Bi -> 0"))
+                                "lumped model, dt = 5 ms", "required: approaches the lumped result as Bi -> 0"))
     res.ledger["resolved Bi->0"] = small.ledger_error
 
     # wax: Eq. 42 (mean temperature sets the diameter) against surface shedding at the liquidus
@@ -109,5 +109,5 @@ def resolved_particle(out: Path) -> CaseResult:
                                     "sheds only where its surface passes the liquidus"))
     for name, err in res.ledger.items():
         res.checks.append(check_below(f"energy ledger error ({name})", name.split()[0], err, 1e-9,
-                                      "heat in = dH solid + melt enthalpy + hand-over", "issue 3 (e)"))
+                                      "heat in = dH solid + melt enthalpy + hand-over", "required: the energy ledger closes"))
     return res

@@ -158,11 +158,9 @@ def _reactant_matrix():
 
 
 BATCH_TOLERANCES = ((1e-7, 1e-14), (1e-6, 1e-12), (1e-4, 1e-10))
-"""CVODE (rtol, atol) of a cell's batch, the first that integrates. Measured on the 40 cells of one step of the
-scene's steady state (residence 0.03-0.14 s) against rtol 1e-12, atol 1e-20: the first pair errs by at most
-1.9e-7 in a mass fraction and 1.9e-4 K, at 0.147 ms a batch (rtol 1e-8, atol 1e-15: 1.7e-8, 1.4e-5 K,
-0.243 ms; 1e-6, 1e-12: 1.6e-6, 1.8e-3 K, 0.126 ms). The element projection (:func:`conserve_elements`) and the
-enthalpy make the result conservative at any of them."""
+"""CVODE (rtol, atol) of a cell's batch, tried in order until one integrates. The element projection
+(:func:`conserve_elements`) and the enthalpy make the result conservative at any of them; their errors
+against a tight reference: ``benchmarks/results/gasifier1d_batch_tolerances.md``."""
 
 
 def _batch(g, Y, h_J_kg, p, t_s):
@@ -199,16 +197,9 @@ def _limited_batch(g, Y0, h_J_kg, p, tau_s, cell):
     ``LIMITER_MIN_INTERVAL``): a fast burn can take half the O2 within the last
     1e-4 of the residence time. Each bisection integrates on from the last
     point that stayed non-negative, so the ~30 attempts of an exhaustion are
-    short integrations. (Measured on the gas leaving a start-up cell,
-    CO-rich at 1361 K, 0.11 s: with the time resolution alone the reactions
-    were switched off 5.3e-5 s in with 52 % of the O2 left, where the same gas
-    with 1e-12 of C6H6, which CVODE integrates without overshoot, burns it
-    all; the next cell then took that O2 and ran 500 K hotter or colder
-    according to which case its inflow fell in.)
-    (Fixed checkpoints, used before, redid a whole checkpoint interval with
-    the reactions off: depending on which interval the exhaustion fell in, a
-    large share of the O2 stayed unburnt, and a cell's exit gas jumped by
-    ~500 K between steps; the shaft then never settled.)
+    short integrations. Stopping on time resolution alone can leave half the O2
+    of a fast burn unburnt and make the next cell's gas jump by hundreds of
+    kelvin (``benchmarks/results/gasifier1d_batch_tolerances.md``).
     """
     consumes = _reactant_matrix()
     on = np.ones(g.n_reactions, dtype=bool)
