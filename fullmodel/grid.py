@@ -1,4 +1,4 @@
-"""Structured Cartesian finite-volume grid over a box (DESIGN.md §6).
+"""Structured Cartesian finite-volume grid over a box.
 
 Cells are indexed ``[i, j, k]`` along x, y, z with uniform spacing per axis.
 Velocities live on the faces normal to their component (staggered), so the

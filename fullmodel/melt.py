@@ -1,27 +1,10 @@
 """Heating, melting and removal of the DEM particles over one fluid step (thesis §3.2.3, §3.3).
 
-Per fluid step the fluid temperature at each particle and its heat-transfer coefficient h
-(from the coupling's conductance G = h pi d^2 N_p on the slip Reynolds number) are frozen;
-each particle then takes the fluid step's DEM sub-steps of the scene's melting law from
-`toolkit.melting` — the same calls, in the same order, as the lumped model
-(`reduced.lumped`): inert heating, isothermal melting (ice) or the particle-enthalpy
-non-isothermal law, the mass-loss fraction beta from the mass when melting began, removal at
-beta >= ``physics.removal_beta`` (thesis §3.3.3). Diameters change once per fluid step (the
-DEM sub-steps of that step see the diameters of its start; shrinking only, so the neighbour
-list stays valid) and removed particles leave the DEM at the end of the step.
-
-Energy reference. The laws book the melt on the solid's reference, m_melt (c_p,s (T - T_ref) +
-L). The fluid holds h = c_p,f (T - T_ref). With c0 = L + (c_p,s - c_p,f)(T_s - T_ref) per kg
-(`setup.SolidLaws`), a particle's energy on the fluid's reference is
-E_p = N_p (m c_p,s (T - T_ref) + account) - M c0, and the melt enters the fluid with
-melt_enthalpy - m_melt c0: for ice (melting at T_s) that is liquid at T_melt, c_p,f (T_m -
-T_ref) per kg, exactly. The heat the particle takes, q, leaves the fluid as the explicit
-source -q, so the ledger's particle and fluid accounts balance to round-off.
-
-Hand-over at removal: the remaining mass M_r and its energy E_r go to the fluid at the
-particle's last position, 'instant'ly in the step of removal, or 'relaxed': released at the
-particle's last melting rate (kg/s over the part of the step it melted) until nothing is left,
-so the fluid's mass and heat sources run on through the removal without a jump.
+Per fluid step the fluid temperature and h at each particle are frozen and each particle takes the
+step's DEM sub-steps of the scene's law from :mod:`toolkit.melting`, the same calls as
+:mod:`reduced.lumped`; removal at beta >= ``physics.removal_beta``; diameters change once per fluid
+step. Energies are booked on the fluid's reference so the particle and fluid accounts balance to
+round-off; removed mass is handed over 'instant'ly or 'relaxed'. Details: ``docs/notes/melt.md``.
 """
 
 from __future__ import annotations
@@ -206,7 +189,7 @@ class MeltStep:
 
 
 def particle_energy_J(particles, melt_state: MeltState, laws) -> np.ndarray:
-    """Energy of each DEM particle on the fluid's reference [J] (module docstring)."""
+    """Energy of each DEM particle on the fluid's reference [J] (docs/notes/melt.md)."""
     c = particles.cls
     M = particles.mass_kg
     return M * laws.cp_J_kgK[c] * (particles.T_K - melting.T_REF_K) + particles.n_p * melt_state.account_J[

@@ -1,27 +1,10 @@
 """Lumped reactive single particle: an MSW, coal or slag particle through its whole life in a prescribed gas.
 
-One particle with one temperature follows the toolkit's particle laws
-(:func:`toolkit.particle_laws.particle_step_nb`) in the sequence of thesis
-Fig. 3.2 and Appendix B: vaporization, devolatilization, char surface
-reactions, then combustion-melting from the solidus until the mass-loss
-fraction beta = 1 - m/m_s reaches ``melting.REMOVAL_BETA`` (0.95) and the
-particle is handed to the liquid. The gas (temperature schedule T(t),
-constant composition and pressure, slip speed) is prescribed: the particle
-does not change it.
-
-The heat-transfer coefficient is h = Nu k/d at the particle's current
-diameter, with the gas properties of :mod:`toolkit.gasmix` (Cantera,
-mixture-averaged) at the gas temperature.
-
-Inputs the thesis does not give, each with a default marked ASSUMED in
-:class:`ReactiveSetup`: the fraction f_h of the char-reaction heat the
-particle absorbs (Eq. 36), the latent heat of melting of MSW ash / slag, and
-the film-diffusion conductance of the char reactions (off by default: the
-thesis states kinetics alone, §6.3).
-
-The ledger is that of the laws (``toolkit.particle_laws`` docstring), summed
-over the steps: H_end + melt enthalpy - H_0 = heat from gas - enthalpy carried
-by the exchanged gas, and the C, H, O, N of particle + melt + gas conserved.
+One particle with one temperature follows :func:`toolkit.particle_laws.particle_step_nb` (thesis Fig.
+3.2, Appendix B) until removal at ``melting.REMOVAL_BETA``; the gas (temperature schedule, composition,
+pressure, slip) is prescribed and not changed. h = Nu k/d with :mod:`toolkit.gasmix` properties. The
+inputs the thesis does not give are ASSUMED defaults of :class:`ReactiveSetup`; the ledger is that of
+the particle laws, summed over the steps. Details: ``docs/notes/reactive.md``.
 """
 
 from __future__ import annotations

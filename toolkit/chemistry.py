@@ -1,30 +1,9 @@
 """Homogeneous gasification chemistry: the Table 6.2 mechanism in Cantera.
 
-The mechanism file ``data/gasifier_mechanism.yaml`` holds the 8 gasifier
-species (the thermo and transport of :mod:`toolkit.gasmix`, copied unchanged)
-and the 8 homogeneous global reactions of thesis Table 6.2 with their orders:
-oxidation of CO, H2, CH4 and C6H6 (partial), steam cracking and total oxidation
-of C6H6, and the water-gas shift as two irreversible reactions.
-
-Units of Table 6.2, pinned in the header of the mechanism file: rates in
-kmol/(m3 s) with concentrations in kmol/m3 (the kmol-m3-s global rates of
-common CFD codes) and activation energies in J/mol. The CO oxidation test in
-``tests/test_chemistry_mechanism.py`` fails under the other readings (Ea per
-kmol, or concentrations per mol or per cm3).
-
-Functions:
-
-- :func:`mechanism_path`, :func:`gas` (a cached Solution) and
-  :func:`homogeneous_rates` for a reacting-flow solver (species sources in
-  kg/(m3 s), heat release in W/m3);
-- :func:`batch_constant_pressure` and :func:`burnout_time_s`: closed batches at
-  constant pressure, adiabatic or isothermal, for verification;
-- :func:`shift_equilibrium_constants`: the kinetic k_f/k_b of the shift pair
-  against the NASA-thermo equilibrium constant.
-
-Validity: 200-6000 K (NASA polynomials); the rates are global fits whose range
-the thesis does not state. The cached Solution is shared per process and is
-not thread-safe; the batch functions work on a fresh copy.
+``data/gasifier_mechanism.yaml`` holds the 8 species of :mod:`toolkit.gasmix` and the 8 global
+reactions of thesis Table 6.2; rates in kmol/(m3 s), concentrations in kmol/m3, activation energies
+in J/mol. :func:`homogeneous_rates` gives sources for a reacting-flow solver; the batch functions
+verify. Validity 200-6000 K (NASA polynomials). Details: ``docs/notes/chemistry.md``.
 """
 
 from __future__ import annotations

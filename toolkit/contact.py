@@ -1,38 +1,9 @@
 """DEM contact law: linear spring-dashpot normal force, Coulomb friction, coarse-graining.
 
-Thesis section 3.2.2, Eq. 20-26 (contact law), section 4.3.3 (choice of the DEM
-step), section 5.3, Eq. 55 (parcels and the Sakai force scaling).
-
-Sign conventions
-----------------
-The thesis writes the normal force on particle 1 as (Eq. 21-22)
-
-    F_N = (K delta_th + gamma (v_12 . e_12)) e_12,   delta_th = |x_2 - x_1| - (r_1 + r_2),
-
-with v_12 = v_2 - v_1 and e_12 the unit normal from particle 1 towards particle 2,
-so that delta_th < 0 during contact. Here the overlap is positive in contact and the
-normal velocity is the rate at which the overlap grows:
-
-    overlap_m    = delta = -delta_th = (r_1 + r_2) - |x_2 - x_1|   (> 0 in contact)
-    v_normal_m_s = d(delta)/dt = (v_1 - v_2) . e_12                 (> 0 on approach)
-    F = K delta + gamma v_normal                                     (> 0 repulsive)
-
-and the force on particle 1 is -F e_12, on particle 2 +F e_12. Substituting shows that
-this is Eq. 21 term by term with the same gamma: Eq. 23,
-gamma = -2 m_12 ln(eta) / t_coll, is >= 0 for 0 < eta <= 1, and in either notation the
-dashpot opposes the approach (and the separation) of the two surfaces.
-
-Time stepping
--------------
-`integrate_head_on_collision` advances two spheres with velocity Verlet, the dashpot
-evaluated with the half-step velocity (as LAMMPS/LIGGGHTS do). For this force the
-positions are exactly those of kick-drift symplectic Euler (leapfrog), so the two
-names denote one scheme here. Its restitution error is first order in the step: the
-dashpot force jumps from 0 to gamma v at first touch, and where in a step the touch
-falls decides how much of that impulse is counted. See `MIN_STEPS_PER_COLLISION`.
-
-The numpy functions check their arguments and raise `ConfigError`; the `_nb` versions
-are numba scalar kernels for the DEM loops and check nothing.
+Thesis §3.2.2, Eq. 20-26 (contact law), §4.3.3 (the DEM step), §5.3, Eq. 55 (parcels, Sakai
+scaling). The overlap is positive in contact and F = K delta + gamma v_normal > 0 is repulsive (the
+mapping to the thesis's signs, Eq. 21, and the time stepping: ``docs/notes/contact.md``). The numpy
+functions check their arguments and raise ``ConfigError``; the ``_nb`` kernels check nothing.
 """
 
 from typing import NamedTuple
@@ -173,7 +144,7 @@ def damping_coefficient_kg_s(reduced_mass_kg, restitution, collision_time_s):
     """Normal dashpot coefficient, gamma = -2 m_12 ln(eta) / t_coll (thesis Eq. 23).
 
     gamma >= 0, and with Eq. 25 it makes the rebound/approach speed ratio of an
-    isolated collision exactly eta. Sign mapping to Eq. 21: module docstring.
+    isolated collision exactly eta. Sign mapping to Eq. 21: docs/notes/contact.md.
 
     Parameters
     ----------
@@ -550,7 +521,7 @@ def integrate_head_on_collision(m1_kg, m2_kg, spring_N_m, restitution, v_approac
     body moves with its own mass, so the reduced mass is tested, not assumed. The
     centre of mass is at rest; body 1 moves towards body 2 (a wall, at rest, when
     m2_kg is inf). Time stepping: velocity Verlet with the dashpot at the half-step
-    velocity (module docstring); it stops when the overlap closes again.
+    velocity (docs/notes/contact.md); it stops when the overlap closes again.
 
     Parameters
     ----------

@@ -1,28 +1,10 @@
 """Temperature-dependent properties of water and air from CoolProp, and tables of them.
 
-A model consumes a :class:`FluidState`: one constant set of density, heat
-capacity, conductivity and viscosity at a temperature. :func:`coolprop_state`
-gives one from CoolProp's low-level ``AbstractState`` (HEOS backend, cheaper per
-state than ``PropsSI``). Inner loops never call CoolProp: they use a
-:class:`PropertyTable`, a uniform temperature grid interpolated linearly by
-:meth:`PropertyTable.eval` (numpy) or :func:`interp_uniform_nb` (numba).
-
-Models behind CoolProp (see CoolProp's fluid pages):
-
-- Water: IAPWS-95 equation of state (Wagner & Pruss, J. Phys. Chem. Ref. Data
-  31 (2002) 387), viscosity IAPWS 2008 (Huber et al., J. Phys. Chem. Ref. Data
-  38 (2009) 101), conductivity IAPWS 2011 (Huber et al., J. Phys. Chem. Ref.
-  Data 41 (2012) 033102). Only the liquid is offered: from the triple point
-  273.16 K (CoolProp has no ice) to the boiling point at the given pressure.
-- Air (pseudo-pure): Lemmon et al., J. Phys. Chem. Ref. Data 29 (2000) 331,
-  60-2000 K; transport Lemmon & Jacobsen, Int. J. Thermophys. 25 (2004) 21
-  (uncertainty about 5 %). Only the gas is offered: from the dew point at the
-  given pressure (above the critical pressure, from the EOS minimum) to 2000 K.
-
-Enthalpy in a table is ``h(T) - h(T_ref)`` at the table's pressure with
-``T_ref = 298.15 K``, the thesis reference temperature (Eq. 4 and 13).
-
-The ``AbstractState`` objects are shared per process and are not thread-safe.
+:func:`coolprop_state` gives a :class:`FluidState` (density, c_p, conductivity, viscosity at one
+temperature) from CoolProp's ``AbstractState`` (HEOS); inner loops use a :class:`PropertyTable`
+interpolated by :meth:`PropertyTable.eval` or :func:`interp_uniform_nb`. Water: liquid only, 273.16
+K to boiling; air: gas only, dew point to 2000 K. Enthalpy is h(T) - h(298.15 K). The models and their
+sources: ``docs/notes/fluidprops.md``. The states are shared per process and are not thread-safe.
 """
 
 from dataclasses import dataclass
@@ -189,7 +171,7 @@ def coolprop_state(fluid, T_K, p_Pa=101325.0, below_range="error"):
 
     References
     ----------
-    The equations of state and transport models listed in the module docstring.
+    The equations of state and transport models listed in docs/notes/fluidprops.md.
     """
     state, T_used_K = _updated_state(fluid, T_K, p_Pa, below_range)
     return FluidState(

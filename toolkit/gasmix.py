@@ -1,36 +1,10 @@
-"""Ideal-gas mixture of the 8 gasifier species, backed by Cantera.
+"""Ideal-gas mixture of the 8 gasifier species (H2O, CO2, CO, H2, N2, CH4, C6H6, O2), backed by Cantera.
 
-Species H2O, CO2, CO, H2, N2, CH4, C6H6, O2 (thesis Chapter 6; benzene stands
-for tar, Table 6.2). No reactions: the mechanism with the Table 6.2 rates is a
-separate concern.
-
-Data:
-
-- Thermo: NASA 7-coefficient polynomials, 200-6000 K, of Cantera's bundled
-  ``nasa_gas.yaml`` (McBride, Gordon & Reno, "Coefficients for Calculating
-  Thermodynamic and Transport Properties of Individual Species", NASA
-  TM-4513, 1993). Of Cantera's bundled gas-phase files only this one and an
-  example n-hexane mechanism (thermo only) hold C6H6; gri30 has no benzene. Enthalpies are absolute
-  in the usual thermochemical sense: elements in their standard states have
-  h = 0 at 298.15 K, so h(CO2, 298.15 K) = -393.5 kJ/mol = -8.94 MJ/kg.
-- Transport: Lennard-Jones parameters of GRI-Mech 3.0 (Smith et al., 1999;
-  Cantera's ``gri30.yaml``) for the seven species it has, and for C6H6 those
-  of Svehla, NASA TR R-132 (1962, fitted to viscosity data), in the form
-  CHEMKIN-format transport files carry them (line "C6H6 2 412.300 5.349
-  0.000 0.000 1.000 ! SVE"; format of Kee et al., Sandia SAND86-8246, 1986):
-  nonlinear, well depth 412.3 K, collision diameter 5.349 A, no dipole or
-  polarizability, rotational relaxation number 1. Cantera evaluates Chapman-Enskog pure-species
-  viscosity and conductivity and mixes them with Wilke's rule and the
-  combination averaging of Mathur et al. ("mixture-averaged").
-
-Known differences from reference correlations (CoolProp, 1 atm): for N2, O2,
-CO2, CH4, H2 and C6H6 at 500 K viscosity and conductivity agree within 3 %;
-for water vapour the viscosity agrees within 5 % over 500-2000 K but the
-conductivity of Cantera's kinetic-theory model for this polar molecule is
-12-34 % above IAPWS 2011 (cause not investigated here). tests/test_gasmix.py
-holds these numbers.
-
-The Solution is shared per process and is not thread-safe.
+Thermo: NASA 7-coefficient polynomials, 200-6000 K (McBride, Gordon & Reno, NASA TM-4513, 1993),
+absolute enthalpies (elements at 298.15 K have h = 0). Transport: mixture-averaged, Lennard-Jones
+parameters of GRI-Mech 3.0 and, for C6H6, of Svehla (NASA TR R-132, 1962). No reactions. Sources and
+the known differences from reference correlations: ``docs/notes/gasmix.md``. The Solution is shared
+per process and is not thread-safe.
 """
 
 from functools import lru_cache

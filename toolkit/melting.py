@@ -1,38 +1,11 @@
-"""Particle heating and melting laws of CD-MELT (thesis §3.2.2, §3.3).
+"""Particle heating and melting laws of CD-MELT (thesis §3.2.2, §3.3), one particle per call.
 
-Each law advances ONE particle over one step ``dt_s`` in a fluid of temperature
-``T_fluid_K`` with heat-transfer coefficient ``h_W_m2K`` and returns the new
-state together with three energy figures that balance exactly::
-
-    heat_in_J = delta_solid_enthalpy_J + melt_enthalpy_J + delta_account_J
-
-* ``heat_in_J``: heat taken from the fluid over the step (the fluid's sink,
-  Q_pf of Eq. 5 / Q_pg of Eq. 54 before volume scaling);
-* solid enthalpy H = m c_p (T - T_ref), T_ref = 298.15 K (Eq. 4, 5);
-* ``melt_enthalpy_J``: the enthalpy the melted mass carries away, on the
-  solid's reference (solid at T_ref): ``m_melt (c_p (T_melt - T_ref) + L)``.
-  It is latent ``m_melt L`` plus the sensible part the melt had as solid;
-* ``account_J``: the particle-enthalpy account of the non-isothermal law
-  (§3.3.2): heat received from the fluid and not yet turned into temperature
-  rise or melt. It belongs to the particle and is handed over with it.
-
-The laws are written per constituent particle. A parcel of N_p particles
-(thesis §5.3) calls them with the constituent particle's diameter and mass and
-multiplies every flux by N_p.
-
-Departures from the thesis, each for exact accounting:
-
-* The isothermal law (§3.3.1) computes the heat of a step as the thesis's
-  Eq. 32 rate h A (T_f - T_m) over the part of the step the particle spends at
-  T_m; a step that crosses T_m is split at the exact crossing time of the
-  exponential inert-heating solution. The thesis's form (inert-heat to T_n,
-  then melt m c_p (T_n - T_m)) has the same dt -> 0 limit but loses heat for
-  small particles with large h A dt/(m c_p).
-* The non-isothermal law offers the thesis's test-and-revert step
-  (``NONISO_THESIS``, §3.3.2 steps 1-6, keeping the account as REFERENCES.md
-  requires) and a consistent enthalpy step (``NONISO_CONSISTENT``) that raises
-  the temperature exactly as far as the account pays for the sensible and
-  latent heat, so the particle never stalls. Both share the diameter law Eq. 42.
+Each law advances one particle over ``dt_s`` in a fluid at ``T_fluid_K`` with coefficient ``h_W_m2K``
+and returns its new state with ``heat_in_J = delta_solid_enthalpy_J + melt_enthalpy_J +
+delta_account_J`` exactly (solid enthalpy m c_p (T - 298.15 K); melt on the solid's reference; the
+account of the non-isothermal law, §3.3.2). A parcel of N_p particles calls the laws per constituent
+particle and multiplies the fluxes by N_p. Where the laws depart from the thesis, and why:
+``docs/notes/melting.md``.
 """
 
 from __future__ import annotations

@@ -1,78 +1,12 @@
-"""Particle laws of the gasifier solids: drying, devolatilization, char reactions, melting.
+"""Particle laws of the gasifier solids: drying, devolatilization, char reactions, melting (thesis Table 3.1).
 
-The laws of thesis Table 3.1 in the sequence of Fig. 3.2 and of the switch in
-Appendix A.3 (``dpm_switch``): vaporization while the particle holds water,
-devolatilization while it holds volatiles, then char surface reactions (or
-inert heating when no char is left) up to the solidus, then the
-combustion-melting law of Appendix B with the non-isothermal melting of
-:mod:`toolkit.melting` (solidus 1421 K, liquidus 1573 K, §6.3). Rates are
-those of Table 6.2; density and heat capacity are composition-weighted as in
-Table 6.1.
-
-A particle is four component masses [kg], ``COMPONENTS`` = water, volatile
-matter C1.088H1.732N0.023O0.361 (Table 6.2), char (carbon) and ash, and a
-temperature. Coal is pure char, slag pure ash (Table 6.1).
-
-Energy ledger
--------------
-Every law advances one particle over one step and returns the heat it took
-from the gas and the gas species it exchanged, such that exactly::
-
-    H_new + account_new + melt_enthalpy_J - H_old - account_old
-        = heat_from_gas_J - gas_enthalpy_J
-
-* H is the particle's absolute enthalpy on the basis of the gas's NASA
-  enthalpies (elements in their standard states have h = 0 at 298.15 K):
-  ``sum_c m_c (h_f,c + integral of c_p,c from 298.15 K to T)`` with the
-  Table 6.1 polynomials c_p,c(T), integrated exactly. Formation enthalpies:
-  liquid water -285.830 kJ/mol (CODATA key value, Cox, Wagman & Medvedev
-  1989); char 0 (carbon in its standard state); ash 0 (inert, never reacts);
-  volatile matter: that of its devolatilization products at 298.15 K (the
-  thesis gives no heat of devolatilization, Eq. 35: it is taken as zero at
-  298.15 K; see :func:`volatile_formation_enthalpy_J_kg`).
-* ``gas_enthalpy_J`` = sum_k dm_k h_k(T_p): the absolute enthalpy the
-  exchanged species carry into the gas (dm_k > 0 released, < 0 taken), all at
-  the particle temperature at the start of the step.
-* ``heat_from_gas_J``: convective heat from the gas, less the share
-  (1 - f_h) of the surface-reaction heat that goes to the gas directly
-  (Eq. 36, f_h the fraction the particle absorbs). The gas's energy source
-  is ``gas_enthalpy_J - heat_from_gas_J``.
-* From the solidus on, c_p and density are frozen at their solidus values
-  (§3.3.2, Appendix B step 4): h_c(T) = h_c(T_s) + c_p0 (T - T_s), and
-  ``account`` is the particle-enthalpy account of :mod:`toolkit.melting`.
-
-Elements C, H, O, N balance exactly too: particle + melt + exchanged gas.
-
-Units of the Table 6.2 particle rates (the thesis prints none), pinned here:
-
-* devolatilization: first order in the remaining volatile mass,
-  dm_v/dt = -k m_v, k = A exp(-E/(R T_p)) [1/s], E [J/mol] (as the
-  homogeneous rates, ``data/gasifier_mechanism.yaml``); at 800 K k = 0.35 1/s;
-* char reactions C + O2 -> CO2, C + CO2 -> 2 CO, C + H2O -> CO + H2: char
-  consumed per unit external particle surface, R_j = A_j exp(-E_j/(R T_p)) p_j
-  [kg/(m2 s)] with p_j the partial pressure of the gas reactant in Pa: the
-  kinetic rate of Ansys Fluent's multiple-surface-reaction model (rate per
-  area in kg/(m2 s) from the bulk partial pressure), which the thesis used
-  (Fluent 20.2, §3.2.3), at effectiveness 1 (the thesis's "Arrhenius
-  kinetics", §6.3). Evidence: a 65 mm coal particle (800 kg/m3) held at
-  1400 K in air burns out in 2.3 h with this reading; with p in atm it would
-  take 27 years, with [O2] in kmol/m3 (rate in kmol or kg per m2 s) 260 or
-  3000 years (``tests/test_chemistry_particle.py``). A film-diffusion
-  conductance in series is optional (:func:`film_conductance_kg_m2sPa`; not
-  in the thesis, ``NO_FILM_LIMIT`` reproduces it): without it a burning char
-  particle can run away, and the laws then raise ModelRangeError.
-
-Assumptions not in the thesis, each stated where used: water boils at the
-normal boiling point 373.124 K (IAPWS-95) with the latent heat that follows
-from the ledger (2268 kJ/kg against 2256 kJ/kg of IAPWS-95: Table 6.1's
-constant 4200 J/(kg K)); melt is ash first, then char (the thesis's code
-takes the melt from the non-char mass, Appendix A.3 ``TP_USER_REAL(tp,13)``;
-char goes with the melt only when the diameter law of Eq. 42 asks for more
-mass than the ash); numerical cut-offs are named constants.
-
-All laws are numba kernels (``_nb``) on plain floats and small arrays; the
-data they need travel in a :class:`LawData` and a :class:`ParticleClass`,
-built once from ``data/`` by :func:`law_data` and :func:`particle_class`.
+A particle state (``STATE_FIELDS``) holds four component masses [kg] (water, volatile matter, char,
+ash), its temperature [K], a melting account [J] and its solidus record. :func:`particle_step_nb`
+advances it one step with the law its state selects (:func:`select_law_nb`, Fig. 3.2) and returns the
+heat taken from the gas and the species exchanged, such that H_new + account_new + melt - H_old -
+account_old = heat_from_gas - gas_enthalpy exactly, and C, H, O, N balance. Rates of Table 6.2 with the
+units pinned in ``docs/notes/particle_laws.md`` (with the energy ledger and the assumptions). All laws
+are numba kernels on floats and small arrays; their data travel in :class:`LawData` and :class:`ParticleClass`.
 """
 
 from __future__ import annotations
@@ -736,7 +670,7 @@ def combustion_melting_step_nb(data, masses, T_K, account_J, d_solidus_m, rho_so
     the combustion step: ``mode`` NONISO_THESIS (test and revert) or
     NONISO_CONSISTENT. c_p and density stay at their solidus values.
 
-    The melt is ash first, then char (see module docstring); it leaves at the
+    The melt is ash first, then char (docs/notes/particle_laws.md); it leaves at the
     particle temperature carrying h_c(T_s) + c_p0 (T - T_s) + L per kg.
 
     Returns

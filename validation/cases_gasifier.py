@@ -119,7 +119,7 @@ def gasifier_recycling(out: Path) -> CaseResult:
                                    float(np.nanmin(runs[tag][1].arrays()["liquid_T_min_K"][-30:])),
                                    "solidus 1421 K (the liquid is not refrozen below it)"))
         res.checks.append(reported(f"{tag}: freeboard gas residence [s]", MODEL, m[tag]["freeboard_residence_s"][0],
-                                   "design: zone 3 residence >= 2 s (DESIGN.md §8)", reference=2.0))
+                                   "design: zone 3 residence >= 2 s", reference=2.0))
         res.checks.append(reported(f"{tag}: bed surface height [m]", MODEL, m[tag]["bed_surface_m"][0],
                                    "thesis §6.4: near 1.0 m (a result here: the burden rests on the tuyeres)",
                                    reference=1.0))

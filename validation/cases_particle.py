@@ -119,7 +119,7 @@ def single_ice_sphere(out: Path) -> CaseResult:
         ax2.plot(r.columns["t_s"], r.columns["heat_rate_W"], label=nusselt)
     spread = (max(times.values()) - min(times.values())) / times["ranz_marshall"]
     res.checks.append(reported("spread of removal time over the three Nusselt laws [-]", "lumped", spread,
-                               "REFERENCES.md: Nu = 56 / 65 / 46 at Re = 2686, a ~40 % spread"))
+                               "the three laws give Nu = 56 / 65 / 46 at Re = 2686, a ~40 % spread"))
     res.checks.append(check_true("Melissari-Argyropoulos slowest, Whitaker fastest", "lumped",
                                  times["melissari_argyropoulos"] - times["whitaker"],
                                  times["melissari_argyropoulos"] > times["ranz_marshall"] > times["whitaker"],
