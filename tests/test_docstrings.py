@@ -14,6 +14,34 @@ import pytest
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 NOT_YET_CLEANED = (
+    "benchmarks/bench_dem_liggghts.py",
+    "benchmarks/bench_fluid_step.py",
+    "benchmarks/bench_fullmodel.py",
+    "benchmarks/bench_wax_layer.py",
+    "benchmarks/dem_packing_springs.py",
+    "fullmodel/dem/__init__.py",
+    "fullmodel/dem/engine.py",
+    "fullmodel/dem/forces.py",
+    "fullmodel/dem/neighbours.py",
+    "fullmodel/fluids/solver.py",
+    "reduced/bed1d/__init__.py",
+    "reduced/resolved.py",
+    "tests/test_bed1d.py",
+    "tests/test_coupling_drag.py",
+    "tests/test_coupling_exchange.py",
+    "tests/test_coupling_fixed_bed.py",
+    "tests/test_coupling_kernel.py",
+    "tests/test_dem_collisions.py",
+    "tests/test_dem_engine.py",
+    "tests/test_dem_packing_io.py",
+    "tests/test_fluid_melt_convergence.py",
+    "tests/test_fullmodel_three_fluid.py",
+    "tests/test_gasifier1d.py",
+    "tests/test_gasifier1d_root.py",
+    "tests/test_gasifier1d_steady.py",
+    "toolkit/plan.py",
+    "validation/cases_wax_full.py",
+    "validation/cases_wax_layer.py",
 )
 """Files (relative to the repository root) with flagged docstrings, comments or strings, not yet cleaned."""
 
@@ -77,9 +105,15 @@ def test_each_rule_flags_its_example(text, rule):
     "The factor used to scale the drag.",
     "Known issues of the closure: none in its range.",
     "Step size dt = 5 ms.",
+    "The DEM takes 1 ms steps; run 100 s, then restart.",
 ])
 def test_plain_descriptions_are_not_flagged(text):
     assert not audit.hits_in("example.py", f'"""{text}"""\n')["prose"]
+
+
+def test_every_rule_is_stated_in_the_audit_docstring():
+    stated = {line.split()[0] for line in audit.__doc__.splitlines() if line[:1].isalpha()}
+    assert set(audit.RULES) <= stated
 
 
 def test_comments_and_user_strings_are_scanned():

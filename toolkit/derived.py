@@ -40,11 +40,6 @@ def parcel_factor(solid_class) -> float:
     return solid_class.parcel_factor
 
 
-def parcel_mass_kg(scene, solid_class) -> float:
-    """Mass of one parcel, N_p constituent particles [kg]."""
-    return parcel_factor(solid_class) * particle_mass_kg(scene, solid_class)
-
-
 def parcel_diameter_m(solid_class) -> float:
     """Parcel diameter d_pa = d_p N_p^(1/3) [m] (thesis Eq. 55)."""
     if solid_class.parcel_diameter_m is not None:

@@ -159,19 +159,6 @@ def fluid(name: str) -> FluidMaterial:
     )
 
 
-def known_solids() -> list[str]:
-    """Names accepted by :func:`solid`."""
-    rows = _rows()
-    names = [n for n, p in rows.items() if "density" in p and "viscosity" not in p and not n.startswith("msw_component")]
-    names = [n for n in names if n != "wax_liquid"] + ["msw", "slag"]
-    return sorted(set(names) | {"coal"})
-
-
-def known_fluids() -> list[str]:
-    """Names accepted by :func:`fluid`."""
-    return sorted(n for n, p in _rows().items() if "viscosity" in p)
-
-
 # --- Table 6.1: composition-weighted MSW, coal and slag ----------------------------
 
 

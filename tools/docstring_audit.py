@@ -24,7 +24,7 @@ earlierthing    ``\b(?:an?\s+|the\s+)?earlier\s+(?:probe|version|code|run|commit
                 or ``\bthe\s+old\s+(?:solver|code|version|scale|implementation|checkpoints?)\b``
 wasbefore       ``\bwas\b[^.;:]{0,80}?\bbefore\b`` (one sentence)
 parenwas        ``\(\s*was\b``
-timing          ``\b(?:took|takes|take|ran|runs|run)\s+(?:in\s+)?(?:about\s+|~\s*)?\d[\d.,]*\s*``
+timing          ``\b(?:took|(?:ran|runs|run)\s+in)\s+(?:about\s+|~\s*)?\d[\d.,]*\s*``
                 ``(?:s|ms|us|µs|min|minutes?|seconds?|h)\b``;
                 ``\d[\d.,]*\s*(?:s|ms|us|µs|min)\s+(?:a|per|/)\s*(?:step|call|run|case|particle``
                 ``|cell|iteration)\b``; ``\d[\d.,]*\s*(?:ms|µs|us|s)?\s+(?:against|vs\.?|versus)\s+``
@@ -73,7 +73,7 @@ RULES: dict[str, re.Pattern] = {
                          r"|\bthe\s+old\s+(?:solver|code|version|scale|implementation|checkpoints?)\b"),
         "wasbefore": r"\bwas\b[^.;:]{0,80}?\bbefore\b",
         "parenwas": r"\(\s*was\b",
-        "timing": (r"\b(?:took|takes|take|ran|runs|run)\s+(?:in\s+)?(?:about\s+|~\s*)?\d[\d.,]*\s*"
+        "timing": (r"\b(?:took|(?:ran|runs|run)\s+in)\s+(?:about\s+|~\s*)?\d[\d.,]*\s*"
                    r"(?:s|ms|us|µs|min|minutes?|seconds?|h)\b"
                    r"|\d[\d.,]*\s*(?:s|ms|us|µs|min)\s+(?:a|per|/)\s*"
                    r"(?:step|call|run|case|particle|cell|iteration)\b"

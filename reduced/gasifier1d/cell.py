@@ -46,7 +46,7 @@ class CellResult(NamedTuple):
 
 
 def implicit_char_mole_fractions(a_kmol_s, K):
-    """Mole fractions of the cell with the char uptake K_j x_j (module docstring); a >= 0, K >= 0."""
+    """Mole fractions of the cell with the char uptake K_j x_j (model notes); a >= 0, K >= 0."""
     n, N, converged = _implicit_char_moles_nb(np.asarray(a_kmol_s, dtype=float), np.asarray(K, dtype=float))
     if not converged:
         raise SolverDivergedError(f"gasifier1d: implicit char exchange did not converge in 100 iterations "
@@ -58,7 +58,7 @@ def implicit_char_mole_fractions(a_kmol_s, K):
 
 @nb.njit(cache=True)
 def _implicit_char_moles_nb(a_kmol_s, K):
-    """The moles leaving the cell with the char uptake (module docstring), the total N and whether its
+    """The moles leaving the cell with the char uptake (model notes), the total N and whether its
     fixed-point iteration converged (to 1e-15 relative in 100 iterations)."""
     a_sum = a_kmol_s.sum()
     N = a_sum
@@ -84,7 +84,7 @@ def _implicit_char_moles_nb(a_kmol_s, K):
 
 
 class CellSolver:
-    """Couples the gas of a cell with its cohorts for one step (see the module docstring)."""
+    """Couples the gas of a cell with its cohorts for one step (model notes)."""
 
     def __init__(self, params, grid, law_data, classes, mode):
         self.p = params
@@ -233,7 +233,7 @@ def secant_root(f, T0, slope, lo_K=255.0, hi_K=5800.0):
     caller's bracket then raises, naming the cell).
 
     The steps are short so that, should f have more than one root (where char burns the uniqueness argument
-    of the module docstring does not hold), the walk stops at the first one from the last temperature, the
+    of the model notes does not hold), the walk stops at the first one from the last temperature, the
     state the cell continues from; a root farther than the walk reaches is left to the caller's bracket and
     Brent.
     """

@@ -57,7 +57,7 @@ def volumes_nb(cls, states, counts):
 @nb.njit(cache=True)
 def pieces_nb(bulk_m3, base_m3, cum_m3):
     """Layers of bulk volumes ``bulk_m3`` (bottom first) stacked from ``base_m3`` up in cells of cumulative volume
-    ``cum_m3`` (n + 1,), cut into pieces by the cells they overlap (module docstring): (layer, cell, weight) of
+    ``cum_m3`` (n + 1,), cut into pieces by the cells they overlap (model notes): (layer, cell, weight) of
     each piece, the weights of a layer summing to 1 (a layer of no volume: all in its first cell), and the top of
     the stack [m3]. Above the shaft top (top > cum_m3[-1]) the pieces are those of the top cell."""
     n = cum_m3.size - 1
@@ -176,7 +176,7 @@ class Column:
         return C, np.divide(CT, C, out=np.zeros(n_cells), where=C > 0.0)
 
     def spread(self, grid, voidage):
-        """The pieces of the layers in the cells (:class:`Spread`, module docstring), the solid volume in each
+        """The pieces of the layers in the cells (:class:`Spread`, model notes), the solid volume in each
         cell [m3] and the bulk volume of the column [m3]; raise on overflow."""
         vol = self.solid_volumes_m3().sum(axis=1)
         bulk = vol / (1.0 - voidage)

@@ -33,7 +33,7 @@ def face_conductances_W_K(params, grid, T_K, diameter_m, holds):
 
 
 def bed_conduction_W(C_J_K, T_K, G_W_K, dt_s):
-    """(n,) heat [W] each cell's solids receive over the step (backward Euler, module docstring); sums to 0."""
+    """(n,) heat [W] each cell's solids receive over the step (backward Euler, model notes); sums to 0."""
     n = C_J_K.size
     if not G_W_K.any():
         return np.zeros(n)

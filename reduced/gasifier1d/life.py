@@ -33,7 +33,7 @@ def _bulk_m3_nb(classes, states, counts, voidage):
 def march_life_nb(data, classes, feed_states, feed_counts, cum_m3, voidage, V_total_m3, gas_T_K, gas_X, char_X,
                   props, diff_m2_s, cond_K_s, p_Pa, dt_s, film_on, latent_J_kg, f_h, mode, T_boil_K, max_ages,
                   max_rows):
-    """March a feed layer through its life in the frozen gas field (module docstring).
+    """March a feed layer through its life in the frozen gas field (model notes).
 
     Parameters
     ----------

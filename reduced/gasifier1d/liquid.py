@@ -70,15 +70,8 @@ def _liquid_constants(T_solidus_K):
     return h[pl.ASH], h[pl.CHAR], cp[pl.ASH]
 
 
-def liquid_T_K(m_ash, m_char, H, latent_J_kg, T_solidus_K):
-    """Temperature of a liquid of ash and char (masses or flows) with enthalpy (flow) H (module relation)."""
-    h_a, h_c, cp_l = _liquid_constants(T_solidus_K)
-    m = m_ash + m_char
-    return T_solidus_K + (H / m - (m_ash * h_a + m_char * h_c) / m - latent_J_kg) / cp_l
-
-
 class Percolation:
-    """Per-step hold-up update of the bed (module docstring)."""
+    """Per-step hold-up update of the bed (model notes)."""
 
     def __init__(self, params, grid):
         self.p = params

@@ -28,7 +28,7 @@ WINDOW_STEPS = 30
 """Steps of the window whose summed accumulation makes a steady state, criterion ``"window"`` (module
 docstring: the shortest window whose noise is at most half the tolerance; 600 s at the default dt of 20 s)."""
 CRITERIA = {"consecutive": SETTLE_STEPS, "window": WINDOW_STEPS}
-"""Steady criterion -> the steps it judges (module docstring)."""
+"""Steady criterion -> the steps it judges (model notes)."""
 
 
 class SteadyState(NamedTuple):
@@ -64,7 +64,7 @@ def _check_criterion(criterion: str) -> None:
 
 def run_to_steady(shaft: Shaft, t_max_s: float, tol: float, strict: bool = False, on_step=None,
                   criterion: str = "consecutive") -> SteadyState:
-    """Step ``shaft`` until steady by ``criterion`` (module docstring) or ``t_max_s`` of simulated time;
+    """Step ``shaft`` until steady by ``criterion`` (model notes) or ``t_max_s`` of simulated time;
     ``on_step(shaft, row)`` is called after every step (e.g. :meth:`reduced.gasifier1d.run.Series.record`)."""
     _check_criterion(criterion)
     t0 = time.perf_counter()

@@ -26,7 +26,7 @@ from reduced.gasifier1d.transient import Shaft
 LIQUID_STEADY_DT_S = 1e9
 """Liquid step of the gas half-sweep [s]: the old hold-up weighs 1e-9 s^-1 against the melt arriving."""
 START_SWEEPS = 8
-"""Sweeps of the start (module docstring: how far the march from the swept state has to go depends on where the
+"""Sweeps of the start (model notes: how far the march from the swept state has to go depends on where the
 sweeps stop; the relaxed start does not)."""
 
 
@@ -106,7 +106,7 @@ def _set_life(sh: Shaft, V_total_m3: float) -> float:
 
 def sweep(sh: Shaft, sweeps: int = START_SWEEPS) -> SweepResult:
     """``sweeps`` alternations of the solids' life and the gas half-sweep from the shaft's present state
-    (module docstring); the shaft is left with the last life as its column and that sweep's gas. Where no
+    (model notes); the shaft is left with the last life as its column and that sweep's gas. Where no
     life ends in the gas field (a layer still in the bed after ``steady_t_max_s``, or above the shaft top), the
     sweeps stop there and the shaft keeps its last state (``SweepResult.sweeps``: the sweeps done)."""
     t0 = time.perf_counter()
@@ -152,7 +152,7 @@ def relax(sh: Shaft, rounds: int = RELAX_ROUNDS, steps: int = RELAX_STEPS, mean_
     (:meth:`.transient.Shaft.step`: the bed steps exactly, at 0.4-0.5 of the cost), then the layers fed before
     those steps replaced by the feed layer's life in the gas of the last ``mean_steps`` steps (means).
 
-    The march's own layers keep the top of the bed, which the sweeps cannot settle (module docstring); the
+    The march's own layers keep the top of the bed, which the sweeps cannot settle (model notes); the
     life replaces what only time would otherwise clear from below: the coke bed, whose oldest particles are
     11 900 s old at the steady state (590 steps), and the slag melting slowly just above its solidus. The gas
     is averaged over the round's last steps (a single step's gas instead was not tried with these rounds); a

@@ -64,7 +64,7 @@ class CellSources(NamedTuple):
 
 
 class Shaft:
-    """The state of the shaft and its stepper (see the module docstring)."""
+    """The state of the shaft and its stepper (model notes)."""
 
     def __init__(self, params):
         self.params = params
@@ -135,7 +135,7 @@ class Shaft:
         """Advance the shaft by dt; returns the ledger row of the step. ``liquid_dt_s`` (default dt) is the
         step of the liquid hold-up alone: the steady solver (:mod:`.steady`) takes it as good as infinite,
         which gives the steady hold-up of the current melt (the ledger row of such a step books a hold-up
-        change that is not a dt's). ``freeboard=False`` leaves the freeboard out (module docstring), books
+        change that is not a dt's). ``freeboard=False`` leaves the freeboard out (model notes), books
         nothing and returns the step's accumulations (:meth:`.ledger.Ledger.accumulation_row`, with the heat
         scale of the last full step)."""
         p, grid = self.params, self.grid
@@ -155,7 +155,8 @@ class Shaft:
         self.liquid = self.percolation.step(self.holdup, dt if liquid_dt_s is None else liquid_dt_s,
                                             src.melt_ash_kg_s, src.melt_char_kg_s, src.melt_enthalpy_W, alpha_s,
                                             d_sauter,
-                                            props[:, PROP_RHO], props[:, PROP_MU], props[:, PROP_U], src.hA_W_K, self.gas.T_K)
+                                            props[:, PROP_RHO], props[:, PROP_MU], props[:, PROP_U], src.hA_W_K,
+                                            self.gas.T_K)
         self.holdup = self.liquid.holdup
         eps_gas = 1.0 - alpha_s - self.holdup.mass_kg() / (p.liquid_slag_density_kg_m3 * grid.volume_m3)
         n = grid.n
