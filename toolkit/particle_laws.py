@@ -38,6 +38,8 @@ H2O, CO2, CO, H2, N2, CH4, C6H6, O2 = (SPECIES.index(s) for s in
 
 CHAR_REACTIONS = ("char_oxidation", "char_co2_gasification", "char_steam_gasification")
 """Table 6.2 char reactions, in the order of the rate arrays; gas reactants O2, CO2, H2O."""
+R_CHAR_O2, R_CHAR_CO2, R_CHAR_H2O = range(len(CHAR_REACTIONS))
+"""Index of each char reaction (by its gas reactant) in the rate and conductance arrays."""
 
 GAS_CONSTANT_J_KMOL_K = ct.gas_constant
 """Molar gas constant [J/(kmol K)] (CODATA 2018, as Cantera)."""
@@ -609,11 +611,11 @@ def char_consumption_nb(data, m_char_kg, area_m2, T_K, X, p_Pa, dt_s, char_A, ch
     mw = data.molar_mass
     n = burnt / data.carbon_molar_mass  # kmol of carbon per reaction
     dm_gas = np.zeros(mw.shape[0])
-    dm_gas[O2] -= n[0] * mw[O2]
-    dm_gas[CO2] += n[0] * mw[CO2] - n[1] * mw[CO2]
-    dm_gas[CO] += 2.0 * n[1] * mw[CO] + n[2] * mw[CO]
-    dm_gas[H2O] -= n[2] * mw[H2O]
-    dm_gas[H2] += n[2] * mw[H2]
+    dm_gas[O2] -= n[R_CHAR_O2] * mw[O2]
+    dm_gas[CO2] += n[R_CHAR_O2] * mw[CO2] - n[R_CHAR_CO2] * mw[CO2]
+    dm_gas[CO] += 2.0 * n[R_CHAR_CO2] * mw[CO] + n[R_CHAR_H2O] * mw[CO]
+    dm_gas[H2O] -= n[R_CHAR_H2O] * mw[H2O]
+    dm_gas[H2] += n[R_CHAR_H2O] * mw[H2]
     return total, dm_gas
 
 

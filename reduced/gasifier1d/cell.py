@@ -17,6 +17,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from toolkit import particle_laws as pl
+from toolkit.particle_laws import R_CHAR_CO2, R_CHAR_H2O, R_CHAR_O2
 from toolkit.errors import CdmeltError, SolverDivergedError
 from reduced.gasifier1d import gas as gasmod
 from reduced.gasifier1d.gas import N_SPECIES
@@ -65,21 +66,21 @@ def _implicit_char_moles_nb(a_kmol_s, K):
     x_o2 = x_co2 = x_h2o = 0.0
     converged = False
     for _ in range(100):
-        x_o2 = a_kmol_s[O2] / (N + K[0])
-        x_co2 = (a_kmol_s[CO2] + K[0] * x_o2) / (N + K[1])
-        x_h2o = a_kmol_s[H2O] / (N + K[2])
-        N_new = a_sum + K[1] * x_co2 + K[2] * x_h2o
+        x_o2 = a_kmol_s[O2] / (N + K[R_CHAR_O2])
+        x_co2 = (a_kmol_s[CO2] + K[R_CHAR_O2] * x_o2) / (N + K[R_CHAR_CO2])
+        x_h2o = a_kmol_s[H2O] / (N + K[R_CHAR_H2O])
+        N_new = a_sum + K[R_CHAR_CO2] * x_co2 + K[R_CHAR_H2O] * x_h2o
         if abs(N_new - N) <= 1e-15 * N_new:
             N = N_new
             converged = True
             break
         N = N_new
     n = a_kmol_s.copy()
-    n[O2] -= K[0] * x_o2
-    n[CO2] += K[0] * x_o2 - K[1] * x_co2
-    n[CO] += 2.0 * K[1] * x_co2 + K[2] * x_h2o
-    n[H2O] -= K[2] * x_h2o
-    n[H2] += K[2] * x_h2o
+    n[O2] -= K[R_CHAR_O2] * x_o2
+    n[CO2] += K[R_CHAR_O2] * x_o2 - K[R_CHAR_CO2] * x_co2
+    n[CO] += 2.0 * K[R_CHAR_CO2] * x_co2 + K[R_CHAR_H2O] * x_h2o
+    n[H2O] -= K[R_CHAR_H2O] * x_h2o
+    n[H2] += K[R_CHAR_H2O] * x_h2o
     return n, N, converged
 
 

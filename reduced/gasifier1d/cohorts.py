@@ -152,12 +152,12 @@ def step_cohorts_nb(data, cls, states, counts, select, dt_s, T_gas_K, X, p_Pa, r
         mc += N * ch
         mH += N * H
         if gone:
-            ma += N * new[3]
-            mc += N * new[2]
+            ma += N * new[ASH]
+            mc += N * new[CHAR]
             mH += N * pl.particle_state_enthalpy_J_nb(data, cls, new)
-            T_removed = new[4]
+            T_removed = new[STATE_T_K]
             new = np.zeros_like(new)
-            new[4] = T_removed  # no mass: only a record of the temperature at removal
+            new[STATE_T_K] = T_removed  # no mass: only a record of the temperature at removal
         new_states[c] = new
         removed[c] = gone
     return dm, ge, ma, mc, mH, hA

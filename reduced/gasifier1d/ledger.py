@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from toolkit import particle_laws as pl
+from toolkit.particle_laws import N_MASSES
 from reduced.gasifier1d import gas as gasmod
 
 T_REF_K = 298.15
@@ -46,7 +47,7 @@ class Ledger:
     def feed_of_last_layer(self):
         s = self.shaft
         col = s.column
-        masses = sum(col.counts[-1, c] * col.states[c][-1, :4] for c in range(3))
+        masses = sum(col.counts[-1, c] * col.states[c][-1, :N_MASSES] for c in range(3))
         H = sum(col.counts[-1, c] * pl.particle_state_enthalpy_J_nb(s.data, s.classes[c], col.states[c][-1])
                 for c in range(3))
         return pl.component_elements_kmol(masses), float(H), float(masses[pl.ASH])
