@@ -80,7 +80,8 @@ def particle_analytic(out: Path) -> CaseResult:
                                 "exponential integration is exact; only the step at the crossing (1 ms) remains"))
     for name, err in res.ledger.items():
         res.checks.append(check_below(f"energy ledger error ({name})", "lumped", err, 1e-9,
-                                      "heat in = dH solid + melt enthalpy + hand-over", "required: the energy ledger closes"))
+                                      "heat in = dH solid + melt enthalpy + hand-over",
+                                      "required: the energy ledger closes"))
     fig, ax = figure()
     ax.loglog(dts, errs, "o-", label="lumped, Ranz-Marshall")
     ax.loglog(dts, errs[-1] * (np.array(dts) / dts[-1]), "k--", lw=0.8, label="slope 1")
@@ -126,7 +127,8 @@ def single_ice_sphere(out: Path) -> CaseResult:
                                  "ordering", "Nu at Re = 2686, Pr = 5.4: 46.7 < 56.5 < 65.4 (toolkit.correlations)"))
     for name, err in res.ledger.items():
         res.checks.append(check_below(f"energy ledger error ({name})", "lumped", err, 1e-9,
-                                      "heat in = dH solid + melt enthalpy + hand-over", "required: the energy ledger closes"))
+                                      "heat in = dH solid + melt enthalpy + hand-over",
+                                      "required: the energy ledger closes"))
     ax1.set_xlabel("t [s]"), ax1.set_ylabel("diameter [mm]"), ax1.legend()
     ax2.set_xlabel("t [s]"), ax2.set_ylabel("heat rate to particle [W]")
     res.plots.append(save(fig, out, "ice_sphere_histories.png"))
@@ -171,7 +173,8 @@ def wax_particle(out: Path) -> CaseResult:
                                  "to latent heat", "latent heat is 2.5x the sensible heat of the range"))
     for name, err in res.ledger.items():
         res.checks.append(check_below(f"energy ledger error ({name})", "lumped", err, 1e-9,
-                                      "heat in = dH solid + melt enthalpy + account + hand-over", "required: the energy ledger closes"))
+                                      "heat in = dH solid + melt enthalpy + account + hand-over",
+                                      "required: the energy ledger closes"))
     fig, (ax1, ax2) = figure(ncols=2)
     for label, rr in runs.items():
         ax1.plot(rr.columns["t_s"], rr.columns["T_K"], label=label)
@@ -229,7 +232,8 @@ def coarse_graining_reduced(out: Path) -> CaseResult:
         res.checks.append(reported(f"time to removal [s] ({label})", "lumped", runs[label].per_class["wax"].t_removed_s,
                                    "no digitised data (Figure 5.6)"))
         res.checks.append(check_below(f"energy ledger error ({label})", "lumped", res.ledger[label], 1e-9,
-                                      "heat in = dH solid + melt enthalpy + account + hand-over", "required: the energy ledger closes"))
+                                      "heat in = dH solid + melt enthalpy + account + hand-over",
+                                      "required: the energy ledger closes"))
     fig, (ax1, ax2) = figure(ncols=2)
     for label in runs:
         ax1.plot(t, per_particle(label) * 1e3, label=label)

@@ -109,5 +109,6 @@ def resolved_particle(out: Path) -> CaseResult:
                                     "sheds only where its surface passes the liquidus"))
     for name, err in res.ledger.items():
         res.checks.append(check_below(f"energy ledger error ({name})", name.split()[0], err, 1e-9,
-                                      "heat in = dH solid + melt enthalpy + hand-over", "required: the energy ledger closes"))
+                                      "heat in = dH solid + melt enthalpy + hand-over",
+                                      "required: the energy ledger closes"))
     return res
