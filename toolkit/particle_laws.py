@@ -1,78 +1,12 @@
-"""Particle laws of the gasifier solids: drying, devolatilization, char reactions, melting.
+"""Particle laws of the gasifier solids: drying, devolatilization, char reactions, melting (thesis Table 3.1).
 
-The laws of thesis Table 3.1 in the sequence of Fig. 3.2 and of the switch in
-Appendix A.3 (``dpm_switch``): vaporization while the particle holds water,
-devolatilization while it holds volatiles, then char surface reactions (or
-inert heating when no char is left) up to the solidus, then the
-combustion-melting law of Appendix B with the non-isothermal melting of
-:mod:`toolkit.melting` (solidus 1421 K, liquidus 1573 K, §6.3). Rates are
-those of Table 6.2; density and heat capacity are composition-weighted as in
-Table 6.1.
-
-A particle is four component masses [kg], ``COMPONENTS`` = water, volatile
-matter C1.088H1.732N0.023O0.361 (Table 6.2), char (carbon) and ash, and a
-temperature. Coal is pure char, slag pure ash (Table 6.1).
-
-Energy ledger
--------------
-Every law advances one particle over one step and returns the heat it took
-from the gas and the gas species it exchanged, such that exactly::
-
-    H_new + account_new + melt_enthalpy_J - H_old - account_old
-        = heat_from_gas_J - gas_enthalpy_J
-
-* H is the particle's absolute enthalpy on the basis of the gas's NASA
-  enthalpies (elements in their standard states have h = 0 at 298.15 K):
-  ``sum_c m_c (h_f,c + integral of c_p,c from 298.15 K to T)`` with the
-  Table 6.1 polynomials c_p,c(T), integrated exactly. Formation enthalpies:
-  liquid water -285.830 kJ/mol (CODATA key value, Cox, Wagman & Medvedev
-  1989); char 0 (carbon in its standard state); ash 0 (inert, never reacts);
-  volatile matter: that of its devolatilization products at 298.15 K (the
-  thesis gives no heat of devolatilization, Eq. 35: it is taken as zero at
-  298.15 K; see :func:`volatile_formation_enthalpy_J_kg`).
-* ``gas_enthalpy_J`` = sum_k dm_k h_k(T_p): the absolute enthalpy the
-  exchanged species carry into the gas (dm_k > 0 released, < 0 taken), all at
-  the particle temperature at the start of the step.
-* ``heat_from_gas_J``: convective heat from the gas, less the share
-  (1 - f_h) of the surface-reaction heat that goes to the gas directly
-  (Eq. 36, f_h the fraction the particle absorbs). The gas's energy source
-  is ``gas_enthalpy_J - heat_from_gas_J``.
-* From the solidus on, c_p and density are frozen at their solidus values
-  (§3.3.2, Appendix B step 4): h_c(T) = h_c(T_s) + c_p0 (T - T_s), and
-  ``account`` is the particle-enthalpy account of :mod:`toolkit.melting`.
-
-Elements C, H, O, N balance exactly too: particle + melt + exchanged gas.
-
-Units of the Table 6.2 particle rates (the thesis prints none), pinned here:
-
-* devolatilization: first order in the remaining volatile mass,
-  dm_v/dt = -k m_v, k = A exp(-E/(R T_p)) [1/s], E [J/mol] (as the
-  homogeneous rates, ``data/gasifier_mechanism.yaml``); at 800 K k = 0.35 1/s;
-* char reactions C + O2 -> CO2, C + CO2 -> 2 CO, C + H2O -> CO + H2: char
-  consumed per unit external particle surface, R_j = A_j exp(-E_j/(R T_p)) p_j
-  [kg/(m2 s)] with p_j the partial pressure of the gas reactant in Pa: the
-  kinetic rate of Ansys Fluent's multiple-surface-reaction model (rate per
-  area in kg/(m2 s) from the bulk partial pressure), which the thesis used
-  (Fluent 20.2, §3.2.3), at effectiveness 1 (the thesis's "Arrhenius
-  kinetics", §6.3). Evidence: a 65 mm coal particle (800 kg/m3) held at
-  1400 K in air burns out in 2.3 h with this reading; with p in atm it would
-  take 27 years, with [O2] in kmol/m3 (rate in kmol or kg per m2 s) 260 or
-  3000 years (``tests/test_chemistry_particle.py``). A film-diffusion
-  conductance in series is optional (:func:`film_conductance_kg_m2sPa`; not
-  in the thesis, ``NO_FILM_LIMIT`` reproduces it): without it a burning char
-  particle can run away, and the laws then raise ModelRangeError.
-
-Assumptions not in the thesis, each stated where used: water boils at the
-normal boiling point 373.124 K (IAPWS-95) with the latent heat that follows
-from the ledger (2268 kJ/kg against 2256 kJ/kg of IAPWS-95: Table 6.1's
-constant 4200 J/(kg K)); melt is ash first, then char (the thesis's code
-takes the melt from the non-char mass, Appendix A.3 ``TP_USER_REAL(tp,13)``;
-char goes with the melt only when the diameter law of Eq. 42 asks for more
-mass than the ash); numerical cut-offs are named constants.
-
-All laws are numba kernels (``_nb``) on plain floats and small arrays; the
-data they need travel in a :class:`LawData` and a :class:`ParticleClass`,
-built once from ``data/`` by :func:`law_data` and :func:`particle_class`.
+A particle state (``STATE_FIELDS``) holds four component masses [kg] (water, volatile matter, char,
+ash), its temperature [K], a melting account [J] and its solidus record. :func:`particle_step_nb`
+advances it one step with the law its state selects (:func:`select_law_nb`, Fig. 3.2) and returns the
+heat taken from the gas and the species exchanged, such that H_new + account_new + melt - H_old -
+account_old = heat_from_gas - gas_enthalpy exactly, and C, H, O, N balance. Rates of Table 6.2 with the
+units pinned in ``docs/notes/particle_laws.md`` (with the energy ledger and the assumptions). All laws
+are numba kernels on floats and small arrays; their data travel in :class:`LawData` and :class:`ParticleClass`.
 """
 
 from __future__ import annotations
@@ -104,6 +38,8 @@ H2O, CO2, CO, H2, N2, CH4, C6H6, O2 = (SPECIES.index(s) for s in
 
 CHAR_REACTIONS = ("char_oxidation", "char_co2_gasification", "char_steam_gasification")
 """Table 6.2 char reactions, in the order of the rate arrays; gas reactants O2, CO2, H2O."""
+R_CHAR_O2, R_CHAR_CO2, R_CHAR_H2O = range(len(CHAR_REACTIONS))
+"""Index of each char reaction (by its gas reactant) in the rate and conductance arrays."""
 
 GAS_CONSTANT_J_KMOL_K = ct.gas_constant
 """Molar gas constant [J/(kmol K)] (CODATA 2018, as Cantera)."""
@@ -133,6 +69,12 @@ STATE_FIELDS = ("m_water_kg", "m_volatile_kg", "m_char_kg", "m_ash_kg", "T_K", "
 """Entries of a particle state vector. The last four are 0 until the particle first reaches
 its solidus; then they hold its diameter, mass, density and c_p there (§3.3.2 storage array)."""
 N_STATE = len(STATE_FIELDS)
+N_MASSES = len(COMPONENTS)
+"""The first ``N_MASSES`` state entries are the component masses, slots ``WATER`` ... ``ASH``."""
+(STATE_T_K, STATE_ACCOUNT_J, STATE_D_SOLIDUS_M, STATE_M_SOLIDUS_KG, STATE_RHO_SOLIDUS_KG_M3,
+ STATE_CP_SOLIDUS_J_KGK) = (STATE_FIELDS.index(f) for f in STATE_FIELDS[N_MASSES:])
+"""Slots of the temperature, the melting account and the solidus record in a state vector."""
+assert STATE_FIELDS[:N_MASSES] == tuple(f"m_{c}_kg" for c in COMPONENTS)
 
 
 class LawData(NamedTuple):
@@ -322,8 +264,8 @@ def new_particle_state(name: str, diameter_m: float, T_K: float, mass_fractions=
         raise ConfigError(f"particle mass fractions {mass_fractions} must be >= 0 and sum to 1")
     rho = 1.0 / np.sum(y / cls.component_density_kg_m3)
     state = np.zeros(N_STATE)
-    state[:4] = y * melting.sphere_mass_kg(rho, diameter_m)
-    state[4] = T_K
+    state[:N_MASSES] = y * melting.sphere_mass_kg(rho, diameter_m)
+    state[STATE_T_K] = T_K
     return state
 
 
@@ -669,11 +611,11 @@ def char_consumption_nb(data, m_char_kg, area_m2, T_K, X, p_Pa, dt_s, char_A, ch
     mw = data.molar_mass
     n = burnt / data.carbon_molar_mass  # kmol of carbon per reaction
     dm_gas = np.zeros(mw.shape[0])
-    dm_gas[O2] -= n[0] * mw[O2]
-    dm_gas[CO2] += n[0] * mw[CO2] - n[1] * mw[CO2]
-    dm_gas[CO] += 2.0 * n[1] * mw[CO] + n[2] * mw[CO]
-    dm_gas[H2O] -= n[2] * mw[H2O]
-    dm_gas[H2] += n[2] * mw[H2]
+    dm_gas[O2] -= n[R_CHAR_O2] * mw[O2]
+    dm_gas[CO2] += n[R_CHAR_O2] * mw[CO2] - n[R_CHAR_CO2] * mw[CO2]
+    dm_gas[CO] += 2.0 * n[R_CHAR_CO2] * mw[CO] + n[R_CHAR_H2O] * mw[CO]
+    dm_gas[H2O] -= n[R_CHAR_H2O] * mw[H2O]
+    dm_gas[H2] += n[R_CHAR_H2O] * mw[H2]
     return total, dm_gas
 
 
@@ -730,7 +672,7 @@ def combustion_melting_step_nb(data, masses, T_K, account_J, d_solidus_m, rho_so
     the combustion step: ``mode`` NONISO_THESIS (test and revert) or
     NONISO_CONSISTENT. c_p and density stay at their solidus values.
 
-    The melt is ash first, then char (see module docstring); it leaves at the
+    The melt is ash first, then char (docs/notes/particle_laws.md); it leaves at the
     particle temperature carrying h_c(T_s) + c_p0 (T - T_s) + L per kg.
 
     Returns
@@ -788,7 +730,7 @@ def select_law_nb(state):
         return LAW_VAPORIZATION
     if state[VOLATILE] > 0.0:
         return LAW_DEVOLATILIZATION
-    if state[7] > 0.0:
+    if state[STATE_M_SOLIDUS_KG] > 0.0:
         return LAW_COMBUSTION_MELTING
     if state[CHAR] > 0.0:
         return LAW_SURFACE_REACTIONS
@@ -798,10 +740,11 @@ def select_law_nb(state):
 @nb.njit(cache=True)
 def particle_state_enthalpy_J_nb(data, cls, state):
     """Enthalpy of a particle state [J], account included (the ledger's H + account)."""
-    masses = state[:4]
-    if state[7] > 0.0:
-        return melting_stage_enthalpy_J_nb(data, masses, state[4], state[9], cls.T_solidus_K) + state[5]
-    return particle_enthalpy_J_nb(data, masses, state[4]) + state[5]
+    masses = state[:N_MASSES]
+    if state[STATE_M_SOLIDUS_KG] > 0.0:
+        return (melting_stage_enthalpy_J_nb(data, masses, state[STATE_T_K], state[STATE_CP_SOLIDUS_J_KGK],
+                                            cls.T_solidus_K) + state[STATE_ACCOUNT_J])
+    return particle_enthalpy_J_nb(data, masses, state[STATE_T_K]) + state[STATE_ACCOUNT_J]
 
 
 @nb.njit(cache=True)
@@ -838,8 +781,8 @@ def particle_step_nb(data, cls, state, h_W_m2K, T_gas_K, X, p_Pa, dt_s, film_kg_
         (beta = 1 - m/m0, Appendix B step 8): hand its state to the liquid.
     """
     law = select_law_nb(state)
-    masses = state[:4].copy()
-    T = state[4]
+    masses = state[:N_MASSES].copy()
+    T = state[STATE_T_K]
     rho_c = cls.component_density_kg_m3
     new_state = state.copy()
     melt_ash = 0.0
@@ -847,10 +790,11 @@ def particle_step_nb(data, cls, state, h_W_m2K, T_gas_K, X, p_Pa, dt_s, film_kg_
     melt_enthalpy = 0.0
     if law == LAW_COMBUSTION_MELTING:
         new, T_new, account, heat, dm_gas, gas_enthalpy, melt_ash, melt_char, melt_enthalpy = \
-            combustion_melting_step_nb(data, masses, T, state[5], state[6], state[8], state[9], latent_J_kg,
+            combustion_melting_step_nb(data, masses, T, state[STATE_ACCOUNT_J], state[STATE_D_SOLIDUS_M],
+                                       state[STATE_RHO_SOLIDUS_KG_M3], state[STATE_CP_SOLIDUS_J_KGK], latent_J_kg,
                                        cls.T_solidus_K, cls.T_liquidus_K, h_W_m2K, T_gas_K, X, p_Pa, dt_s,
                                        cls.char_A, cls.char_E_J_mol, film_kg_m2sPa, f_h, mode)
-        new_state[5] = account
+        new_state[STATE_ACCOUNT_J] = account
     else:
         if law == LAW_VAPORIZATION:
             new, T_new, heat, dm_gas, gas_enthalpy = vaporization_step_nb(
@@ -869,16 +813,17 @@ def particle_step_nb(data, cls, state, h_W_m2K, T_gas_K, X, p_Pa, dt_s, film_kg_
         if (cls.melts and new[WATER] == 0.0 and new[VOLATILE] == 0.0 and T_new >= cls.T_solidus_K
                 and m_new > 0.0):
             T_s = cls.T_solidus_K
-            new_state[5] = (state[5] + particle_enthalpy_J_nb(data, new, T_new)
+            new_state[STATE_ACCOUNT_J] = (state[STATE_ACCOUNT_J] + particle_enthalpy_J_nb(data, new, T_new)
                             - particle_enthalpy_J_nb(data, new, T_s))
             T_new = T_s
             rho = particle_density_kg_m3_nb(new, rho_c)
-            new_state[6] = melting.sphere_diameter_m(rho, m_new)
-            new_state[7] = m_new
-            new_state[8] = rho
-            new_state[9] = particle_cp_J_kgK_nb(data, new, T_s)
-    new_state[:4] = new
-    new_state[4] = T_new
+            new_state[STATE_D_SOLIDUS_M] = melting.sphere_diameter_m(rho, m_new)
+            new_state[STATE_M_SOLIDUS_KG] = m_new
+            new_state[STATE_RHO_SOLIDUS_KG_M3] = rho
+            new_state[STATE_CP_SOLIDUS_J_KGK] = particle_cp_J_kgK_nb(data, new, T_s)
+    new_state[:N_MASSES] = new
+    new_state[STATE_T_K] = T_new
     m = new.sum()
-    removed = m <= 0.0 or (new_state[7] > 0.0 and 1.0 - m / new_state[7] >= melting.REMOVAL_BETA)
+    m_solidus = new_state[STATE_M_SOLIDUS_KG]
+    removed = m <= 0.0 or (m_solidus > 0.0 and 1.0 - m / m_solidus >= melting.REMOVAL_BETA)
     return new_state, law, heat, dm_gas, gas_enthalpy, melt_ash, melt_char, melt_enthalpy, removed

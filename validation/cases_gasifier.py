@@ -119,7 +119,7 @@ def gasifier_recycling(out: Path) -> CaseResult:
                                    float(np.nanmin(runs[tag][1].arrays()["liquid_T_min_K"][-30:])),
                                    "solidus 1421 K (the liquid is not refrozen below it)"))
         res.checks.append(reported(f"{tag}: freeboard gas residence [s]", MODEL, m[tag]["freeboard_residence_s"][0],
-                                   "design: zone 3 residence >= 2 s (DESIGN.md §8)", reference=2.0))
+                                   "design: zone 3 residence >= 2 s", reference=2.0))
         res.checks.append(reported(f"{tag}: bed surface height [m]", MODEL, m[tag]["bed_surface_m"][0],
                                    "thesis §6.4: near 1.0 m (a result here: the burden rests on the tuyeres)",
                                    reference=1.0))
@@ -169,7 +169,7 @@ def gasifier_recycling(out: Path) -> CaseResult:
         res.checks.append(reported(f"{tag} steady: reached (accumulation over {WINDOW_STEPS} steps < "
                                    f"{params.steady_tol:g} of the throughput) at t [s]", MODEL, st.t_steady_s,
                                    f"{st.start_steps} steps of start + {st.steps} of march, {st.wall_time_s:.1f} s "
-                                   "wall; issue 9 target: steady state in under 5 s (wall)"))
+                                   "wall; target: steady state in under 5 s (wall)"))
         if tag == "NR from R":
             continue
         for key, what, ref in (("slag_tap_T_K", "slag tap temperature [K]", obs.value),
