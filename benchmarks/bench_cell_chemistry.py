@@ -10,7 +10,7 @@ at constant pressure over one CFD step dt by
   IdealGasConstPressureReactor and ReactorNet, ``advance(dt)``; CVODE at
   the same rtol and atol (a cell whose single ``advance`` fails is redone
   in 20 stages and counted in ``failed_cells``); and again at rtol 1e-8,
-  atol 1e-14, where CVODE no longer steps across the rate kinks of exhausted
+  atol 1e-14, where CVODE does not step across the rate kinks of exhausted
   reactants (at the defaults' tolerances it can end thousands of K off).
 
 Both are compared with a tight Cantera reference (rtol 1e-10, atol 1e-20,
