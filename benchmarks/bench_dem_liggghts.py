@@ -9,12 +9,14 @@ insert the spheres at rest in the cylinder r <= 0.135 m, 0.02 <= z <= 1.55 m
 (LIGGGHTS: insert/pack at random; here: slots of a close-packed lattice drawn at
 random), settle 20000 steps, then time 10000 steps. Measured: particle-steps per
 second of those 10000 steps (ours on 1 and 2 threads, from the same settled
-state; LIGGGHTS on 1 process, its "Loop time").
+state; LIGGGHTS on 1 process, its "Loop time"), and the two beds after the
+30000 steps (`bed_stats`: height, solid fraction, mean height of each size).
 
 Differences of the laws: our tangential spring caps the spring plus dashpot force
 at mu |F_n| (toolkit.contact.tangential_spring_force_nb), LIGGGHTS caps the
-spring force and adds the dashpot only while sticking; LIGGGHTS draws the sizes
-by mass fraction (about 2074 / 937), we place exactly 2074 and 937.
+spring force and adds the dashpot only while sticking. LIGGGHTS draws the sizes
+by mass fraction (0.95858 / 0.04142, which with the deck's seeds gives exactly
+2074 and 937); we place exactly 2074 and 937.
 
 Run: ``PYTHONPATH=. python benchmarks/bench_dem_liggghts.py [--repeat N]``.
 The last line printed is one JSON object with the raw figures and the ratios.
@@ -60,6 +62,28 @@ def build_engine(seed=32452867):
     return Engine(p, table, 5e-4, walls, tangential="history", rotation=True, skin_m=0.004)
 
 
+def bed_stats(x, radius, r_cyl_m=0.15):
+    """Height H [m] (twice the volume-weighted mean centre height: exact for a bed of
+    uniform solid fraction on a floor at z = 0), top max(z + r) [m], solid fraction
+    V_s / (pi r_cyl^2 H) [-] and mean centre height [m] of each size (by radius)."""
+    vol = 4.0 / 3.0 * np.pi * radius**3
+    z = x[:, 2]
+    height = 2.0 * float(np.sum(vol * z) / np.sum(vol))
+    out = {"height_m": height, "top_m": float(np.max(z + radius)),
+           "solid_fraction": float(np.sum(vol) / (np.pi * r_cyl_m**2 * height))}
+    for r in np.unique(np.round(radius, 6)):
+        on = np.isclose(radius, r)
+        out[f"mean_z_d{2000 * r:.0f}mm_m"] = float(np.mean(z[on]))
+        out[f"count_d{2000 * r:.0f}mm"] = int(np.count_nonzero(on))
+    return out
+
+
+def read_dump(path):
+    """(x (N, 3), radius (N,)) of a LIGGGHTS custom dump with columns id radius x y z."""
+    rows = np.loadtxt(path, skiprows=9)
+    return rows[:, 2:5], rows[:, 1]
+
+
 def time_ours(settled, threads):
     numba.set_num_threads(threads)
     engine = copy.deepcopy(settled)
@@ -69,7 +93,7 @@ def time_ours(settled, threads):
     t0 = time.perf_counter()
     engine.run(TIMED_STEPS)
     wall = time.perf_counter() - t0
-    return len(engine.p) * TIMED_STEPS / wall, wall, engine.rebuild_count - builds, engine.kinetic_energy_J()
+    return len(engine.p) * TIMED_STEPS / wall, wall, engine.rebuild_count - builds, engine.kinetic_energy_J(), engine
 
 
 def time_liggghts():
@@ -78,10 +102,11 @@ def time_liggghts():
         return None
     with tempfile.TemporaryDirectory() as tmp:
         out = subprocess.run([exe, "-in", str(DECK)], cwd=tmp, capture_output=True, text=True, check=True).stdout
+        bed = bed_stats(*read_dump(Path(tmp) / "settled_bed.dump"))
     loops = re.findall(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", out)
-    wall, procs, steps, atoms = loops[-1]
+    wall, procs, steps, atoms = [loop for loop in loops if int(loop[2]) == TIMED_STEPS][-1]
     ke = re.findall(r"^\s*\d+\s+\d+\s+([0-9.eE+-]+)\s+[0-9.eE+-]+\s*$", out, re.M)
-    return int(atoms) * int(steps) / float(wall), float(wall), int(atoms), float(ke[-1]) if ke else None
+    return int(atoms) * int(steps) / float(wall), float(wall), int(atoms), float(ke[-1]) if ke else None, bed
 
 
 def main():
@@ -95,19 +120,25 @@ def main():
     print(f"settled {SETTLE_STEPS} steps in {time.perf_counter() - t0:.1f} s (compile included), "
           f"kinetic energy {engine.kinetic_energy_J():.3g} J, {len(engine.p)} particles", flush=True)
     runs = {"ours_1": [], "ours_2": [], "liggghts_1": []}
+    beds = {}
     for _ in range(args.repeat):
         for threads in (1, 2):
             if threads > threads_max:
                 continue
-            rate, wall, builds, ke = time_ours(engine, threads)
+            rate, wall, builds, ke, timed = time_ours(engine, threads)
+            beds.setdefault("ours", bed_stats(timed.p.x, timed.p.radius_m))
             runs[f"ours_{threads}"].append(rate)
             print(f"ours, {threads} thread(s): {wall:.2f} s, {rate:.3g} particle-steps/s, {builds} list builds, "
                   f"kinetic energy {ke:.3g} J", flush=True)
         lig = time_liggghts()
         if lig is not None:
             runs["liggghts_1"].append(lig[0])
+            beds.setdefault("liggghts", lig[4])
             print(f"LIGGGHTS, 1 process: {lig[1]:.2f} s, {lig[0]:.3g} particle-steps/s, {lig[2]} atoms, "
                   f"kinetic energy {lig[3]} J", flush=True)
+    for code, bed in beds.items():
+        print(f"bed after {SETTLE_STEPS + TIMED_STEPS} steps, {code}: " + ", ".join(
+            f"{k} {v:.4g}" for k, v in bed.items()), flush=True)
     best = {k: max(v) if v else None for k, v in runs.items()}
     ratio = {f"ratio_{k[5:]}_threads": (best[k] / best["liggghts_1"] if best[k] and best["liggghts_1"] else None)
              for k in ("ours_1", "ours_2")}
@@ -116,7 +147,7 @@ def main():
                       "ours_2threads_particle_steps_per_s": best["ours_2"],
                       "liggghts_1proc_particle_steps_per_s": best["liggghts_1"],
                       "ratio_1thread": ratio["ratio_1_threads"], "ratio_2threads": ratio["ratio_2_threads"],
-                      "all_runs_particle_steps_per_s": runs,
+                      "all_runs_particle_steps_per_s": runs, "beds": beds,
                       "contact_law": "hooke/stiffness kn 6000, gamman_abs 0.5, history kt 1714, gammat_abs 0.5, "
                                      "mu 0.3, rotation, dt 5e-4 s, skin 4 mm"}))
 

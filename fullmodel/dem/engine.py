@@ -22,9 +22,9 @@ from toolkit.contact import RECOMMENDED_STEPS_PER_COLLISION, collision_time_nb
 from toolkit.errors import ConfigError, SolverDivergedError
 
 from . import forces as fo
-from .forces import pair_forces_parallel, pair_forces_range
-from .integrate import (FINISH, FINISH_AND_DRIFT, FORCES_ONLY, finish_parallel, finish_range, kick_drift_parallel,
-                        kick_drift_range)
+from .forces import pair_forces_parallel, pair_forces_range, pair_forces_scatter
+from .integrate import (FINISH, FINISH_AND_DRIFT, FORCES_ONLY, body_forces_range, finish_parallel, finish_range,
+                        kick_drift_parallel, kick_drift_range)
 from .neighbours import build_incidence, build_pairs, carry_history, cell_grid, cell_sort, max_cutoff
 from .walls import pack_walls, walls_from_geometry
 
@@ -83,10 +83,26 @@ def _advance(n_steps, started, n_chunks, x, v, omega, radius, mass, inertia, n_p
     for k in range(n_steps):
         if n > 0 and np.max(disp2) > half_skin2:
             return k, REBUILD
+        mode = FINISH_AND_DRIFT if k < n_steps - 1 else FINISH
+        if n_chunks == 1:
+            # one thread: pair forces added straight to the particles (bitwise the gather's sums)
+            body_forces_range(0, n, mass, rho, rho_fluid, F_fluid, gravity, force, torque)
+            if pair_forces_scatter(x, v, omega, radius, mass, n_p, cls, table, pair_i, pair_j, hist, force, torque,
+                                   law, rotation, clip, dt, overlap_limit) > 0:
+                return k, OVERLAP
+            wall_bad, speed_bad = finish_range(0, n, mode, x, v, omega, radius, mass, inertia, n_p, rho, cls, F_fluid,
+                                               rho_fluid, drag, u_fluid, gravity, inc_start, inc_pair, inc_sign,
+                                               pair_f, pair_c, wall_kinds, wall_params, wall_hist, wall_class, table,
+                                               law, rotation, clip, dt, overlap_limit, force, torque, x_build, disp2,
+                                               speed_limit, True)
+            if wall_bad > 0:
+                return k + 1, WALL_OVERLAP
+            if speed_bad > 0:
+                return k + 1, SPEED
+            continue
         if _pair_forces(n_chunks, x, v, omega, radius, mass, n_p, cls, table, pair_i, pair_j, hist, pair_f,
                         pair_c, law, rotation, clip, dt, overlap_limit) > 0:
             return k, OVERLAP
-        mode = FINISH_AND_DRIFT if k < n_steps - 1 else FINISH
         wall_bad, speed_bad = _finish(n_chunks, mode, x, v, omega, radius, mass, inertia, n_p, rho, cls, F_fluid,
                                       rho_fluid, drag, u_fluid, gravity, inc_start, inc_pair, inc_sign, pair_f, pair_c,
                                       wall_kinds, wall_params, wall_hist, wall_class, table, law, rotation, clip,

@@ -186,6 +186,33 @@ def pair_forces_range(lo, hi, x, v, omega, radius, mass, n_p, cls, table, pair_i
                       pair_f, pair_c, law, rotation, clip, dt, overlap_limit):
     """Forces of the listed pairs lo..hi-1 into their own slots; returns how many
     overlap by more than `overlap_limit` times the smaller radius."""
+    return _pair_pass(lo, hi, x, v, omega, radius, mass, n_p, cls, table, pair_i, pair_j, hist, pair_f, pair_c,
+                      False, law, rotation, clip, dt, overlap_limit)
+
+
+@njit(cache=True)
+def pair_forces_scatter(x, v, omega, radius, mass, n_p, cls, table, pair_i, pair_j, hist, force, couple, law,
+                        rotation, clip, dt, overlap_limit):
+    """One-thread pass over all pairs in list order that adds each pair's force to
+    force[i], subtracts it from force[j] and adds its c to couple[i] and couple[j]
+    (start them with `integrate.body_forces_range`).
+
+    Every particle receives its pairs in increasing pair index, the order in which
+    the gather of `integrate.finish_range` sums the pair slots, and a pair out of
+    contact adds its zeros as the gather does (x + 0.0 turns -0.0 into 0.0), so the
+    sums are bitwise those of the slot path without writing and re-reading the
+    slots. Returns how many pairs overlap by more than `overlap_limit` of the
+    smaller radius.
+    """
+    return _pair_pass(0, pair_i.shape[0], x, v, omega, radius, mass, n_p, cls, table, pair_i, pair_j, hist, force,
+                      couple, True, law, rotation, clip, dt, overlap_limit)
+
+
+@njit(cache=True)
+def _pair_pass(lo, hi, x, v, omega, radius, mass, n_p, cls, table, pair_i, pair_j, hist, out_f, out_c, scatter,
+               law, rotation, clip, dt, overlap_limit):
+    """Pairs lo..hi-1: with `scatter` false, force and c of pair p into out_f[p],
+    out_c[p]; with `scatter` true, added to the particles' rows of out_f, out_c."""
     n_bad = 0
     for p in range(lo, hi):
         i = pair_i[p]
@@ -196,12 +223,16 @@ def pair_forces_range(lo, hi, x, v, omega, radius, mass, n_p, cls, table, pair_i
         rsum = radius[i] + radius[j]
         d2 = dx * dx + dy * dy + dz * dz
         if d2 >= rsum * rsum:
-            pair_f[p, 0] = 0.0
-            pair_f[p, 1] = 0.0
-            pair_f[p, 2] = 0.0
-            pair_c[p, 0] = 0.0
-            pair_c[p, 1] = 0.0
-            pair_c[p, 2] = 0.0
+            if scatter:
+                for a in range(3):
+                    out_f[i, a] += 0.0
+                    out_f[j, a] -= 0.0
+                    out_c[i, a] += 0.0
+                    out_c[j, a] += 0.0
+            else:
+                for a in range(3):
+                    out_f[p, a] = 0.0
+                    out_c[p, a] = 0.0
             hist[p, 0] = 0.0
             hist[p, 1] = 0.0
             hist[p, 2] = 0.0
@@ -228,12 +259,26 @@ def pair_forces_range(lo, hi, x, v, omega, radius, mass, n_p, cls, table, pair_i
         fx, fy, fz, cx, cy, cz, h0, h1, h2, fn = contact_nb(
             table[cls[i], cls[j]], s, m12, overlap, nx, ny, nz, vrx, vry, vrz,
             hist[p, 0], hist[p, 1], hist[p, 2], law, clip, dt)
-        pair_f[p, 0] = fx
-        pair_f[p, 1] = fy
-        pair_f[p, 2] = fz
-        pair_c[p, 0] = cx
-        pair_c[p, 1] = cy
-        pair_c[p, 2] = cz
+        if scatter:
+            out_f[i, 0] += fx
+            out_f[i, 1] += fy
+            out_f[i, 2] += fz
+            out_f[j, 0] -= fx
+            out_f[j, 1] -= fy
+            out_f[j, 2] -= fz
+            out_c[i, 0] += cx
+            out_c[i, 1] += cy
+            out_c[i, 2] += cz
+            out_c[j, 0] += cx
+            out_c[j, 1] += cy
+            out_c[j, 2] += cz
+        else:
+            out_f[p, 0] = fx
+            out_f[p, 1] = fy
+            out_f[p, 2] = fz
+            out_c[p, 0] = cx
+            out_c[p, 1] = cy
+            out_c[p, 2] = cz
         hist[p, 0] = h0
         hist[p, 1] = h1
         hist[p, 2] = h2

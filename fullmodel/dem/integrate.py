@@ -28,7 +28,10 @@ A step is two passes over memory: the pair forces (`forces.pair_forces_range`,
 each pair into its own slot) and `finish_range`, which per particle gathers its
 force from its pair slots and walls, gives the second half kick and, unless the
 run stops there, the first half kick and drift of the next step. Each pass
-writes only what belongs to its own index, so no pass has a race.
+writes only what belongs to its own index, so no pass has a race. On one thread
+the pair pass adds each pair's force straight to its two particles instead
+(`forces.pair_forces_scatter`, then `finish_range` with `summed`): the same sums
+in the same order, without writing and re-reading the pair slots.
 """
 
 from __future__ import annotations
@@ -96,25 +99,39 @@ def kick_drift_range(lo, hi, x, v, omega, force, torque, drag, u_fluid, mass, in
 def finish_range(lo, hi, mode, x, v, omega, radius, mass, inertia, n_p, rho, cls, F_fluid, rho_fluid, drag,
                  u_fluid, gravity, inc_start, inc_pair, inc_sign, pair_f, pair_c, wall_kinds, wall_params, wall_hist,
                  wall_class, table, law, rotation, clip, dt, overlap_limit, force, torque, x_build, disp2,
-                 speed_limit):
+                 speed_limit, summed=False):
     """Per particle lo..hi-1: total force and torque (gravity with buoyancy, the fluid
     hook, its pairs summed in list order, its walls; the implicit drag is not part
     of `force`); with `mode` >= FINISH the second half kick; with FINISH_AND_DRIFT also the first half kick and drift of
     the next step. Each particle writes only its own entries.
+
+    With `summed` the body and pair terms are in `force` and the pair couples in
+    `torque` already (`body_forces_range`, `forces.pair_forces_scatter`): the
+    gather is skipped and the pair slots are not read.
 
     Returns (wall overlaps beyond `overlap_limit` radii, particles too fast).
     """
     wall_bad = 0
     speed_bad = 0
     for i in range(lo, hi):
-        g_eff = mass[i] * (1.0 - rho_fluid[i] / rho[i])
-        fx = g_eff * gravity[0] + F_fluid[i, 0]
-        fy = g_eff * gravity[1] + F_fluid[i, 1]
-        fz = g_eff * gravity[2] + F_fluid[i, 2]
-        cx = 0.0
-        cy = 0.0
-        cz = 0.0
-        for k in range(inc_start[i], inc_start[i + 1]):
+        if summed:
+            fx = force[i, 0]
+            fy = force[i, 1]
+            fz = force[i, 2]
+            cx = torque[i, 0]
+            cy = torque[i, 1]
+            cz = torque[i, 2]
+            k_end = 0
+        else:
+            g_eff = mass[i] * (1.0 - rho_fluid[i] / rho[i])
+            fx = g_eff * gravity[0] + F_fluid[i, 0]
+            fy = g_eff * gravity[1] + F_fluid[i, 1]
+            fz = g_eff * gravity[2] + F_fluid[i, 2]
+            cx = 0.0
+            cy = 0.0
+            cz = 0.0
+            k_end = inc_start[i + 1]
+        for k in range(inc_start[i], k_end):
             p = inc_pair[k]
             sign = inc_sign[k]
             fx += sign * pair_f[p, 0]
@@ -173,6 +190,21 @@ def finish_range(lo, hi, mode, x, v, omega, radius, mass, inertia, n_p, rho, cls
             speed_bad += _kick_drift_one(i, x, v, omega, force, torque, drag, u_fluid, mass, inertia, x_build,
                                          disp2, dt, rotation, radius, speed_limit)
     return wall_bad, speed_bad
+
+
+@njit(cache=True)
+def body_forces_range(lo, hi, mass, rho, rho_fluid, F_fluid, gravity, force, couple):
+    """force_i = gravity with buoyancy plus the fluid hook and couple_i = 0 for
+    particles lo..hi-1: the first terms of the sums of `finish_range`, for
+    `forces.pair_forces_scatter` to add the pairs to."""
+    for i in range(lo, hi):
+        g_eff = mass[i] * (1.0 - rho_fluid[i] / rho[i])
+        force[i, 0] = g_eff * gravity[0] + F_fluid[i, 0]
+        force[i, 1] = g_eff * gravity[1] + F_fluid[i, 1]
+        force[i, 2] = g_eff * gravity[2] + F_fluid[i, 2]
+        couple[i, 0] = 0.0
+        couple[i, 1] = 0.0
+        couple[i, 2] = 0.0
 
 
 @njit(parallel=True, cache=True)
