@@ -32,12 +32,21 @@ def _set_threads(n: int | None) -> None:
     numba.set_num_threads(min(n, numba.config.NUMBA_NUM_THREADS))
 
 
+def threads_line() -> str:
+    """The numba threads a run of this process would use, as `cdmelt plan` states them."""
+    import numba
+
+    return (f"threads: {numba.get_num_threads()} of {os.cpu_count()} cores "
+            "(numba: DEM, coupling and fluid kernels; --threads N to change)")
+
+
 def cmd_plan(args) -> int:
     from toolkit.plan import make_plan
     from toolkit.scene import load_scene
 
     scene = load_scene(args.scene, args.set)
     print(make_plan(scene).text())
+    print(threads_line())
     return 0
 
 

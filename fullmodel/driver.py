@@ -60,6 +60,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+import numba
 import numpy as np
 
 from toolkit import derived, melting
@@ -623,7 +624,7 @@ def run_scene(scene, out_dir, restart_from=None, progress=True, stop_when_melted
              "fluid_phases": [ph.name for ph in run.s.state.phases],
              "removal_handover": run.mode, "restarted": restart_from is not None,
              "unconverged_fluid_steps": run.unconverged, "halved_fluid_steps": run.halved,
-             "fluid_scheme_defects": run.defects}
+             "fluid_scheme_defects": run.defects, "threads": numba.get_num_threads()}
     output.write_summary(out_dir, scene, wall, run.s.state.time_s, ledger, _metrics(rows, run),
                          {**extra, "plan": make_plan(scene).text()})
     return output.results.read_summary(out_dir)

@@ -241,11 +241,16 @@ def main(argv=None):
     ap.add_argument("--set", action="append", default=[], help="scene override key=value")
     ap.add_argument("--restart", action="store_true", help="continue OUT/run from its checkpoint")
     ap.add_argument("--no-bed1d", action="store_true", help="skip the 1D bed reference")
-    ap.add_argument("--threads", type=int, default=1, help="numba threads (DEM and coupling kernels)")
+    ap.add_argument("--threads", type=int, default=None,
+                    help="numba threads (DEM, coupling and fluid kernels; default: all cores)")
     ap.add_argument("--post-only", action="store_true", help="only the maps, history and figures of OUT")
     args = ap.parse_args(argv)
     import numba
-    numba.set_num_threads(args.threads)
+    if args.threads is not None:
+        if not 1 <= args.threads <= numba.config.NUMBA_NUM_THREADS:
+            ap.error(f"--threads = {args.threads} is outside the allowed range [1, {numba.config.NUMBA_NUM_THREADS}]")
+        numba.set_num_threads(args.threads)
+    print(f"threads: {numba.get_num_threads()} of {numba.config.NUMBA_NUM_THREADS} cores")
     out = Path(args.out_dir)
     out.mkdir(parents=True, exist_ok=True)
     scene = load_scene(SCENE, [f"numerics.t_end_s={args.t_end}", *args.set])
@@ -264,7 +269,8 @@ def main(argv=None):
                    "fluid_scheme_defects": summary.get("fluid_scheme_defects"),
                    "ledger_max_relative_error": summary["ledger"]["max_relative_error"],
                    "grid": summary["grid"], "maps_taken_s": sorted(maps.taken), "overrides": args.set,
-                   "simulated_s": summary["sim_time_s"], "partial_run": summary.get("partial", False)})
+                   "simulated_s": summary["sim_time_s"], "partial_run": summary.get("partial", False),
+                   "threads": summary.get("threads", numba.get_num_threads())})
     if bed1d is not None:
         ser = bed1d.pop("series")
         at = history["t_s"]
