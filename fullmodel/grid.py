@@ -72,11 +72,21 @@ class Patch:
         return self.kind in ("inlet", "outlet")
 
 
+_SL_MEMO: dict = {}
+
+
 def sl(axis: int, s, ndim: int = 3) -> tuple:
-    """Index tuple selecting ``s`` along ``axis`` and everything elsewhere."""
-    idx = [slice(None)] * ndim
-    idx[axis] = s
-    return tuple(idx)
+    """Index tuple selecting ``s`` along ``axis`` and everything elsewhere (slices memoised: the fluid step
+    asks for the same few hundred thousands of times)."""
+    key = (axis, s.start, s.stop, s.step, ndim) if type(s) is slice else None
+    idx = _SL_MEMO.get(key) if key is not None else None
+    if idx is None:
+        idx = [slice(None)] * ndim
+        idx[axis] = s
+        idx = tuple(idx)
+        if key is not None:
+            _SL_MEMO[key] = idx
+    return idx
 
 
 def side_name(axis: int, hi: bool) -> str:

@@ -26,15 +26,45 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from ..grid import Grid, sl
 from .linsolve import StencilMatrix, assemble
 
 
 def to_faces(c: np.ndarray, axis: int) -> np.ndarray:
-    """Cell field averaged onto the faces normal to ``axis`` (boundary faces take the adjacent cell)."""
+    """Cell field averaged onto the faces normal to ``axis`` (boundary faces take the adjacent cell).
+
+    Face values 0.5 (c_lo + c_hi), with c_lo = c_hi = the cell beside a boundary face. A float64 field
+    on the 3D grid goes through one compiled loop (`_to_faces_nb`, the same arithmetic); other
+    dtypes through numpy (a boolean field averages the logical or, as numpy adds booleans).
+    """
+    if isinstance(c, np.ndarray) and c.dtype == np.float64 and c.ndim == 3:
+        return _to_faces_nb(c, axis)
     pad = np.concatenate([c[sl(axis, slice(0, 1))], c, c[sl(axis, slice(-1, None))]], axis=axis)
     return 0.5 * (pad[sl(axis, slice(None, -1))] + pad[sl(axis, slice(1, None))])
+
+
+@njit(cache=True)
+def _to_faces_nb(c, axis):
+    """`to_faces` of a float64 (n0, n1, n2) field: one pass, no padded copy."""
+    n0, n1, n2 = c.shape
+    m = (n0 + (axis == 0), n1 + (axis == 1), n2 + (axis == 2))
+    out = np.empty(m)
+    for i in range(m[0]):
+        for j in range(m[1]):
+            for k in range(m[2]):
+                if axis == 0:
+                    lo = c[max(i - 1, 0), j, k]
+                    hi = c[min(i, n0 - 1), j, k]
+                elif axis == 1:
+                    lo = c[i, max(j - 1, 0), k]
+                    hi = c[i, min(j, n1 - 1), k]
+                else:
+                    lo = c[i, j, max(k - 1, 0)]
+                    hi = c[i, j, min(k, n2 - 1)]
+                out[i, j, k] = 0.5 * (lo + hi)
+    return out
 
 
 def to_faces_weighted(c: np.ndarray, axis: int, w: np.ndarray) -> np.ndarray:
@@ -114,6 +144,46 @@ def boundary_pressure(grid: Grid, p: np.ndarray, d: int, *, correction: bool = F
         edge = p[sl(d, end)]
         ends.append(np.full_like(edge, 0.0 if correction else patch.p_Pa) if patch.kind == "outlet" else edge)
     return np.concatenate([ends[0], p, ends[1]], axis=d)
+
+
+def pressure_difference(grid: Grid, p: np.ndarray, d: int, *, correction: bool = False) -> np.ndarray:
+    """p_hi - p_lo across every face normal to ``d``: ``np.diff(boundary_pressure(...), axis=d)``, in one
+    compiled pass for a float64 field (an outlet end takes its pressure, 0 for a correction; any other
+    end the adjacent cell, so 0 there)."""
+    if not (isinstance(p, np.ndarray) and p.dtype == np.float64 and p.ndim == 3):
+        return np.diff(boundary_pressure(grid, p, d, correction=correction), axis=d)
+    ends = []
+    for hi in (False, True):
+        patch = grid.patch(d, hi)
+        ends.append((patch.kind == "outlet", 0.0 if correction else float(patch.p_Pa)))
+    return _pressure_difference_nb(p, d, ends[0][0], ends[0][1], ends[1][0], ends[1][1])
+
+
+@njit(cache=True)
+def _pressure_difference_nb(p, axis, lo_fixed, lo_p, hi_fixed, hi_p):
+    n0, n1, n2 = p.shape
+    n = p.shape[axis]
+    m = (n0 + (axis == 0), n1 + (axis == 1), n2 + (axis == 2))
+    out = np.empty(m)
+    for i in range(m[0]):
+        for j in range(m[1]):
+            for k in range(m[2]):
+                f = i if axis == 0 else (j if axis == 1 else k)
+                if axis == 0:
+                    a = p[max(i - 1, 0), j, k]
+                    b = p[min(i, n - 1), j, k]
+                elif axis == 1:
+                    a = p[i, max(j - 1, 0), k]
+                    b = p[i, min(j, n - 1), k]
+                else:
+                    a = p[i, j, max(k - 1, 0)]
+                    b = p[i, j, min(k, n - 1)]
+                if f == 0 and lo_fixed:
+                    a = lo_p
+                if f == n and hi_fixed:
+                    b = hi_p
+                out[i, j, k] = b - a
+    return out
 
 
 def assemble_component(grid: Grid, d: int, *, rho: float, alpha: np.ndarray, alpha_old: np.ndarray,
@@ -196,7 +266,7 @@ def assemble_component(grid: Grid, d: int, *, rho: float, alpha: np.ndarray, alp
     else:
         K = to_faces_weighted(coupling.K_kg_m3s, d, drag_weight) * vol
     a_P += a_nb_sum + a_t + K + to_faces(coupling.S_mass_kg_m3s, d) * vol
-    dp = np.diff(boundary_pressure(grid, p, d), axis=d)
+    dp = pressure_difference(grid, p, d)
     b = (a_t * u_old + K * to_faces(coupling.v_p_m_s[d], d)
          + to_faces(coupling.S_momentum_N_m3[d], d) * vol
          + rho * alpha_f * gravity_m_s2[d] * vol

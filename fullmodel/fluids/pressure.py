@@ -17,7 +17,7 @@ import numpy as np
 
 from ..grid import Grid, sl
 from .linsolve import assemble, solve
-from .momentum import boundary_pressure, to_faces
+from .momentum import pressure_difference, to_faces
 
 
 def volume_fluxes(grid: Grid, alpha: np.ndarray, vel: list[np.ndarray]) -> list[np.ndarray]:
@@ -74,4 +74,4 @@ def solve_correction_faces(grid: Grid, C: list[np.ndarray], residual: np.ndarray
 
 def velocity_correction(grid: Grid, d_coef: list[np.ndarray], p_corr: np.ndarray) -> list[np.ndarray]:
     """u' = -d (p'_hi - p'_lo) on every face (outlets hold p' = 0)."""
-    return [-d_coef[a] * np.diff(boundary_pressure(grid, p_corr, a, correction=True), axis=a) for a in range(3)]
+    return [-d_coef[a] * pressure_difference(grid, p_corr, a, correction=True) for a in range(3)]
