@@ -18,7 +18,7 @@ spring force and adds the dashpot only while sticking. LIGGGHTS draws the sizes
 by mass fraction (0.95858 / 0.04142, which with the deck's seeds gives exactly
 2074 and 937); we place exactly 2074 and 937.
 
-Run: ``PYTHONPATH=. python benchmarks/bench_dem_liggghts.py [--repeat N]``.
+Run: ``PYTHONPATH=. python benchmarks/bench_dem_liggghts.py [--repeat N] [--threads 1 2]``.
 The last line printed is one JSON object with the raw figures and the ratios.
 """
 
@@ -112,17 +112,20 @@ def time_liggghts():
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=1, help="timed repetitions of each measurement")
+    parser.add_argument("--threads", type=int, nargs="+", default=[1, 2],
+                        help="thread counts of our timed runs (the settling runs on the largest)")
     args = parser.parse_args()
     threads_max = numba.get_num_threads()
+    numba.set_num_threads(min(max(args.threads), threads_max))
     engine = build_engine()
     t0 = time.perf_counter()
     engine.run(SETTLE_STEPS)
     print(f"settled {SETTLE_STEPS} steps in {time.perf_counter() - t0:.1f} s (compile included), "
           f"kinetic energy {engine.kinetic_energy_J():.3g} J, {len(engine.p)} particles", flush=True)
-    runs = {"ours_1": [], "ours_2": [], "liggghts_1": []}
+    runs = {"ours_1": [], "ours_2": [], "liggghts_1": []} | {f"ours_{t}": [] for t in args.threads}
     beds = {}
     for _ in range(args.repeat):
-        for threads in (1, 2):
+        for threads in args.threads:
             if threads > threads_max:
                 continue
             rate, wall, builds, ke, timed = time_ours(engine, threads)

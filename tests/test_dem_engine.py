@@ -9,7 +9,7 @@ import pytest
 
 from fullmodel.dem import Cylinder, Engine, Frustum, PairTable, Particles, Plane
 from fullmodel.dem.neighbours import build_pairs, cell_grid, cell_sort, max_cutoff, pairs_brute_force
-from fullmodel.dem.walls import FRUSTUM, wall_contact_nb
+from fullmodel.dem.walls import FRUSTUM, pack_walls, wall_contact_nb
 from toolkit import contact as c
 from toolkit.errors import ConfigError, SolverDivergedError
 
@@ -152,7 +152,8 @@ def test_frustum_distance_and_normal_by_hand():
     # Cone from r = 0.1 at z = 0 to r = 0.2 at z = 0.1 (45 degrees). Point (0.1, 0, 0.05):
     # wall at rho = 0.15 there; distance to the line rho - z = 0.1 is |0.1 - 0.05 - 0.1| / sqrt(2)
     # = 0.035355 m; normal towards the wall (1, 0, -1) / sqrt(2).
-    params = np.array([0.0, 0.0, 0.0, 0.1, 0.1, 0.2])
+    params = pack_walls([Frustum(0.1, 0.2, 0.0, 0.1)])[1][0]
+    assert list(params[:6]) == [0.0, 0.0, 0.0, 0.1, 0.1, 0.2]
     overlap, nx, ny, nz = wall_contact_nb(FRUSTUM, params, 0.1, 0.0, 0.05, 0.04)
     assert overlap == pytest.approx(0.04 - 0.05 / math.sqrt(2), rel=1e-12)
     assert (nx, ny, nz) == pytest.approx((1 / math.sqrt(2), 0.0, -1 / math.sqrt(2)), rel=1e-12)

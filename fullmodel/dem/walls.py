@@ -1,6 +1,7 @@
 """Analytic walls for the DEM: planes and the inside of vertical frusta.
 
-A wall is a row of `kinds` (PLANE or FRUSTUM) and a row of six parameters:
+A wall is a row of `kinds` (PLANE or FRUSTUM) and a row of six parameters (and
+three derived ones, `PARAM_COLUMNS`):
 
 - PLANE: a point (px, py, pz) and the unit normal (nx, ny, nz) pointing into the
   domain. Infinite; a particle touches it while its centre is less than one radius
@@ -69,11 +70,28 @@ def Cylinder(radius_m, z_min_m, z_max_m, centre_m=(0.0, 0.0)):
     return Frustum(radius_m, radius_m, z_min_m, z_max_m, centre_m)
 
 
+#: Columns of a packed wall row: the six parameters, then (FRUSTUM) the unit meridian tangent
+#: (t_r, t_z) and the slant length, computed once as `wall_contact_nb` would per contact.
+PARAM_COLUMNS = 9
+
+
+def _frustum_tangent(r_bottom, r_top, z_min, z_max):
+    """(t_r, t_z, length) of the segment (r_bottom, z_min)-(r_top, z_max), the operations of the kernel."""
+    tr = r_top - r_bottom
+    tz = z_max - z_min
+    length = math.sqrt(tr * tr + tz * tz)
+    return tr / length, tz / length, length
+
+
 def pack_walls(walls):
-    """Walls as numba-ready arrays: kinds (W,) int32 and params (W, 6) float64."""
+    """Walls as numba-ready arrays: kinds (W,) int32 and params (W, PARAM_COLUMNS) float64."""
     rows = [w.row() for w in walls]
     kinds = np.array([k for k, _ in rows], dtype=np.int32)
-    params = np.array([p for _, p in rows], dtype=float).reshape(len(rows), 6)
+    params = np.zeros((len(rows), PARAM_COLUMNS))
+    for w, (kind, p) in enumerate(rows):
+        params[w, :6] = p
+        if kind == FRUSTUM:
+            params[w, 6:] = _frustum_tangent(p[4], p[5], p[2], p[3])
     return kinds, params
 
 
@@ -125,11 +143,9 @@ def wall_contact_nb(kind, p, x, y, z, radius):
     if rho > 0.0:
         ex = dx / rho
         ey = dy / rho
-    tr = p[5] - p[4]
-    tz = p[3] - p[2]
-    length = math.sqrt(tr * tr + tz * tz)
-    tr /= length
-    tz /= length
+    tr = p[6]  # unit tangent and slant length, packed by `pack_walls`
+    tz = p[7]
+    length = p[8]
     # inward normal in the meridian plane: (-tz, tr); distance of the centre inside.
     dist = -(rho - p[4]) * tz + (z - p[2]) * tr
     # contact point on the cone, tested against the open ends
