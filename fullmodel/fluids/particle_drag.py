@@ -29,7 +29,7 @@ from toolkit.correlations import DRAG_PAIR
 
 from ..grid import Grid, sl
 from .interphase import ALPHA_Q_MIN
-from .momentum import boundary_pressure, to_faces, to_faces_weighted
+from .momentum import pressure_difference, to_faces, to_faces_weighted
 from .volume_fraction import donor_faces, donor_is_lo
 
 
@@ -50,10 +50,10 @@ def push_is_lo(grid: Grid, *, p_Pa: np.ndarray, rho_kg_m3: float, gravity_m_s2, 
 
     The donor is upstream of the push per unit fraction, F = -(p_hi - p_lo)/h + rho g [N/m^3]; where F is
     exactly 0 (no pressure difference, no gravity along ``axis``), upstream of the velocity (`donor_is_lo`).
-    p_Pa [Pa] per cell, padded with the outlet pressures (`momentum.boundary_pressure`); rho_kg_m3 [kg/m^3];
+    p_Pa [Pa] per cell, padded with the outlet pressures (`momentum.pressure_difference`); rho_kg_m3 [kg/m^3];
     gravity_m_s2 [m/s^2] vector; alpha [-] per cell and vel_axis [m/s] per face for the fallback.
     """
-    push = -np.diff(boundary_pressure(grid, p_Pa, axis), axis=axis) / grid.h[axis] + rho_kg_m3 * gravity_m_s2[axis]
+    push = -pressure_difference(grid, p_Pa, axis) / grid.h[axis] + rho_kg_m3 * gravity_m_s2[axis]
     return np.where(push != 0.0, push > 0.0, donor_is_lo(alpha, vel_axis, axis))
 
 
