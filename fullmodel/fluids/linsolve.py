@@ -16,6 +16,7 @@ from functools import lru_cache
 
 import numpy as np
 import scipy.sparse as sp
+from numba import njit
 import scipy.sparse.linalg as spla
 from scipy.linalg import lapack
 
@@ -113,6 +114,9 @@ class StencilMatrix:
         x = np.asarray(x).reshape(self.shape)
         y = self.diag * x
         for a, upper, lower in self.links:
+            if y.ndim == 3 and y.dtype == x.dtype == upper.dtype == lower.dtype == np.float64:
+                _add_links_nb(y, x, upper, lower, a)  # the same products and sums in one pass
+                continue
             lo, hi = sl(a, slice(None, -1), len(self.shape)), sl(a, slice(1, None), len(self.shape))
             y[lo] += upper * x[hi]
             y[hi] += lower * x[lo]
@@ -138,9 +142,31 @@ class StencilMatrix:
         flat = ab.reshape(-1)
         flat[num.diag_at] = self.diag.ravel()
         for a, upper, lower in self.links:
-            flat[num.upper_at[a]] += upper.ravel()
-            flat[num.lower_at[a]] += lower.ravel()
+            _scatter_add_nb(flat, num.upper_at[a], np.ravel(upper).astype(float, copy=False))
+            _scatter_add_nb(flat, num.lower_at[a], np.ravel(lower).astype(float, copy=False))
         return ab, num.half_band, num.order
+
+
+@njit(cache=True)
+def _add_links_nb(y, x, upper, lower, a):
+    """y[lo] += upper x[hi], then y[hi] += lower x[lo], lo/hi the rows [:-1]/[1:] along axis ``a`` (3D)."""
+    n0, n1, n2 = upper.shape
+    s0, s1, s2 = (a == 0), (a == 1), (a == 2)
+    for i in range(n0):
+        for j in range(n1):
+            for k in range(n2):
+                y[i, j, k] += upper[i, j, k] * x[i + s0, j + s1, k + s2]
+    for i in range(n0):
+        for j in range(n1):
+            for k in range(n2):
+                y[i + s0, j + s1, k + s2] += lower[i, j, k] * x[i, j, k]
+
+
+@njit(cache=True)
+def _scatter_add_nb(flat, at, values):
+    """flat[at] += values for distinct positions ``at`` (numpy's fancy ``+=``, one pass)."""
+    for e in range(at.shape[0]):
+        flat[at[e]] += values[e]
 
 
 def assemble(shape: tuple[int, ...], diag: np.ndarray, links: list[tuple[int, np.ndarray, np.ndarray]],
