@@ -16,8 +16,8 @@ from functools import lru_cache
 
 import numpy as np
 import scipy.sparse as sp
-from numba import njit
 import scipy.sparse.linalg as spla
+from numba import njit
 from scipy.linalg import lapack
 
 from toolkit.errors import ConfigError, SolverDivergedError
