@@ -11,13 +11,11 @@
 
 from __future__ import annotations
 
-import json
-import zipfile
 from pathlib import Path
 
 import numpy as np
 
-from toolkit import checkpoint, outdir, results
+from toolkit import checkpoint, results
 from toolkit.errors import ConfigError
 
 from .dem.particles import STATE_ARRAYS
@@ -98,40 +96,12 @@ def save_checkpoint(out_dir: Path, *, state, particles, engine, melt_state, queu
             "next_pid": particles._next_pid, "engine_scalars": engine_scalars, "columns": columns,
             "ledger": {"stores": ledger.stores, "initial": ledger.initial, "flows": ledger.flows,
                        "steps": ledger.steps}, **meta}
-    data["info"] = np.array(json.dumps(info))
-    data["sha256"] = np.array(checkpoint.array_digest(data))
-    path = Path(out_dir) / CHECKPOINT
-    with outdir.atomic_writer(path, "wb") as fh:
-        np.savez(fh, **data)
-    return path
+    return checkpoint.write_npz(Path(out_dir) / CHECKPOINT, data, info)
 
 
 def load_checkpoint(folder: Path) -> tuple[dict, dict]:
     """The arrays and the info dict of ``folder/checkpoint.npz``, its content hash checked first."""
-    path = Path(folder) / CHECKPOINT
-    advice = "start a fresh run without --restart"
-    if not path.is_file():
-        raise checkpoint.CheckpointError(f"--restart: there is no full-model checkpoint {str(path)!r} to continue "
-                                         f"from (no earlier run wrote one there); {advice}")
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            arrays = {k: z[k].copy() for k in z.files}
-    except OSError as exc:
-        if exc.errno is not None:
-            raise checkpoint.CheckpointError(f"--restart: cannot read {str(path)!r}: {exc.strerror}") from None
-        raise checkpoint.CheckpointError(f"--restart: {str(path)!r} is empty, truncated or not a checkpoint; "
-                                         f"{advice}") from None
-    except (ValueError, EOFError, KeyError, zipfile.BadZipFile):
-        raise checkpoint.CheckpointError(f"--restart: {str(path)!r} is empty, truncated or not a checkpoint; "
-                                         f"{advice}") from None
-    digest = str(arrays.pop("sha256", ""))
-    if "info" not in arrays or checkpoint.array_digest(arrays) != digest:
-        raise checkpoint.CheckpointError(f"--restart: {str(path)!r} fails its content hash (corrupted); {advice}")
-    info = json.loads(str(arrays.pop("info")))
-    if info.get("format") != CHECKPOINT_FORMAT:
-        raise checkpoint.CheckpointError(f"--restart: {str(path)!r}: format {info.get('format')!r} is not "
-                                         f"{CHECKPOINT_FORMAT!r}; {advice}")
-    return arrays, info
+    return checkpoint.read_npz(Path(folder) / CHECKPOINT, CHECKPOINT_FORMAT)
 
 
 def _phase_prefix(q: int) -> str:

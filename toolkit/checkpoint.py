@@ -19,12 +19,13 @@ import dataclasses
 import hashlib
 import json
 import math
+import zipfile
 from pathlib import Path
 
 import numpy as np
 
 from .errors import CdmeltError, ConfigError
-from .outdir import atomic_write_text
+from .outdir import atomic_write_text, atomic_writer
 
 #: Scene keys a restart may change, and why each is safe.
 RESTART_MAY_CHANGE = {
@@ -208,6 +209,53 @@ def array_digest(arrays: dict) -> str:
     return h.hexdigest()
 
 
+def write_npz(path, arrays: dict, info: dict) -> Path:
+    """Write named arrays and an ``info`` dict (JSON) to ``path`` atomically, with a content hash.
+
+    The hash (:func:`array_digest`) covers every array and the info text; :func:`read_npz` checks it.
+    """
+    data = {**arrays, "info": np.array(json.dumps(info, sort_keys=True))}
+    data["sha256"] = np.array(array_digest(data))
+    path = Path(path)
+    with atomic_writer(path, "wb") as fh:
+        np.savez(fh, **data)
+    return path
+
+
+def read_npz(path, fmt: str) -> tuple[dict, dict]:
+    """The arrays and the info dict of a checkpoint written by :func:`write_npz`, checked before use.
+
+    Raises
+    ------
+    CheckpointError
+        When the file is missing, unreadable, not an npz archive, of another format than ``fmt``,
+        or its hash does not match its content; the message names the file and what to do.
+    """
+    path = Path(path)
+    advice = "start a fresh run without --restart"
+    if not path.is_file():
+        raise CheckpointError(f"--restart: there is no checkpoint {str(path)!r} to continue from (no earlier run "
+                              f"wrote one there); {advice}")
+    unreadable = f"--restart: {str(path)!r} is empty, truncated or not a checkpoint; {advice}"
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            arrays = {k: z[k].copy() for k in z.files}
+    except OSError as exc:
+        if exc.errno is not None:
+            raise CheckpointError(f"--restart: cannot read {str(path)!r}: {exc.strerror}") from None
+        raise CheckpointError(unreadable) from None
+    except (ValueError, EOFError, KeyError, zipfile.BadZipFile):
+        raise CheckpointError(unreadable) from None
+    digest = str(arrays.pop("sha256", ""))
+    if "info" not in arrays or array_digest(arrays) != digest:
+        raise CheckpointError(f"--restart: {str(path)!r} fails its content hash (corrupted); {advice}")
+    info = json.loads(str(arrays.pop("info")))
+    if info.get("format") != fmt:
+        raise CheckpointError(f"--restart: {str(path)!r} is not a {fmt} checkpoint (format {info.get('format')!r}); "
+                              f"{advice}")
+    return arrays, info
+
+
 __all__ = ["RESTART_MAY_CHANGE", "CheckpointError", "canonical_scene", "flatten", "physics_hash", "scene_record",
-           "check_restart", "pack_floats", "unpack_floats", "write_json", "read_json", "array_digest",
+           "check_restart", "pack_floats", "unpack_floats", "write_json", "read_json", "write_npz", "read_npz", "array_digest",
            "ConfigError"]

@@ -38,10 +38,8 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import json
 import math
 import time
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -308,40 +306,12 @@ def save_checkpoint(out_dir, stepper, scene, wall_s: float) -> Path:
     arrays = stepper.snapshot()
     info = {"format": CHECKPOINT_FORMAT, "scene": checkpoint.scene_record(scene), "wall_time_s": wall_s,
             "time_s": stepper.time_s}
-    info_text = json.dumps(info, sort_keys=True)
-    digest = checkpoint.array_digest({**arrays, "info": np.array(info_text)})
-    path = Path(out_dir) / CHECKPOINT
-    with outdir.atomic_writer(path, "wb") as fh:
-        np.savez(fh, **arrays, info=np.array(info_text), sha256=np.array(digest))
-    return path
+    return checkpoint.write_npz(Path(out_dir) / CHECKPOINT, arrays, info)
 
 
 def load_checkpoint(out_dir) -> tuple[dict, dict]:
     """The snapshot arrays and the info of ``checkpoint.npz``, its content hash checked first."""
-    path = Path(out_dir) / CHECKPOINT
-    advice = "start a fresh run without --restart"
-    if not path.is_file():
-        raise checkpoint.CheckpointError(f"--restart: there is no checkpoint {str(path)!r} to continue from (no "
-                                         f"earlier run wrote one there); {advice}")
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            arrays = {k: z[k].copy() for k in z.files}
-    except OSError as exc:
-        if exc.errno is not None:
-            raise checkpoint.CheckpointError(f"--restart: cannot read {str(path)!r}: {exc.strerror}") from None
-        raise checkpoint.CheckpointError(f"--restart: {str(path)!r} is empty, truncated or not a checkpoint; "
-                                         f"{advice}") from None
-    except (ValueError, EOFError, KeyError, zipfile.BadZipFile):
-        raise checkpoint.CheckpointError(f"--restart: {str(path)!r} is empty, truncated or not a checkpoint; "
-                                         f"{advice}") from None
-    digest = str(arrays.pop("sha256", ""))
-    if "info" not in arrays or checkpoint.array_digest(arrays) != digest:
-        raise checkpoint.CheckpointError(f"--restart: {str(path)!r} fails its content hash (corrupted); {advice}")
-    info = json.loads(str(arrays.pop("info")))
-    if info.get("format") != CHECKPOINT_FORMAT:
-        raise checkpoint.CheckpointError(f"--restart: {str(path)!r} is not a {CHECKPOINT_FORMAT} checkpoint "
-                                         f"(format {info.get('format')!r}); {advice}")
-    return arrays, info
+    return checkpoint.read_npz(Path(out_dir) / CHECKPOINT, CHECKPOINT_FORMAT)
 
 
 def run_setup(setup: BedSetup, scene=None, out_dir=None, restart: bool = False, log=None,
