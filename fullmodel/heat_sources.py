@@ -32,17 +32,12 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from toolkit.contact_conduction import (
-    contact_conductance_W_K,
-    pair_contact_radius_m,
-    wall_contact_radius_m,
-)
 from toolkit.errors import ConfigError, ModelRangeError
 from toolkit.liquid_solid_heat import critical_surface_tension_N_m, wetted_h_W_m2K_nb
 
 from .coupling import fluid_at_particles
-from .dem.conduction import conduction_data_from_scene, pair_heat_nb, wall_heat_nb
-from .dem.walls import wall_contact_nb
+from .dem.conduction import (conduction_data_from_scene, pair_conductance_nb, pair_heat_nb,
+                             wall_conductance_nb, wall_heat_nb)
 
 
 class LiquidHeatData(NamedTuple):
@@ -84,18 +79,13 @@ def contact_conductance_sums_nb(x, radius, cls, pair_i, pair_j, k_class, k_wall,
     """Sum of each particle's contact conductances H [W/K] (pairs of the list that overlap; walls when k_wall > 0)."""
     for p in range(pair_i.shape[0]):
         i, j = pair_i[p], pair_j[p]
-        dx = x[j, 0] - x[i, 0]
-        dy = x[j, 1] - x[i, 1]
-        dz = x[j, 2] - x[i, 2]
-        a = pair_contact_radius_m(radius[i], radius[j], math.sqrt(dx * dx + dy * dy + dz * dz))
-        H = contact_conductance_W_K(a, k_class[cls[i]], k_class[cls[j]])
+        H = pair_conductance_nb(x, radius, cls, k_class, i, j)
         out[i] += H
         out[j] += H
     if k_wall > 0.0:
         for i in range(x.shape[0]):
             for w in range(wall_kinds.shape[0]):
-                overlap = wall_contact_nb(wall_kinds[w], wall_params[w], x[i, 0], x[i, 1], x[i, 2], radius[i])[0]
-                out[i] += contact_conductance_W_K(wall_contact_radius_m(radius[i], overlap), k_class[cls[i]], k_wall)
+                out[i] += wall_conductance_nb(x, radius, cls, k_class, k_wall, wall_kinds, wall_params, i, w)
 
 
 class Folded(NamedTuple):

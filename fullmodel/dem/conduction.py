@@ -67,17 +67,31 @@ def conduction_data_from_scene(scene):
 
 
 @njit(cache=True)
+def pair_conductance_nb(x, radius, cls, k_class, i, j):
+    """Batchelor-O'Brien conductance [W/K] of the contact of particles i and j; 0 when they do not overlap."""
+    dx = x[j, 0] - x[i, 0]
+    dy = x[j, 1] - x[i, 1]
+    dz = x[j, 2] - x[i, 2]
+    a = pair_contact_radius_m(radius[i], radius[j], math.sqrt(dx * dx + dy * dy + dz * dz))
+    return contact_conductance_W_K(a, k_class[cls[i]], k_class[cls[j]])
+
+
+@njit(cache=True)
+def wall_conductance_nb(x, radius, cls, k_class, k_wall, wall_kinds, wall_params, i, w):
+    """Conductance [W/K] of particle i's contact with wall w; 0 when it does not overlap it."""
+    overlap = wall_contact_nb(wall_kinds[w], wall_params[w], x[i, 0], x[i, 1], x[i, 2], radius[i])[0]
+    return contact_conductance_W_K(wall_contact_radius_m(radius[i], overlap), k_class[cls[i]], k_wall)
+
+
+@njit(cache=True)
 def pair_heat_nb(x, radius, cls, T, pair_i, pair_j, k_class, Q):
     """Add to Q [W] the heat each particle receives through its overlapping pair contacts."""
     for p in range(pair_i.shape[0]):
         i, j = pair_i[p], pair_j[p]
-        dx = x[j, 0] - x[i, 0]
-        dy = x[j, 1] - x[i, 1]
-        dz = x[j, 2] - x[i, 2]
-        a = pair_contact_radius_m(radius[i], radius[j], math.sqrt(dx * dx + dy * dy + dz * dz))
-        if a <= 0.0:
+        H = pair_conductance_nb(x, radius, cls, k_class, i, j)
+        if H <= 0.0:
             continue
-        q = contact_conductance_W_K(a, k_class[cls[i]], k_class[cls[j]]) * (T[j] - T[i])
+        q = H * (T[j] - T[i])
         Q[i] += q
         Q[j] -= q
 
@@ -90,11 +104,10 @@ def wall_heat_nb(x, radius, cls, T, wall_kinds, wall_params, k_class, k_wall, T_
         return total
     for i in range(x.shape[0]):
         for w in range(wall_kinds.shape[0]):
-            overlap = wall_contact_nb(wall_kinds[w], wall_params[w], x[i, 0], x[i, 1], x[i, 2], radius[i])[0]
-            a = wall_contact_radius_m(radius[i], overlap)
-            if a <= 0.0:
+            H = wall_conductance_nb(x, radius, cls, k_class, k_wall, wall_kinds, wall_params, i, w)
+            if H <= 0.0:
                 continue
-            q = contact_conductance_W_K(a, k_class[cls[i]], k_wall) * (T_wall[w] - T[i])
+            q = H * (T_wall[w] - T[i])
             Q[i] += q
             total += q
     return total
