@@ -33,7 +33,8 @@ liquid trickles down, the pressure is the full one), drag is pairwise Gidaspow: 
 particles (DEM), liquid-solid on the faces by the solver (``particle_drag``), gas-liquid with the
 droplets of Eq. 51 (`fluids.gas_liquid_drag`); gas-liquid heat Eq. 52-53; no liquid-solid heat
 (§3.2 assumption ii) unless ``physics.liquid_solid_heat`` (`heat_sources`). The liquid is removed in
-the cells whose centre lies below ``bed.liquid_outlet_height_m`` above the bottom (scenes without a [bed]: the thesis's 0.03 m, §5.2.1).
+the cells whose centre lies below ``bed.liquid_outlet_height_m`` above the bottom (scenes without a
+[bed]: the thesis's 0.03 m, §5.2.1).
 The melting-law offset c0 of a melting class is then on the liquid's cp (the melt joins the liquid).
 """
 
