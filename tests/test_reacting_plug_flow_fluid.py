@@ -7,7 +7,7 @@ steady state is a chain of stirred cells, computed here from Cantera's rates (`_
 that chain tends to Cantera's Lagrangian plug flow (an IdealGasConstPressureReactor marched in residence
 time) at first order in the cell size.
 
-- Splitting error: the column's steady state at dt, dt/2, dt/4 (Strang) differs from step to step by a ratio
+- Splitting error: the column's steady state at dt, dt/2, dt/4 (Strang; Lie in a slow test) differs from step to step by a ratio
   of 2: first order in dt. Expected: the fluid step is backward Euler, and a split scheme's fixed point
   differs from the unsplit one by O(dt) (the commutator of transport and chemistry), for Strang as for Lie
   whenever the sub-steps are first order.
@@ -57,7 +57,7 @@ def steady_columns(n, dts, splitting="strang", max_steps=600):
     state = FlowState.at_rest(grid, [phase], [1.0], T_IN_K)
     out = []
     for dt in dts:
-        stepper = ReactingGasStep(solver, splitting)
+        stepper = ReactingGasStep(solver, splitting, remember_substep=False)  # chemistry a function of the state
         for k in range(1, max_steps + 1):
             Y_old = state.fields[0].Y.copy()
             assert stepper.step(state, [Coupling.none(grid)], dt).fluid.converged
@@ -130,13 +130,26 @@ def _mdot_and_volume(grid):
     return g.density * U_IN_M_S * grid.face_area_m2(0), grid.cell_volume_m3
 
 
-def test_splitting_error_is_first_order_in_dt(column10):
-    _, runs = column10
+def _first_order_in_dt(runs):
     d = [np.max(np.abs(a["T"] - b["T"])) for (_, a, _), (_, b, _) in zip(runs, runs[1:])]
     dY = [np.max(np.abs(a["Y"] - b["Y"])) for (_, a, _), (_, b, _) in zip(runs, runs[1:])]
     order_T, order_Y = np.log2(d[0] / d[1]), np.log2(dY[0] / dY[1])
     assert d[1] > 0.5  # a real splitting error (K), not round-off
     assert 0.85 < order_T < 1.15 and 0.85 < order_Y < 1.15, (order_T, order_Y, d, dY)
+
+
+def test_splitting_error_is_first_order_in_dt(column10):
+    _first_order_in_dt(column10[1])
+
+
+@pytest.mark.slow
+def test_lie_splitting_error_is_first_order_in_dt():
+    grid, runs = steady_columns(10, DTS_S, "lie")
+    _first_order_in_dt(runs)
+    mdot, V = _mdot_and_volume(grid)
+    T_c, _ = _cantera_cell_chain(grid.shape[0], V, mdot)
+    T0 = 2 * runs[2][1]["T"] - runs[1][1]["T"]
+    assert np.max(np.abs(T0 - T_c)) < 0.1
 
 
 def test_extrapolated_column_matches_cantera_cell_chain(column10):

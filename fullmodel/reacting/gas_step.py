@@ -71,6 +71,11 @@ class ReactingGasStep:
     n_threads : int
         Threads sharing the cells in `react_cells` (1: deterministic timing on a shared machine; the result
         does not depend on it).
+    remember_substep : bool
+        True (default): each cell's integration starts from the sub-step its last call proposed (fewer
+        sub-steps); the result then depends on that history within the integrator's tolerance (a steady
+        flow can settle into a cycle of period 2 at ~1e-9 in Y). False: every call starts from
+        ``chemistry.first_substep_s``, so the chemistry is a function of the state alone.
 
     Example::
 
@@ -79,7 +84,7 @@ class ReactingGasStep:
     """
 
     def __init__(self, solver: FluidSolver, splitting: str = "strang", chemistry: ChemistrySettings | None = None,
-                 n_threads: int = 1):
+                 n_threads: int = 1, remember_substep: bool = True):
         if splitting not in SPLITTINGS:
             raise ConfigError(f"reacting splitting = {splitting!r}; allowed: {SPLITTINGS}")
         if int(n_threads) < 1:
@@ -88,6 +93,7 @@ class ReactingGasStep:
         self.splitting = splitting
         self.chemistry = ChemistrySettings() if chemistry is None else chemistry
         self.n_threads = int(n_threads)
+        self.remember_substep = bool(remember_substep)
         self._first_substep_s: np.ndarray | None = None
 
     def step(self, state: FlowState, couplings: list[Coupling], dt: float) -> ReactingStepReport:
@@ -125,7 +131,8 @@ class ReactingGasStep:
         ns = f.Y.shape[0]
         Y0 = np.ascontiguousarray(f.Y.reshape(ns, -1)[:, cells].T)
         T0 = f.T_K.ravel()[cells]
-        if self._first_substep_s is None or self._first_substep_s.shape != (g.fluid.size,):
+        if (not self.remember_substep or self._first_substep_s is None
+                or self._first_substep_s.shape != (g.fluid.size,)):
             self._first_substep_s = np.full(g.fluid.size, self.chemistry.first_substep_s)
         try:
             res = react_cells(Y0, T0, gas.p_op_Pa, dt, self.chemistry, self._first_substep_s[cells],
