@@ -3,6 +3,7 @@
 - Chemistry alone keeps every cell's mass, its enthalpy field and every element's mass; T follows from (h, Y).
 - The species ledger of a reacting column closes every step: stored change = in - out + defect + the
   chemistry's production per species; per element the production is zero to round-off (C, H, O, N).
+- A step ~40 cell residence times long in which every cell loses all its O2: bounded, finite, ledger closed.
 - A cell whose chemistry fails stops the step with SolverDivergedError naming the cell and the term.
 - Bad input refused by name.
 """
@@ -110,3 +111,34 @@ def test_bad_reacting_input_refused():
     grid, phase, solver = _column(n=4)
     with pytest.raises(ConfigError, match="dt = -1"):
         ReactingGasStep(solver).step(FlowState.at_rest(grid, [phase], [1.0], 1300.0), [Coupling.none(grid)], -1.0)
+
+
+def test_step_longer_than_residence_and_o2_gone_in_one_step_stay_bounded():
+    # fuel-rich feed at 1400 K: every cell loses all its O2 within the first chemistry call, and one step is
+    # ~40 cell residence times (6e-4 m cells at 10 m/s); stable, bounded, ledgers closed, no NaN
+    rich = {"CO": 0.2, "H2": 0.01, "O2": 0.02, "H2O": 0.05, "N2": 0.72}
+    gas = IdealGas(P_OP, rich)
+    phase = FluidPhase.gas("gas", mu_Pa_s=5e-5, k_W_mK=0.0, ideal_gas=gas)
+    grid = Grid((10, 1, 1), (0.006, 0.01, 0.01), patches={"x-": Patch("inlet", velocity_m_s=10.0, T_K=1400.0),
+                                                         "x+": Patch("outlet", T_K=1400.0), **SYM})
+    inlets = {"gas": {"x-": PhaseInlet(velocity_m_s=10.0, alpha=1.0, T_K=1400.0, mass_fractions=rich)}}
+    solver = FluidSolver(grid, SolverSettings(max_outer=300, tol=1e-10), inlets=inlets)
+    state = FlowState.at_rest(grid, [phase], [1.0], 1400.0)
+    stepper = ReactingGasStep(solver)
+    sp0 = species_inventory_kg(grid, state)
+    net = np.zeros(len(SPECIES))
+    gross = 0.0
+    o2 = SPECIES.index("O2")
+    for k in range(4):
+        r = stepper.step(state, [Coupling.none(grid)], 2.5e-3)
+        assert r.fluid.converged
+        fl = r.fluid.species["gas"]
+        net += fl.in_kg - fl.out_kg + fl.source_kg + fl.defect_kg + r.chemistry.production_kg
+        gross += float(np.sum(fl.in_kg + fl.out_kg))
+        f = state.fields[0]
+        assert np.all(np.isfinite(f.Y)) and np.all(np.isfinite(f.T_K)) and f.Y.min() >= 0.0
+        assert np.max(np.abs(f.Y.sum(axis=0) - 1.0)) < 1e-12
+        if k == 0:
+            assert r.chemistry.production_kg[o2] < -0.99 * sp0[o2]  # the O2 the cells held is gone
+    assert f.Y[o2].max() < 1e-6 * rich["O2"]
+    np.testing.assert_allclose(species_inventory_kg(grid, state) - sp0, net, rtol=0, atol=1e-12 * gross)
