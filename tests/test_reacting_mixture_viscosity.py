@@ -1,9 +1,12 @@
-"""`fullmodel.reacting.mixture_viscosity.MixtureViscosity`: an ideal gas's viscosity per cell from (T, Y).
+"""`fullmodel.reacting.mixture_viscosity`: an ideal gas's viscosity (`MixtureViscosity`) and conductivity
+(`MixtureTransport`) per cell from (T, Y).
 
 - Per cell it is Cantera's mixture-averaged viscosity of the cell's T and Y (1e-10 relative).
 - A phase of constant density keeps the `Laminar` value.
 - In a walled channel of uniform gas the fluid step with it equals the step with the constant viscosity of that
   gas (to round-off), and differs from a step with another constant viscosity: the solver uses it.
+- Per cell the conductivity is Cantera's mixture-averaged conductivity (1e-10 relative); with it, hot gas
+  entering a cold column conducts differently from a constant k, and the energy ledger still closes.
 - A temperature outside the fits' range is refused naming the cell.
 """
 import numpy as np
@@ -13,7 +16,8 @@ from fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver, Phase
 from fullmodel.fluids.gas import IdealGas
 from fullmodel.fluids.viscosity import Laminar
 from fullmodel.grid import Grid, Patch
-from fullmodel.reacting.mixture_viscosity import MixtureViscosity
+from fullmodel.fluids.solver import phase_inventory
+from fullmodel.reacting.mixture_viscosity import MixtureTransport, MixtureViscosity
 from toolkit import chemistry
 from toolkit.errors import ModelRangeError
 from toolkit.gasmix import SPECIES
@@ -39,11 +43,13 @@ def test_cell_viscosity_is_cantera_mixture_viscosity():
     Y = rng.uniform(0.0, 1.0, (len(SPECIES),) + grid.shape)
     f.Y = Y / Y.sum(axis=0)
     mu = MixtureViscosity().effective_viscosity_Pa_s(phase, f, grid)
+    k = MixtureTransport().effective_conductivity_W_mK(phase, f.T_K, f.Y, grid)
     g = chemistry.gas()
     for cell in np.ndindex(grid.shape):
         g.TPY = f.T_K[cell], 101325.0, f.Y[(slice(None),) + cell]
         assert mu[cell] == pytest.approx(g.viscosity, rel=1e-10)
-    assert mu.max() / mu.min() > 2.0  # really per cell
+        assert k[cell] == pytest.approx(g.thermal_conductivity, rel=1e-10)
+    assert mu.max() / mu.min() > 2.0 and k.max() / k.min() > 2.0  # really per cell
 
 
 def test_constant_density_phase_keeps_laminar_value():
@@ -82,3 +88,31 @@ def test_temperature_out_of_range_refused_naming_cell():
     f.T_K[2, 1, 0] = 7000.0
     with pytest.raises(ModelRangeError, match=r"7000 K at cell \(2, 1, 0\)"):
         MixtureViscosity().effective_viscosity_Pa_s(phase, f, grid)
+
+
+def test_mixture_conductivity_changes_conduction_and_ledger_closes():
+    phase = FluidPhase.gas("gas", mu_Pa_s=5e-5, k_W_mK=0.01, ideal_gas=GAS)
+    sym = {s: Patch("symmetry") for s in ("y-", "y+", "z-", "z+")}
+    grid = Grid((12, 1, 1), (0.012, 0.01, 0.01), patches={"x-": Patch("inlet", velocity_m_s=0.05, T_K=1300.0),
+                                                         "x+": Patch("outlet", T_K=1300.0), **sym})
+    inlets = {"gas": {"x-": PhaseInlet(velocity_m_s=0.05, alpha=1.0, T_K=1300.0, mass_fractions=FEED)}}
+
+    def run(closure):
+        solver = FluidSolver(grid, SolverSettings(max_outer=300, tol=1e-10), closure, inlets=inlets)
+        state = FlowState.at_rest(grid, [phase], [1.0], 500.0)
+        m0, e0 = phase_inventory(grid, state, 0)
+        energy = gross = 0.0
+        for _ in range(5):
+            r = solver.step(state, [Coupling.none(grid)], 0.02)
+            assert r.converged
+            energy += r.energy_in_J - r.energy_out_J + r.energy_source_J + r.energy_defect_J
+            gross += abs(r.energy_in_J) + abs(r.energy_out_J)
+        m1, e1 = phase_inventory(grid, state, 0)
+        assert abs((e1 - e0) - energy) < 1e-12 * max(gross, abs(e0))
+        return state.fields[0].T_K[:, 0, 0]
+
+    T_mix, T_const = run(MixtureTransport()), run(None)
+    g = chemistry.gas()
+    g.TPY = 900.0, 101325.0, FEED
+    assert g.thermal_conductivity > 5 * phase.k_W_mK  # the mixture conducts far more than the constant given
+    assert T_mix[6] - T_const[6] > 1.0  # heat from the hot inlet reaches further

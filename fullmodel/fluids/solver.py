@@ -547,7 +547,7 @@ class FluidSolver:
                 Y_cell = Y[(slice(None),) + end]
                 h_b[side] = th.enthalpy_J_kg(np.full(Y_cell.shape[1:], float(T_b)), Y_cell)
         A_h, b_h, terms = energy.assemble_gas_enthalpy(
-            g, op, alpha=f.alpha, k_eff=np.full(g.shape, ph.k_W_mK), h_old=fo.h_J_kg, T_star=T_star,
+            g, op, alpha=f.alpha, k_eff=self._gas_conductivity(ph, T_star, Y), h_old=fo.h_J_kg, T_star=T_star,
             h_star=h_star, cp_star=cp_star, coupling=coupling, boundary_h=h_b, inlet_T=inlet_T)
         if len(state.phases) == 1:
             h = solve(A_h, b_h, method=self.settings.method, what=f"enthalpy of {ph.name}").reshape(g.shape)
@@ -559,6 +559,14 @@ class FluidSolver:
         f.Y, f.h_J_kg, f.T_K = Y, h, T
         f.rho_kg_m3 = rho if gas.relax_rho == 1.0 else gas.relax_rho * rho + (1.0 - gas.relax_rho) * f.rho_kg_m3
         ctx.last = (op, terms, Y_in)
+
+    def _gas_conductivity(self, phase, T_K: np.ndarray, Y: np.ndarray) -> np.ndarray:
+        """The gas's conductivity per cell [W/(m K)]: the closure's ``effective_conductivity_W_mK(phase, T_K, Y,
+        grid)`` where it has one (taken at the iterate's T and the new Y), else the phase's constant k."""
+        law = getattr(self.closure, "effective_conductivity_W_mK", None)
+        if law is None:
+            return np.full(self.grid.shape, phase.k_W_mK)
+        return law(phase, T_K, Y, self.grid)
 
     def _gas_with_secondaries(self, state, old, couplings, views, removed, dt, A_g, b_g, T_star, h_star, cp_star):
         """Enthalpies of the gas and the secondary phases in one block (heat between phases implicit); sets the
