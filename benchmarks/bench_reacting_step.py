@@ -8,11 +8,14 @@ The same flow four ways, on the same grid and in the same run:
   without species transport or chemistry (the baseline);
 - ``ideal_gas``: `FluidPhase.gas` with the feed's composition: variable density and the 8 species
   transported, no chemistry;
-- ``strang`` / ``lie``: `fullmodel.reacting.gas_step.ReactingGasStep`, the chemistry split around that step.
+- ``strang`` / ``lie``: `fullmodel.reacting.gas_step.ReactingGasStep`, the chemistry split around that step;
+- ``strang_mixture_transport``: ``strang`` with the gas's viscosity and conductivity per cell from (T, Y)
+  (`fullmodel.reacting.mixture_viscosity.MixtureTransport`) in place of constants.
 
-Each variant first runs ``--warm`` steps (default one flow-through: the feed reaches the outlet), then ``--steps`` timed steps, the variants alternating
-``--repeats`` times. The machine is shared: what counts is the ratio to ``constant`` in the same run.
-For the reacting variants the time spent in the chemistry (`ReactingGasStep.react`) is reported apart.
+Each variant first runs ``--warm`` steps (default one flow-through: the feed reaches the outlet), then
+``--steps`` timed steps, the variants alternating ``--repeats`` times. The machine is shared: what counts
+is the ratio to ``constant`` in the same run. For the reacting variants the time spent in the chemistry
+(`ReactingGasStep.react`) is reported apart.
 
 Usage::
 
@@ -33,6 +36,7 @@ from fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver, Phase
 from fullmodel.fluids.gas import IdealGas
 from fullmodel.grid import Grid, Patch
 from fullmodel.reacting.gas_step import ReactingGasStep
+from fullmodel.reacting.mixture_viscosity import MixtureTransport
 
 RESULTS = Path(__file__).parent / "results"
 FEED = {"CO": 0.03, "H2": 0.002, "O2": 0.05, "H2O": 0.05, "N2": 0.868}
@@ -44,7 +48,7 @@ CONSTANT = FluidPhase("gas", rho_kg_m3=float(GAS_SETTINGS.density_kg_m3(np.array
                       cp_J_kgK=float(GAS_SETTINGS.thermo.cp_J_kgK(np.array([T_IN_K]), _Y)[0]), k_W_mK=0.08)
 
 
-def _case(shape, phase, splitting):
+def _case(shape, phase, splitting, closure=None):
     grid = Grid(shape, (0.06, 0.03, 0.01), patches={"x-": Patch("inlet", velocity_m_s=U_IN_M_S, T_K=T_IN_K),
                                                     "x+": Patch("outlet", T_K=T_IN_K), "z-": Patch("symmetry"),
                                                     "z+": Patch("symmetry")})
@@ -54,7 +58,7 @@ def _case(shape, phase, splitting):
     inlets = None
     if phase.ideal_gas is not None:
         inlets = {"gas": {"x-": PhaseInlet(velocity_m_s=U_IN_M_S, alpha=1.0, T_K=T_IN_K, mass_fractions=FEED)}}
-    solver = FluidSolver(grid, SolverSettings(max_outer=300, tol=1e-9), inlets=inlets)
+    solver = FluidSolver(grid, SolverSettings(max_outer=300, tol=1e-9), closure, inlets=inlets)
     state = FlowState.at_rest(grid, [phase], [1.0 - 0.4 * block], T_IN_K)
     if splitting is None:
         return solver.step, state, c, None
@@ -90,10 +94,11 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--dt", type=float, default=1e-3)
     args = ap.parse_args(argv)
-    variants = {"constant": (CONSTANT, None), "ideal_gas": (GAS, None), "strang": (GAS, "strang"), "lie": (GAS, "lie")}
+    variants = {"constant": (CONSTANT, None, None), "ideal_gas": (GAS, None, None), "strang": (GAS, "strang", None),
+                "lie": (GAS, "lie", None), "strang_mixture_transport": (GAS, "strang", MixtureTransport())}
     cases = {}
-    for name, (phase, splitting) in variants.items():
-        case = _case(tuple(args.shape), phase, splitting)
+    for name, (phase, splitting, closure) in variants.items():
+        case = _case(tuple(args.shape), phase, splitting, closure)
         _timed(*case[:3], args.warm, args.dt)
         if case[3] is not None:
             case[3]["chemistry_s"] = 0.0

@@ -260,7 +260,9 @@ class FluidSolver:
     ----------
     grid : Grid
     settings : SolverSettings
-    closure : object with ``effective_viscosity_Pa_s`` (see `viscosity`); laminar by default.
+    closure : object with ``effective_viscosity_Pa_s`` (see `viscosity`); laminar by default. One that also has
+        ``effective_conductivity_W_mK(phase, T_K, Y, grid)`` gives an ideal-gas phase its conductivity per cell
+        (`fullmodel.reacting.mixture_viscosity.MixtureTransport`); otherwise the phase's ``k_W_mK``.
     pairs : sequence of `PhasePair`
         Drag and heat between fluid phases (implicit).
     inlets : dict, optional
