@@ -7,12 +7,12 @@ steady state is a chain of stirred cells, computed here from Cantera's rates (`_
 that chain tends to Cantera's Lagrangian plug flow (an IdealGasConstPressureReactor marched in residence
 time) at first order in the cell size.
 
-- Splitting error: the column's steady state at dt, dt/2, dt/4 (Strang; Lie in a slow test) differs from step to step by a ratio
-  of 2: first order in dt. Expected: the fluid step is backward Euler, and a split scheme's fixed point
+- Splitting error: the column's steady state at dt, dt/2, dt/4 (Strang; Lie in a slow test) differs from
+  step to step by a ratio of 2: first order in dt. Expected: the fluid step is backward Euler, and a split scheme's fixed point
   differs from the unsplit one by O(dt) (the commutator of transport and chemistry), for Strang as for Lie
   whenever the sub-steps are first order.
-- The Richardson extrapolation to dt = 0 of the column's steady state matches the Cantera cell chain
-  (T within 0.1 K, each Y within 1e-5), the unextrapolated dt/4 state being ~2 K off.
+- The Richardson extrapolation to dt = 0 of the column's steady state (10 cells; 20 in a slow test) matches
+  the Cantera cell chain (T within 0.1 K, each Y within 1e-5), the unextrapolated dt/4 state being ~2 K off.
 - The chain converges to Cantera's plug flow at first order in the cell size (10..80 cells).
 - The gas accelerates as it heats: mass flux uniform (to the steady tolerance), u_out / u_in = rho_in / rho_out of the
   reacting mixture (T and molar mass both change).
@@ -202,3 +202,14 @@ def test_gas_accelerates_as_the_reacting_mixture_heats(column10):
     # step pushes that expansion out)
     assert rho[-1] == pytest.approx(g.density, rel=2e-3) and rho[-1] != g.density
     assert u[-1] / u[0] > 1.08 and T[-1] - T_IN_K > 100.0
+
+
+@pytest.mark.slow
+def test_finer_column_matches_its_cell_chain():
+    grid, runs = steady_columns(20, DTS_S)
+    _first_order_in_dt(runs)
+    (_, s2, _), (_, s4, _) = runs[1], runs[2]
+    T0, Y0 = 2 * s4["T"] - s2["T"], 2 * s4["Y"] - s2["Y"]
+    mdot, V = _mdot_and_volume(grid)
+    T_c, Y_c = _cantera_cell_chain(grid.shape[0], V, mdot)
+    assert np.max(np.abs(T0 - T_c)) < 0.1 and np.max(np.abs(Y0 - Y_c.T)) < 1e-5
