@@ -95,6 +95,16 @@ def _run_model(args, scene, plan, model, out) -> None:
             raise ModelNotAvailableError("the 1D bed model is not in this version of cdmelt") from None
         result = bed_run.run_scene(scene, out_dir=out, restart=args.restart, log=log.info)
         bed_run.write_results(result, out)
+    elif model == "gasifier1d":
+        from reduced.gasifier1d import run as gasifier_run
+        from toolkit.errors import ConfigError
+
+        if args.restart:
+            raise ConfigError("--restart: the 1D gasifier writes no checkpoint (a run from its start-up bed takes "
+                              "seconds to a minute); run it again without --restart")
+        result = gasifier_run.run_scene(scene)
+        gasifier_run.write_results(result, out)
+        log.info("1D gasifier: %.4g s simulated; results in %s", scene.numerics.t_end_s, out)
     else:
         raise ModelNotAvailableError(
             f"scene {scene.scene.name!r} needs the {model!r} model, which is not in this version of cdmelt; "

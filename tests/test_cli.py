@@ -73,3 +73,18 @@ def test_run_of_a_model_not_yet_built_says_so(tmp_path, capsys):
     assert main(["run", str(CASES / "wax_bed_full.toml"), "--set", "physics.liquid_solid_heat=true",
                  "--out", str(tmp_path / "x")]) == 2
     assert "not in this version" in capsys.readouterr().err
+
+
+def test_run_gasifier_scene_writes_a_complete_folder_and_refuses_restart(tmp_path):
+    out = tmp_path / "gasifier"
+    res = cdmelt("run", str(CASES / "gasifier.toml"), "--out", str(out), "--set", "numerics.t_end_s=20", "--quiet")
+    assert res.returncode == 0, res.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["sim_time_s"] == pytest.approx(20.0)
+    errors = summary["ledger_errors"]
+    assert set(errors["elements"]) == {"C", "H", "O", "N"}
+    assert max(abs(e) for e in errors["elements"].values()) <= 1e-10 and abs(errors["energy"]) <= 1e-10
+    assert (out / "COMPLETE").is_file() and (out / "profiles.csv").is_file()
+    res = cdmelt("run", str(CASES / "gasifier.toml"), "--out", str(out), "--restart", "--quiet")
+    lines = res.stderr.strip().splitlines()
+    assert res.returncode == 2 and len(lines) == 1 and "writes no checkpoint" in lines[0]
