@@ -49,8 +49,8 @@ def cone_mask(grid: Grid, d_bottom_m: float, d_top_m: float, z_bottom_m: float |
         center_m = (grid.origin_m[0] + 0.5 * grid.lengths_m[0], grid.origin_m[1] + 0.5 * grid.lengths_m[1])
     z = grid.centers_m(2)
     d = cone_diameter_m(z, d_bottom_m, d_top_m, z0, h)
-    if np.any(d < 0):
-        raise ConfigError(f"cone diameter at z = {float(z[np.argmax(d < 0)])!r} m is {float(d.min())!r} m, outside the "
+    if np.any(d <= 0):
+        raise ConfigError(f"cone diameter at z = {float(z[np.argmax(d <= 0)])!r} m is {float(d.min())!r} m, outside the "
                           "allowed range (0, inf): the linear law crosses zero inside the grid")
     for axis in (0, 1):
         lo = grid.origin_m[axis]
