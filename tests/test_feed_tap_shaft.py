@@ -181,6 +181,11 @@ def test_bad_feed_input_is_refused_naming_key_value_and_range():
     with pytest.raises(ConfigError, match="outside the shaft's allowed range"):
         FeedRegion.disc((0.0, 0.0), 0.69, 3.5, 3.9).check_inside((-0.7, -0.7, 0.0), (0.7, 0.7, 4.0), r_shaft)
     TOP_DISC.check_inside((-0.7, -0.7, 0.0), (0.7, 0.7, 4.0), r_shaft)  # the test region itself fits
+    # the gasifier scene's shaft (1.0 to 1.4 m over 4 m): a disc reaching beyond the mantle near the top
+    with pytest.raises(ConfigError, match="outside the shaft's allowed range"):
+        gasifier_feed(FeedRegion.disc((0.0, 0.0), 0.69, 3.0, 3.9))
+    with pytest.raises(ConfigError, match=r"feed region z = \[3\.8, 4\.3\] m is outside"):
+        gasifier_feed(FeedRegion.disc((0.0, 0.0), 0.45, 3.8, 4.3))
     with pytest.raises(ConfigError, match="does not fit the feed region"):
         Feed((FeedClass("coal", 0, 1.0, 0.07, RosinRammler(0.06, 0.07), 800.0),),
              FeedRegion.box((0, 0, 0), (1.0, 1.0, 0.05)))

@@ -350,11 +350,14 @@ GASIFIER_RATE_KEYS = {"msw": "msw_feed_kg_h", "coal": "coal_feed_kg_h", "slag": 
 def feed_from_scene(scene, region: FeedRegion, spread=RR_SPREAD_ASSUMED, seed=0) -> Feed:
     """The feed of a gasifier scene: each solid class named in `GASIFIER_RATE_KEYS` at its [gasifier] rate,
     its parcel diameter and size range (diameter_m .. diameter_max_m), material density and
-    [gasifier] feed_T_K. `spread` is the ASSUMED Rosin–Rammler n of every class."""
+    [gasifier] feed_T_K. `spread` is the ASSUMED Rosin–Rammler n of every class. The region must lie
+    in the scene's domain (`check_region_in_geometry`)."""
     from toolkit import derived
 
     if getattr(scene, "gasifier", None) is None:
         raise ConfigError("feed_from_scene needs a scene with a [gasifier] section (the feed rates)")
+    if scene.geometry is not None:
+        check_region_in_geometry(region, scene.geometry)
     g = scene.gasifier
     classes = []
     for index, s in enumerate(scene.solids):
@@ -366,3 +369,23 @@ def feed_from_scene(scene, region: FeedRegion, spread=RR_SPREAD_ASSUMED, seed=0)
                                  RosinRammler(s.diameter_m, d_max, spread),
                                  derived.solid_material(scene, s).density_kg_m3, float(g.feed_T_K)))
     return Feed(tuple(classes), region, seed)
+
+
+def check_region_in_geometry(region: FeedRegion, geometry):
+    """Refuse a feed region outside a scene geometry, placed as the DEM walls place it (z up, floor at z = 0):
+    box [Lx, Ly, Lz] from the origin; cylinder [d, h] and shaft [d_bottom, d_top, h] about the z axis, the
+    shaft's diameter linear in height."""
+    size = [float(v) for v in geometry.size_m]
+    if geometry.shape == "box":
+        region.check_inside((0.0, 0.0, 0.0), size)
+        return
+    if geometry.shape == "cylinder":
+        d, h = size
+        region.check_inside((-0.5 * d, -0.5 * d, 0.0), (0.5 * d, 0.5 * d, h), lambda z: 0.5 * d)
+        return
+    if geometry.shape == "shaft":
+        d0, d1, h = size
+        half = 0.5 * max(d0, d1)
+        region.check_inside((-half, -half, 0.0), (half, half, h), lambda z: 0.5 * (d0 + (d1 - d0) * z / h))
+        return
+    raise ConfigError(f"geometry.shape = {geometry.shape!r} has no feed region check; allowed: box, cylinder, shaft")
