@@ -283,3 +283,33 @@ def test_bad_tap_input_is_refused_naming_key_value_and_range():
     grid.solid_mask[5, 3, 0] = True
     with pytest.raises(ConfigError, match=r"tap cell = \(5, 3, 0\) is not a fluid cell"):
         check_tap_cell(grid, "x+", (5, 3, 0))
+
+
+def test_feeding_a_dem_shaft_keeps_parcels_apart_and_the_mass_counted():
+    # Coal (Table 6.1 sizes, 10 t/h so that 1.5 s feed enough) every 0.05 s into a DEM run in the conical
+    # shaft; the parcels fall onto the floor. Each batch is placed clear of the engine's particles, and the
+    # engine holds the fed mass. One class keeps the constituent masses within 1.6x, so one spring gives
+    # every collision 20-40 steps.
+    from fullmodel.dem.engine import Engine
+    from fullmodel.dem.forces import PairTable
+
+    coal = next(c for c in gasifier_feed().classes if c.name == "coal")
+    feed = Feed((FeedClass("coal", 0, 1e4, coal.parcel_diameter_m, coal.sizes, coal.density_kg_m3, coal.T_K),),
+                FeedRegion.disc((0.0, 0.0), 0.45, 0.5, 0.8))
+    table = PairTable(1)
+    table.set(0, 0, 1e4, restitution=0.5, friction=0.3)
+    table.set(0, table.wall, 1e4, restitution=0.5, friction=0.3)
+    engine = Engine(Particles(), table, 2e-4, walls=shaft_walls(1.0, 1.4, 4.0), skin_m=0.03)
+    state, fed_kg, worst = feed.start(), 0.0, 0.0
+    for _ in range(30):
+        state, batch = feed_step(feed, state, engine.p.x, engine.p.radius_m, 0.05)
+        if len(batch.d_m):
+            worst = max(worst, max_relative_overlap(batch.x_m, batch.radius_m, engine.p.x, engine.p.radius_m))
+        add_batch(engine, batch)
+        fed_kg += batch.mass_kg.sum()
+        engine.run(250)
+    p = engine.p
+    assert len(p) > 20 and worst <= 0.01
+    assert p.mass_kg.sum() == pytest.approx(fed_kg, rel=1e-12)
+    assert fed_kg == pytest.approx(1e4 / 3600.0 * 1.5 - state.owed_kg[0], rel=1e-9)
+    assert np.all(p.x[:, 2] > 0.0) and np.all(np.hypot(p.x[:, 0], p.x[:, 1]) < 0.5 + 0.2 * 0.8 / 4.0)
