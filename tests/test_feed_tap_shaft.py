@@ -313,3 +313,30 @@ def test_feeding_a_dem_shaft_keeps_parcels_apart_and_the_mass_counted():
     assert p.mass_kg.sum() == pytest.approx(fed_kg, rel=1e-12)
     assert fed_kg == pytest.approx(1e4 / 3600.0 * 1.5 - state.owed_kg[0], rel=1e-9)
     assert np.all(p.x[:, 2] > 0.0) and np.all(np.hypot(p.x[:, 0], p.x[:, 1]) < 0.5 + 0.2 * 0.8 / 4.0)
+
+
+def test_slag_drains_through_the_tap_cell_only():
+    # A 0.2 m pool of liquid slag (alpha 0.1) in a box with a gas outlet on top; the tap on the x- wall
+    # at the bottom empties its cell every step. What the pool loses is what the tap reports, and more
+    # than the tap cell held: the pool flows towards it.
+    from fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver, SolverSettings
+    from fullmodel.fluids.interphase import PhasePair, gas_liquid_drag, gas_liquid_heat
+    from fullmodel.fluids.solver import phase_inventory
+    from toolkit.materials import fluid
+
+    air = fluid("air_table_5_1")
+    gas = FluidPhase("air", air.density_kg_m3, air.viscosity_Pa_s, air.cp_J_kgK, air.conductivity_W_mK)
+    slag = FluidPhase("slag", 2200.0, 25.0, 1000.0, 1.0)  # the gasifier scene's ASSUMED melt density, viscosity
+    grid = Grid((4, 4, 6), (0.4, 0.4, 0.6), patches={"z+": Patch("outlet", T_K=1600.0)})
+    tap = slag_tap(grid, "x-", 0.05, phase="slag")
+    solver = FluidSolver(grid, SolverSettings(gravity_m_s2=(0.0, 0.0, -9.81), tol=1e-10),
+                         pairs=[PhasePair(0, 1, gas_liquid_drag(0, 1), gas_liquid_heat(0, 1))], outlets=[tap])
+    alpha_l = np.broadcast_to(np.where(grid.centers_m(2) < 0.2, 0.1, 0.0)[None, None, :], grid.shape).copy()
+    state = FlowState.at_rest(grid, [gas, slag], [1.0 - alpha_l, alpha_l], 1600.0)
+    m0 = phase_inventory(grid, state, 1)[0]
+    out = 0.0
+    for _ in range(3):
+        out += solver.step(state, [Coupling.none(grid), Coupling.none(grid)], 0.05).phases["slag"].mass_out_kg
+    assert m0 - phase_inventory(grid, state, 1)[0] == pytest.approx(out, rel=1e-9)
+    assert out > 1.2 * 2200.0 * 0.1 * grid.cell_volume_m3
+    assert np.all(state.fields[1].alpha[tap.cells] < 1e-9)
