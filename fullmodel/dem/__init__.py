@@ -7,6 +7,7 @@ forces      pair table, the toolkit contact law, race-free pair and gather loops
 integrate   velocity Verlet (the toolkit.contact scheme)
 engine      the driver: run, rebuild, energies, divergence errors
 packing     pour-and-settle layer by layer, save and load packings
+feed        parcels entering a feed region at a mass rate per class
 vtk         ParaView output (.vtu per frame, .pvd series)
 stability   the map of steps per collision x restitution
 
