@@ -180,6 +180,8 @@ def test_bad_feed_input_is_refused_naming_key_value_and_range():
     r_shaft = lambda z: 0.5 * float(cone_diameter_m(z, 1.0, 1.4, 0.0, 4.0))  # noqa: E731
     with pytest.raises(ConfigError, match="outside the shaft's allowed range"):
         FeedRegion.disc((0.0, 0.0), 0.69, 3.5, 3.9).check_inside((-0.7, -0.7, 0.0), (0.7, 0.7, 4.0), r_shaft)
+    with pytest.raises(ConfigError, match=r"feed region radius = 0\.7\d* m is outside the shaft's allowed range"):
+        FeedRegion.disc((0.3, 0.0), 0.4, 3.5, 3.9).check_inside((-0.7, -0.7, 0.0), (0.7, 0.7, 4.0), r_shaft)
     TOP_DISC.check_inside((-0.7, -0.7, 0.0), (0.7, 0.7, 4.0), r_shaft)  # the test region itself fits
     # the gasifier scene's shaft (1.0 to 1.4 m over 4 m): a disc reaching beyond the mantle near the top
     with pytest.raises(ConfigError, match="outside the shaft's allowed range"):

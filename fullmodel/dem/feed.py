@@ -131,17 +131,21 @@ class FeedRegion:
         r = float(radius_m)
         return cls("disc", (cx - r, cy - r, float(z_min_m)), (cx + r, cy + r, float(z_max_m)), (cx, cy), r)
 
-    def check_inside(self, domain_lo_m, domain_hi_m, radius_at_z=None):
+    def check_inside(self, domain_lo_m, domain_hi_m, radius_at_z=None, axis_m=(0.0, 0.0)):
         """Refuse a region that leaves the domain box [lo, hi], or (with `radius_at_z`, a callable of z giving the
-        shaft radius about the region's axis) the shaft's mantle."""
+        shaft radius about the vertical axis through `axis_m`) the shaft's mantle."""
         for axis in range(3):
             lo, hi = float(domain_lo_m[axis]), float(domain_hi_m[axis])
             if self.lo_m[axis] < lo - 1e-12 or self.hi_m[axis] > hi + 1e-12:
                 raise ConfigError(f"feed region {'xyz'[axis]} = [{self.lo_m[axis]!r}, {self.hi_m[axis]!r}] m is outside "
                                   f"the domain's allowed range [{lo!r}, {hi!r}] m")
         if radius_at_z is not None:
-            reach = self.radius_m if self.kind == "disc" else 0.5 * math.hypot(self.hi_m[0] - self.lo_m[0],
-                                                                                 self.hi_m[1] - self.lo_m[1])
+            ax, ay = (float(v) for v in axis_m)
+            if self.kind == "disc":
+                reach = math.hypot(self.centre_m[0] - ax, self.centre_m[1] - ay) + self.radius_m
+            else:
+                reach = max(math.hypot(x - ax, y - ay) for x in (self.lo_m[0], self.hi_m[0])
+                            for y in (self.lo_m[1], self.hi_m[1]))
             r_wall = min(float(radius_at_z(self.lo_m[2])), float(radius_at_z(self.hi_m[2])))
             if reach > r_wall + 1e-12:
                 raise ConfigError(f"feed region radius = {reach!r} m is outside the shaft's allowed range "
