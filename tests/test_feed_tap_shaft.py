@@ -69,8 +69,8 @@ def test_mass_fed_over_1000_s_follows_the_rates(steps):
     for c_i, c in enumerate(feed.classes):
         target = c.rate_kg_h * 1000.0 / 3600.0
         assert abs(fed[c_i] - target) / target < 0.01
-        # the accumulator's own claim: short of the rate by less than one parcel, never ahead
-        assert 0.0 <= target - fed[c_i] < c.parcel_mass_kg * (1 + 1e-9)
+        # the accumulator's own claim: within half a parcel of the rate (coal: half a parcel is 0.52 % of 1000 s)
+        assert abs(target - fed[c_i]) <= 0.5 * c.parcel_mass_kg * (1 + 1e-9)
         assert target - fed[c_i] == pytest.approx(state.owed_kg[c_i], rel=1e-6, abs=1e-9)
 
 

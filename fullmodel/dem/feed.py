@@ -5,8 +5,8 @@ Each class enters at its rate [kg/h] as parcels of one parcel diameter d_pa
 Rosin–Rammler distribution truncated to the class's size range, and its
 particles per parcel are N_p = (d_pa / d_m)^3 (thesis Eq. 55), so every parcel of
 a class has the same contact radius d_pa / 2 and the same mass rho pi d_pa^3 / 6.
-A mass accumulator carries what is owed from step to step: after any time t the
-inserted mass is rate t minus less than one parcel. Parcels are placed at random
+A mass accumulator carries what is owed from step to step: a parcel enters once half
+of it is owed, so after any time t the inserted mass is rate t to within half a parcel. Parcels are placed at random
 in the region without overlapping each other or the particles already there
 (rejection sampling with a bounded number of tries).
 
@@ -216,7 +216,7 @@ class FeedClass:
 
 
 class FeedState(NamedTuple):
-    """Accumulator of a feed: mass owed per class [kg] (in [0, one parcel) after each step), steps taken, time [s]."""
+    """Accumulator of a feed: mass owed per class [kg] (in [-1/2, 1/2) parcel after each step), steps taken, time [s]."""
 
     owed_kg: np.ndarray
     step: int
@@ -269,9 +269,10 @@ def _empty_batch():
 def feed_step(feed: Feed, state: FeedState, x_m, radius_m, dt_s) -> tuple[FeedState, FeedBatch]:
     """The parcels that enter during one step of dt_s, placed clear of the particles at `x_m` (radii `radius_m`).
 
-    The mass owed per class grows by rate dt; as many whole parcels as it covers enter and the
-    remainder is carried. Draws come from a generator seeded by (feed.seed, state.step), so a
-    step's result depends only on its arguments. Raises ConfigError when a parcel finds no free
+    The mass owed per class grows by rate dt; the nearest whole number of parcels enters (a half
+    parcel owed counts as one) and the remainder, in [-1/2, 1/2) parcel, is carried. Draws come
+    from a generator seeded by (feed.seed, state.step), so a step's result depends only on its
+    arguments. Raises ConfigError when a parcel finds no free
     place in the region within ``max_tries_per_parcel`` tries (region too small or too full for
     the rate and step).
     """
@@ -283,7 +284,7 @@ def feed_step(feed: Feed, state: FeedState, x_m, radius_m, dt_s) -> tuple[FeedSt
     for c_i, c in enumerate(feed.classes):
         m = c.parcel_mass_kg
         owed[c_i] += c.rate_kg_h / 3600.0 * dt_s
-        n = int(math.floor(owed[c_i] / m))
+        n = int(math.floor(owed[c_i] / m + 0.5))
         owed[c_i] -= n * m
         counts.append(n)
     new_state = FeedState(owed, state.step + 1, state.time_s + dt_s)
