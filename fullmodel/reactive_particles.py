@@ -16,7 +16,7 @@ import numpy as np
 
 from toolkit import melting
 from toolkit import particle_laws as pl
-from toolkit.errors import ConfigError
+from toolkit.errors import ConfigError, ModelRangeError
 from toolkit.gasmix import SPECIES
 from toolkit.particle_laws import (ASH, CHAR, N_MASSES, N_STATE, STATE_ACCOUNT_J, STATE_M_SOLIDUS_KG, STATE_T_K)
 
@@ -54,8 +54,9 @@ class ParcelLawSettings(NamedTuple):
     T_boil_K: float
     """Boiling point of the particle water [K]."""
     remove_at_liquidus: bool
-    """Initiation-period switch (thesis §6.3): a melting parcel at or above its liquidus is removed
-    and its remaining solid is discarded (booked in ``discarded_kg``), not added to the melt."""
+    """Initiation-period switch (thesis §6.3), off by default in a scene: no melt is added to the liquid
+    (what the laws melt and, at removal, the remaining solid are booked in ``discarded_kg``), and a
+    melting parcel is also removed once at or above its liquidus."""
 
 
 class ParcelStepResult(NamedTuple):
@@ -73,11 +74,11 @@ class ParcelStepResult(NamedTuple):
     """Absolute enthalpy (formation included) of the gas exchanged, at the particle temperature [J], (n,)."""
     melt_kg: np.ndarray
     """Melt handed to the liquid per component (``particle_laws.COMPONENTS``) [kg], (n, 4); at removal
-    it includes the remaining solid unless ``remove_at_liquidus`` discarded it."""
+    it includes the remaining solid (all zero under ``remove_at_liquidus``)."""
     melt_enthalpy_J: np.ndarray
     """Absolute enthalpy of that melt [J], (n,)."""
     discarded_kg: np.ndarray
-    """Solid removed without becoming melt (initiation switch) per component [kg], (n, 4)."""
+    """Solid and melt removed without reaching the liquid (``remove_at_liquidus``) per component [kg], (n, 4)."""
     discarded_enthalpy_J: np.ndarray
     """Absolute enthalpy of the discarded solid, account included [J], (n,)."""
     removed: np.ndarray
@@ -126,11 +127,9 @@ def _step_parcels_nb(data, classes, class_id, n_p, states, gas, settings, dt_s, 
         melt_c[CHAR] = melt_char
         rest = np.zeros(N_MASSES)
         rest_h = 0.0
-        discard = False
         if (settings.remove_at_liquidus and cls.melts and new[STATE_M_SOLIDUS_KG] > 0.0
                 and new[STATE_T_K] >= cls.T_liquidus_K):
             removed = True
-            discard = True
         if removed:
             m_left = 0.0
             for k in range(N_MASSES):
@@ -148,11 +147,11 @@ def _step_parcels_nb(data, classes, class_id, n_p, states, gas, settings, dt_s, 
         out.dm_gas_kg[i] = N * dm_gas
         out.heat_from_gas_J[i] = N * heat
         out.gas_enthalpy_J[i] = N * gas_h
-        if discard:
-            out.melt_kg[i] = N * melt_c
-            out.melt_enthalpy_J[i] = N * melt_h
-            out.discarded_kg[i] = N * rest
-            out.discarded_enthalpy_J[i] = N * rest_h
+        if settings.remove_at_liquidus:
+            out.melt_kg[i] = 0.0
+            out.melt_enthalpy_J[i] = 0.0
+            out.discarded_kg[i] = N * (melt_c + rest)
+            out.discarded_enthalpy_J[i] = N * (melt_h + rest_h)
         else:
             out.melt_kg[i] = N * (melt_c + rest)
             out.melt_enthalpy_J[i] = N * (melt_h + rest_h)
@@ -231,9 +230,25 @@ def step_parcels(class_id, n_p, states, gas: ParcelGas, settings: ParcelLawSetti
         heat_from_gas_J=np.empty(n), gas_enthalpy_J=np.empty(n), melt_kg=np.empty((n, N_MASSES)),
         melt_enthalpy_J=np.empty(n), discarded_kg=np.empty((n, N_MASSES)), discarded_enthalpy_J=np.empty(n),
         removed=np.empty(n, np.bool_))
-    _step_parcels_nb(pl.law_data(), classes or parcel_classes(), class_id, n_p, states, gas, settings,
-                     float(dt_s), out)
+    classes = classes or parcel_classes()
+    try:
+        _step_parcels_nb(pl.law_data(), classes, class_id, n_p, states, gas, settings, float(dt_s), out)
+    except ModelRangeError as err:
+        raise ModelRangeError(f"{err} [{_failing_parcel(classes, class_id, states, gas, settings, dt_s)}]") from None
     return out
+
+
+def _failing_parcel(classes, class_id, states, gas, settings, dt_s) -> str:
+    """Name the first parcel whose law step raises (the slow path of an error message)."""
+    for i in range(states.shape[0]):
+        try:
+            pl.particle_step_nb(pl.law_data(), classes[class_id[i]], states[i], gas.h_W_m2K[i], gas.T_K[i],
+                                gas.X[i], gas.p_Pa[i], float(dt_s), gas.film_kg_m2sPa[i], settings.latent_J_kg,
+                                settings.f_h, settings.noniso_mode, settings.T_boil_K)
+        except ModelRangeError:
+            return (f"parcel {i}: class {CLASS_NAMES[class_id[i]]!r}, T_K = {states[i, STATE_T_K]:.6g}, "
+                    f"gas T_K = {gas.T_K[i]:.6g}, h_W_m2K = {gas.h_W_m2K[i]:.6g}")
+    return "parcel not found"
 
 
 class CellGasSources(NamedTuple):
