@@ -258,6 +258,12 @@ class CellGasSources(NamedTuple):
     """Species mass source [kg/(m3 s)], (8,) + grid shape; negative where a char reaction takes a species."""
     S_mass_kg_m3s: np.ndarray
     """Their sum [kg/(m3 s)]."""
+    S_release_kg_m3s: np.ndarray
+    """The released part (>= 0) of the species source, (8,) + grid shape: what a fluid phase that takes
+    only non-negative species sources can be given."""
+    S_uptake_kg_m3s: np.ndarray
+    """The consumed part (>= 0, e.g. O2 and CO2 taken by char), (8,) + grid shape;
+    ``S_species = S_release - S_uptake`` (for a sink applied in the chemistry step)."""
     S_energy_W_m3: np.ndarray
     """Energy source of the gas [W/m3]: absolute enthalpy of the species received less the heat given
     (formation enthalpies included, so the gas energy must be sensible + chemical)."""
@@ -276,9 +282,12 @@ def cell_sources(kernel, x_m, result: ParcelStepResult, dt_s: float) -> CellGasS
     if not dt_s > 0.0:
         raise ConfigError(f"dt_s = {dt_s} s; must be > 0")
     scale = 1.0 / (kernel.grid.cell_volume_m3 * dt_s)
-    species = np.moveaxis(kernel.deposit(x_m, result.dm_gas_kg), -1, 0) * scale
+    release = np.moveaxis(kernel.deposit(x_m, np.maximum(result.dm_gas_kg, 0.0)), -1, 0) * scale
+    uptake = np.moveaxis(kernel.deposit(x_m, np.maximum(-result.dm_gas_kg, 0.0)), -1, 0) * scale
+    species = release - uptake
     return CellGasSources(
-        S_species_kg_m3s=species, S_mass_kg_m3s=species.sum(axis=0),
+        S_species_kg_m3s=species, S_mass_kg_m3s=species.sum(axis=0), S_release_kg_m3s=release,
+        S_uptake_kg_m3s=uptake,
         S_energy_W_m3=kernel.deposit(x_m, result.gas_energy_source_J) * scale,
         melt_kg=kernel.deposit(x_m, result.melt_kg.sum(axis=1)),
         melt_enthalpy_J=kernel.deposit(x_m, result.melt_enthalpy_J))

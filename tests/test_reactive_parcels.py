@@ -210,6 +210,11 @@ def test_cell_deposit_sums_to_the_parcel_totals(kernel_name):
     np.testing.assert_allclose(per_species, r.dm_gas_kg.sum(axis=0), rtol=1e-12,
                                atol=1e-12 * np.abs(r.dm_gas_kg).sum())
     assert np.any(r.dm_gas_kg < 0.0)  # consumed species are booked negative
+    assert src.S_release_kg_m3s.min() >= 0.0 and src.S_uptake_kg_m3s.min() >= 0.0
+    np.testing.assert_array_equal(src.S_release_kg_m3s - src.S_uptake_kg_m3s, src.S_species_kg_m3s)
+    uptake = src.S_uptake_kg_m3s.reshape(len(SPECIES), -1).sum(axis=1) * Vdt
+    np.testing.assert_allclose(uptake, np.maximum(-r.dm_gas_kg, 0.0).sum(axis=0), rtol=1e-12, atol=0.0)
+    assert uptake[SPECIES.index("O2")] > 0.0
     np.testing.assert_allclose(src.S_mass_kg_m3s, src.S_species_kg_m3s.sum(axis=0), rtol=0, atol=1e-15)
     energy = r.heat_from_gas_J - r.gas_enthalpy_J
     assert src.S_energy_W_m3.sum() * Vdt == pytest.approx(-energy.sum(), rel=1e-12, abs=1e-12 * np.abs(energy).sum())
