@@ -235,3 +235,36 @@ def test_bad_parcel_input_is_refused_naming_it():
         step_parcels(class_id, n_p, states, gas, SETTINGS._replace(f_h=1.5), 1.0)
     with pytest.raises(ConfigError, match="dt_s"):
         step_parcels(class_id, n_p, states, gas, SETTINGS, 0.0)
+
+
+def test_released_products_enter_an_ideal_gas_phase_as_its_species_and_energy_sources():
+    """Drying and devolatilising MSW parcels (nothing consumed) feed one fluid step: the gas books as its
+    species and energy sources exactly what the parcels released."""
+    from fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver, SolverSettings
+    from fullmodel.fluids.gas import IdealGas
+    from fullmodel.grid import Patch
+
+    grid = Grid((3, 2, 1), (0.3, 0.2, 0.1), patches={"x-": Patch("inlet", velocity_m_s=0.3, T_K=300.0),
+                                                      "x+": Patch("outlet", T_K=300.0)})
+    air = FluidPhase.gas("gas", mu_Pa_s=2.0e-5, k_W_mK=0.04, ideal_gas=IdealGas(101325.0))
+    n = 40
+    rng = np.random.default_rng(4)
+    class_id = np.full(n, MSW)
+    states = np.array([pl.new_particle_state("msw", rng.uniform(0.005, 0.01), T) for T in rng.uniform(380, 700, n)])
+    gas = gas_for(class_id, states, 1200.0, SYNGAS_X, 100.0)
+    dt = 0.1
+    r = step_parcels(class_id, rng.uniform(1.0, 5.0, n), states, gas, SETTINGS, dt)
+    assert set(r.law) <= {pl.LAW_VAPORIZATION, pl.LAW_DEVOLATILIZATION} and r.dm_gas_kg.min() >= 0.0
+    assert r.dm_gas_kg[:, SPECIES.index("H2O")].sum() > 0.0 and r.dm_gas_kg[:, SPECIES.index("CH4")].sum() > 0.0
+    x = rng.uniform(0.0, 1.0, (n, 3)) * np.array(grid.lengths_m)
+    src = cell_sources(make_kernel(grid, "cell"), x, r, dt)
+    assert np.all(src.S_uptake_kg_m3s == 0.0)
+    c = Coupling.none(grid, S_species_kg_m3s=src.S_release_kg_m3s, S_mass_kg_m3s=src.S_release_kg_m3s.sum(axis=0),
+                      S_heat_W_m3=src.S_energy_W_m3)
+    state = FlowState.at_rest(grid, [air], [1.0], 300.0)
+    rep = FluidSolver(grid, SolverSettings(max_outer=300, tol=1e-10)).step(state, [c], dt)
+    assert rep.converged
+    np.testing.assert_allclose(rep.species["gas"].source_kg, r.dm_gas_kg.sum(axis=0), rtol=1e-12,
+                               atol=1e-12 * r.dm_gas_kg.sum())
+    energy = float(np.sum(r.gas_energy_source_J))
+    assert rep.energy_source_J == pytest.approx(energy, rel=1e-12)
