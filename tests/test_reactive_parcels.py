@@ -251,6 +251,7 @@ def test_released_products_enter_an_ideal_gas_phase_as_its_species_and_energy_so
     rng = np.random.default_rng(4)
     class_id = np.full(n, MSW)
     states = np.array([pl.new_particle_state("msw", rng.uniform(0.005, 0.01), T) for T in rng.uniform(380, 700, n)])
+    states[::2, pl.WATER] = 0.0  # half of them dry: devolatilising
     gas = gas_for(class_id, states, 1200.0, SYNGAS_X, 100.0)
     dt = 0.1
     r = step_parcels(class_id, rng.uniform(1.0, 5.0, n), states, gas, SETTINGS, dt)
