@@ -69,8 +69,8 @@ class ReactingGasStep:
     chemistry : `toolkit.gas_kinetics.ChemistrySettings`, optional
         Tolerances of the per-cell integrator.
     n_threads : int
-        Threads sharing the cells in `react_cells` (1: deterministic timing on a shared machine; the result
-        does not depend on it).
+        Threads sharing the cells in `react_cells` (the result does not depend on it; 1 by default, so that the
+        step leaves the other cores to the fluid solver).
     remember_substep : bool
         True (default): each cell's integration starts from the sub-step its last call proposed (fewer
         sub-steps); the result then depends on that history within the integrator's tolerance (a steady
