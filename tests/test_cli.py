@@ -69,10 +69,11 @@ def test_run_writes_the_results_folder_and_restarts(tmp_path, capsys):
 
 
 def test_run_of_a_model_not_yet_built_says_so(tmp_path, capsys):
-    # Liquid-solid heat exchange (off in the thesis, §3.2 assumption ii) is not in the full model yet.
-    assert main(["run", str(CASES / "wax_bed_full.toml"), "--set", "physics.liquid_solid_heat=true",
-                 "--out", str(tmp_path / "x")]) == 2
-    assert "not in this version" in capsys.readouterr().err
+    # Softening has a law in the 1D bed but none in the full model: the full run is refused by name.
+    assert main(["run", str(CASES / "wax_bed_full.toml"), "--set", "physics.softening=true",
+                 "--set", "solids.wax.softening.onset_K=330", "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].startswith("cdmelt: error: physics.softening = true is not in the full model yet")
 
 
 def test_run_gasifier_scene_writes_a_complete_folder_and_refuses_restart(tmp_path):
