@@ -24,6 +24,7 @@ face still has a well-posed (inertia-held) velocity there.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -73,6 +74,122 @@ def to_faces_weighted(c: np.ndarray, axis: int, w: np.ndarray) -> np.ndarray:
     return np.where(den > 0, to_faces(c * w, axis) / np.where(den > 0, den, 1.0), to_faces(c, axis))
 
 
+class LinkGeometry(NamedTuple):
+    """Grid-only inputs of `_links_nb` for the faces normal to one axis d (float64/bool arrays of the face shape).
+
+    ``active``: 1.0 on solved faces, 0.0 on fixed ones; ``wd``: `face_weight`; ``solid_face``: faces touching a
+    masked cell; ``area``/``h``: face area [m^2] and cell size [m] per axis; ``patch``: per axis, the kind of
+    the low and the high box side (``PATCH_OTHER``, ``PATCH_WALL``, ``PATCH_INLET``).
+    """
+
+    active: np.ndarray
+    wd: np.ndarray
+    solid_face: np.ndarray
+    area: np.ndarray
+    h: np.ndarray
+    patch: np.ndarray
+
+
+PATCH_OTHER, PATCH_WALL, PATCH_INLET = 0, 1, 2
+
+
+@njit(cache=True)
+def _np_maximum(x, y):
+    """``np.maximum`` of two floats: NaN propagates, and of two equal values (0.0 and -0.0) the second."""
+    if x != x:
+        return x
+    if y != y:
+        return y
+    return x if x > y else y
+
+
+@njit(cache=True)
+def _links_nb(d, geo, mu_alpha, mu_alpha_d, flux0, flux1, flux2):
+    """Convection-diffusion links of the d-momentum, their row sums and the boundary-face diagonal [kg/s].
+
+    Returns (a_nb_sum, a_P, upper_0, lower_0, upper_1, lower_1, upper_2, lower_2): the links along each axis a
+    as `StencilMatrix` stores them (minus the coefficients; zero-size where the faces have one row along a),
+    a_nb_sum the sum of the active neighbours' coefficients per face, a_P the wall and inlet terms. The
+    arithmetic is that of `assemble_component`'s numpy form, term for term and in its order.
+    """
+    S = geo.active.shape
+    a_nb_sum = np.zeros(S)
+    a_P = np.zeros(S)
+    fluxes = (flux0, flux1, flux2)
+    uppers = []
+    lowers = []
+    for a in range(3):
+        s0, s1, s2 = int(a == 0), int(a == 1), int(a == 2)
+        area = geo.area[a]
+        if a == d:
+            flux = fluxes[a]
+            n0, n1, n2 = mu_alpha.shape
+            upper = np.empty((n0, n1, n2))
+            lower = np.empty((n0, n1, n2))
+            for i in range(n0):
+                for j in range(n1):
+                    for k in range(n2):
+                        Fc = 0.5 * (flux[i, j, k] + flux[i + s0, j + s1, k + s2])
+                        D = mu_alpha[i, j, k] * area / geo.h[d]
+                        c_hi = (D + _np_maximum(-Fc, 0.0)) * geo.active[i, j, k]
+                        c_lo = (D + _np_maximum(Fc, 0.0)) * geo.active[i + s0, j + s1, k + s2]
+                        a_nb_sum[i, j, k] += c_hi
+                        upper[i, j, k] = -c_hi
+                        lower[i, j, k] = -c_lo
+            for i in range(n0):
+                for j in range(n1):
+                    for k in range(n2):
+                        a_nb_sum[i + s0, j + s1, k + s2] -= lower[i, j, k]
+            uppers.append(upper)
+            lowers.append(lower)
+            continue
+        Ff = _to_faces_nb(fluxes[a], d)
+        if S[a] > 1:
+            n0, n1, n2 = S[0] - s0, S[1] - s1, S[2] - s2
+            upper = np.empty((n0, n1, n2))
+            lower = np.empty((n0, n1, n2))
+            for i in range(n0):
+                for j in range(n1):
+                    for k in range(n2):
+                        i1, j1, k1 = i + s0, j + s1, k + s2
+                        wlo = geo.wd[i, j, k]
+                        Fad = Ff[i1, j1, k1] * wlo
+                        m_lo, m_hi = mu_alpha_d[i, j, k], mu_alpha_d[i1, j1, k1]
+                        one_solid = geo.solid_face[i, j, k] != geo.solid_face[i1, j1, k1]
+                        mu_edge = _np_maximum(m_lo, m_hi) if one_solid else 0.5 * (m_lo + m_hi)
+                        D = mu_edge * area * wlo / geo.h[a] * (2.0 if one_solid else 1.0)
+                        c_hi = (D + _np_maximum(-Fad, 0.0)) * geo.active[i, j, k]
+                        c_lo = (D + _np_maximum(Fad, 0.0)) * geo.active[i1, j1, k1]
+                        a_nb_sum[i, j, k] += c_hi
+                        upper[i, j, k] = -c_hi
+                        lower[i, j, k] = -c_lo
+            for i in range(n0):
+                for j in range(n1):
+                    for k in range(n2):
+                        a_nb_sum[i + s0, j + s1, k + s2] -= lower[i, j, k]
+            uppers.append(upper)
+            lowers.append(lower)
+        else:
+            uppers.append(np.empty((0, 0, 0)))
+            lowers.append(np.empty((0, 0, 0)))
+        for hi in range(2):
+            kind = geo.patch[a, hi]
+            if kind == PATCH_OTHER:
+                continue
+            m0, m1, m2 = S[0] if a != 0 else 1, S[1] if a != 1 else 1, S[2] if a != 2 else 1
+            for i0 in range(m0):
+                for j0 in range(m1):
+                    for k0 in range(m2):
+                        i = i0 + (S[0] - 1) * hi * s0
+                        j = j0 + (S[1] - 1) * hi * s1
+                        k = k0 + (S[2] - 1) * hi * s2
+                        a_P[i, j, k] += 2.0 * mu_alpha_d[i, j, k] * area * geo.wd[i, j, k] / geo.h[a]
+                        if kind == PATCH_INLET:
+                            F_b = Ff[i + hi * s0, j + hi * s1, k + hi * s2]  # Ff has one more row along a
+                            a_P[i, j, k] += _np_maximum(-F_b if hi else F_b, 0.0) * geo.wd[i, j, k]
+    return a_nb_sum, a_P, uppers[0], lowers[0], uppers[1], lowers[1], uppers[2], lowers[2]
+
+
 def fixed_faces(grid: Grid, d: int) -> tuple[np.ndarray, np.ndarray]:
     """Faces normal to ``d`` whose velocity is prescribed, and the prescribed value [m/s]."""
     fixed = ~grid.face_open(d)
@@ -98,7 +215,8 @@ class ComponentGeometry:
     """What the momentum of component ``d`` takes from the grid alone (the same every step).
 
     ``fixed``/``value``: `fixed_faces`; ``wd``: `face_weight`; ``vol``: control volume per face [m^3];
-    ``solid_face``: faces touching a masked cell; ``area``: face area normal to each axis [m^2].
+    ``solid_face``: faces touching a masked cell; ``area``: face area normal to each axis [m^2];
+    ``kernel``: the same as `LinkGeometry` for `_links_nb`.
     """
 
     fixed: np.ndarray
@@ -107,6 +225,7 @@ class ComponentGeometry:
     vol: np.ndarray
     solid_face: np.ndarray
     area: tuple[float, float, float]
+    kernel: LinkGeometry
 
 
 def component_geometry(grid: Grid, d: int) -> ComponentGeometry:
@@ -114,9 +233,14 @@ def component_geometry(grid: Grid, d: int) -> ComponentGeometry:
     fixed, value = fixed_faces(grid, d)
     wd = face_weight(grid, d)
     arrays = (fixed, value, wd, grid.cell_volume_m3 * wd, to_faces(grid.solid_mask.astype(float), d) > 0)
-    for arr in arrays:
+    area = tuple(grid.face_area_m2(a) for a in range(3))
+    codes = {"wall": PATCH_WALL, "inlet": PATCH_INLET}
+    patch = np.array([[codes.get(grid.patch(a, hi).kind, PATCH_OTHER) for hi in (False, True)] for a in range(3)])
+    kernel = LinkGeometry(np.where(fixed, 0.0, 1.0), wd, arrays[4], np.array(area, dtype=float),
+                          np.array([float(x) for x in grid.h]), patch)
+    for arr in arrays + tuple(kernel):
         arr.flags.writeable = False  # shared by every step
-    return ComponentGeometry(*arrays, tuple(grid.face_area_m2(a) for a in range(3)))
+    return ComponentGeometry(*arrays, area, kernel)
 
 
 @dataclass
@@ -209,48 +333,14 @@ def assemble_component(grid: Grid, d: int, *, rho: float, alpha: np.ndarray, alp
     """
     S = grid.face_shape(d)
     geo = component_geometry(grid, d) if geometry is None else geometry
-    fixed, value, wd, vol, solid_face = geo.fixed, geo.value, geo.wd, geo.vol, geo.solid_face
+    fixed, value, vol = geo.fixed, geo.value, geo.vol
     active = ~fixed
-
-    a_nb_sum = np.zeros(S)
-    a_P = np.zeros(S)
-    links = []
-
-    def link(a, coef_lo_row, coef_hi_row):
-        # coef_hi_row: coefficient of the +a neighbour in rows [:-1]; coef_lo_row: of the -a neighbour in rows [1:]
-        lo_rows, hi_rows = sl(a, slice(None, -1)), sl(a, slice(1, None))
-        c_hi = coef_hi_row * active[lo_rows]
-        c_lo = coef_lo_row * active[hi_rows]
-        a_nb_sum[lo_rows] += c_hi
-        a_nb_sum[hi_rows] += c_lo
-        links.append((a, -c_hi, -c_lo))
 
     mu_alpha = mu_eff * alpha
     mu_alpha_d = to_faces(mu_alpha, d)
-    for a in range(3):
-        area = geo.area[a]
-        if a == d:
-            # faces of the d-control volumes normal to d sit at the cell centres
-            Fc = 0.5 * (mass_flux[d][sl(d, slice(None, -1))] + mass_flux[d][sl(d, slice(1, None))])
-            D = mu_alpha * area / grid.h[d]
-            link(a, D + np.maximum(Fc, 0.0), D + np.maximum(-Fc, 0.0))
-            continue
-        if S[a] > 1:
-            Fad = to_faces(mass_flux[a], d)[sl(a, slice(1, -1))] * wd[sl(a, slice(None, -1))]
-            m_lo, m_hi = mu_alpha_d[sl(a, slice(None, -1))], mu_alpha_d[sl(a, slice(1, None))]
-            # a masked neighbour is a wall half way between the two face velocities
-            one_solid = solid_face[sl(a, slice(None, -1))] ^ solid_face[sl(a, slice(1, None))]
-            mu_edge = np.where(one_solid, np.maximum(m_lo, m_hi), 0.5 * (m_lo + m_hi))
-            D = mu_edge * area * wd[sl(a, slice(None, -1))] / grid.h[a] * np.where(one_solid, 2.0, 1.0)
-            link(a, D + np.maximum(Fad, 0.0), D + np.maximum(-Fad, 0.0))
-        for hi, end in ((False, slice(0, 1)), (True, slice(-1, None))):
-            patch = grid.patch(a, hi)
-            rows = sl(a, end)
-            if patch.kind in ("wall", "inlet"):
-                a_P[rows] += 2.0 * mu_alpha_d[rows] * area * wd[rows] / grid.h[a]
-            if patch.kind == "inlet":
-                F_b = to_faces(mass_flux[a], d)[rows]
-                a_P[rows] += np.maximum(-F_b if hi else F_b, 0.0) * wd[rows]
+    flux = [np.asarray(f, dtype=np.float64) for f in mass_flux]
+    a_nb_sum, a_P, *ul = _links_nb(d, geo.kernel, np.asarray(mu_alpha, dtype=np.float64), mu_alpha_d, *flux)
+    links = [(a, ul[2 * a], ul[2 * a + 1]) for a in range(3) if a == d or S[a] > 1]
 
     alpha_f = to_faces(alpha, d) if alpha_face is None else alpha_face
     for hi, end in ((False, slice(0, 1)), (True, slice(-1, None))):
