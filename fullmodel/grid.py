@@ -133,6 +133,8 @@ class Grid:
         if self.solid_mask.shape != self.shape:
             raise ConfigError(f"solid_mask shape {self.solid_mask.shape} != grid shape {self.shape}")
         self.h = np.array(self.lengths_m, float) / np.array(self.shape)
+        self._cell_volume_m3 = float(np.prod(self.h))
+        self._face_area_m2 = tuple(float(np.prod(self.h) / self.h[a]) for a in range(3))
 
     @property
     def fluid(self) -> np.ndarray:
@@ -141,11 +143,11 @@ class Grid:
 
     @property
     def cell_volume_m3(self) -> float:
-        return float(np.prod(self.h))
+        return self._cell_volume_m3
 
     def face_area_m2(self, axis: int) -> float:
         """Area of a face normal to ``axis``."""
-        return float(np.prod(self.h) / self.h[axis])
+        return self._face_area_m2[axis]
 
     def face_shape(self, axis: int) -> tuple[int, int, int]:
         s = list(self.shape)

@@ -190,6 +190,98 @@ def _links_nb(d, geo, mu_alpha, mu_alpha_d, flux0, flux1, flux2):
     return a_nb_sum, a_P, uppers[0], lowers[0], uppers[1], lowers[1], uppers[2], lowers[2]
 
 
+class MomentumTerms(NamedTuple):
+    """Per-face arrays of `_system_nb` (the face shape S; ``alpha_old``, ``S_mass``, ``v_p``, ``S_momentum``: cells).
+
+    ``a_nb_sum``/``a_P``: `_links_nb`'s (a_P with the backflow term); ``rho_inertia``: density of the inertia
+    [kg/m^3]; ``rho``: of the body force; ``K``: particle drag K V [kg/s]; ``alpha_f``: volume fraction of the
+    pressure and gravity force; ``dp``: p_hi - p_lo [Pa]; ``extra_diag``: unrelaxed diagonal [kg/s];
+    ``active``: solved faces; ``value``: the fixed faces' velocity [m/s]; ``vol``: control volume [m^3].
+    """
+
+    a_nb_sum: np.ndarray
+    a_P: np.ndarray
+    rho_inertia: np.ndarray
+    alpha_old: np.ndarray
+    K: np.ndarray
+    S_mass: np.ndarray
+    v_p: np.ndarray
+    S_momentum: np.ndarray
+    rho: np.ndarray
+    alpha_f: np.ndarray
+    dp: np.ndarray
+    u_old: np.ndarray
+    u_prev: np.ndarray
+    extra_diag: np.ndarray
+    active: np.ndarray
+    value: np.ndarray
+    vol: np.ndarray
+
+
+class MomentumScalars(NamedTuple):
+    """Scalars of `_system_nb`: component ``d``, step [s], relaxation, inertia floor of alpha, g_d [m/s^2],
+    face area normal to d [m^2], SIMPLEC (``consistent``), whether ``extra_diag`` is added."""
+
+    d: int
+    dt: float
+    relax: float
+    alpha_floor: float
+    gravity: float
+    area: float
+    consistent: bool
+    has_extra: bool
+
+
+@njit(cache=True)
+def _system_nb(t, c):
+    """(diag, b, denom, d_coef, weight) of the d-momentum from its terms: `assemble_component`'s numpy form,
+    each operation in its order."""
+    aof = _to_faces_nb(t.alpha_old, c.d)
+    Smf = _to_faces_nb(t.S_mass, c.d)
+    vpf = _to_faces_nb(t.v_p, c.d)
+    Smom = _to_faces_nb(t.S_momentum, c.d)
+    n0, n1, n2 = t.a_P.shape
+    diag = np.empty((n0, n1, n2))
+    b_out = np.empty((n0, n1, n2))
+    denom = np.empty((n0, n1, n2))
+    d_coef = np.empty((n0, n1, n2))
+    weight = np.empty((n0, n1, n2))
+    for i in range(n0):
+        for j in range(n1):
+            for k in range(n2):
+                vol = t.vol[i, j, k]
+                K = t.K[i, j, k]
+                a_t = t.rho_inertia[i, j, k] * _np_maximum(aof[i, j, k], c.alpha_floor) * vol / c.dt
+                a_nb = t.a_nb_sum[i, j, k]
+                a_P = t.a_P[i, j, k] + (a_nb + a_t + K + Smf[i, j, k] * vol)
+                af = t.alpha_f[i, j, k]
+                b = (a_t * t.u_old[i, j, k] + K * vpf[i, j, k] + Smom[i, j, k] * vol
+                     + t.rho[i, j, k] * af * c.gravity * vol - af * c.area * t.dp[i, j, k])
+                a_P = a_P / c.relax
+                b = b + (1.0 - c.relax) * a_P * t.u_prev[i, j, k]
+                if c.has_extra:
+                    a_P = a_P + t.extra_diag[i, j, k]
+                if t.active[i, j, k]:
+                    diag[i, j, k] = a_P
+                    b_out[i, j, k] = b
+                    den = a_P - a_nb if c.consistent else a_P
+                    denom[i, j, k] = den
+                    d_coef[i, j, k] = af * c.area / den
+                    weight[i, j, k] = abs(t.rho[i, j, k] * af * c.gravity * vol)
+                else:
+                    diag[i, j, k] = 1.0
+                    b_out[i, j, k] = t.value[i, j, k]
+                    denom[i, j, k] = 1.0
+                    d_coef[i, j, k] = 0.0
+                    weight[i, j, k] = 0.0
+    return diag, b_out, denom, d_coef, weight
+
+
+def _is_grid_field(x) -> bool:
+    """A float64 array with three axes (what the compiled kernels take)."""
+    return isinstance(x, np.ndarray) and x.dtype == np.float64 and x.ndim == 3
+
+
 def fixed_faces(grid: Grid, d: int) -> tuple[np.ndarray, np.ndarray]:
     """Faces normal to ``d`` whose velocity is prescribed, and the prescribed value [m/s]."""
     fixed = ~grid.face_open(d)
@@ -351,13 +443,27 @@ def assemble_component(grid: Grid, d: int, *, rho: float, alpha: np.ndarray, alp
             rows = sl(d, end)
             inward = np.maximum(-u_prev[rows] if hi else u_prev[rows], 0.0)
             a_P[rows] += 0.5 * (rho if np.isscalar(rho) else rho[rows]) * alpha_f[rows] * geo.area[d] * inward
-    a_t = (rho if rho_old is None else rho_old) * np.maximum(to_faces(alpha_old, d), alpha_floor) * vol / dt
     if particle_K_face is not None:
         K = particle_K_face * vol
     elif drag_weight is None:
         K = to_faces(coupling.K_kg_m3s, d) * vol
     else:
         K = to_faces_weighted(coupling.K_kg_m3s, d, drag_weight) * vol
+    cells = (alpha_old, coupling.S_mass_kg_m3s, coupling.v_p_m_s[d], coupling.S_momentum_N_m3[d])
+    if all(_is_grid_field(f) for f in cells) and isinstance(p, np.ndarray) and p.dtype == np.float64:
+        def per_face(x):
+            return np.broadcast_to(np.asarray(x, dtype=np.float64), S)
+        terms = MomentumTerms(
+            a_nb_sum=a_nb_sum, a_P=a_P, rho_inertia=per_face(rho if rho_old is None else rho_old),
+            alpha_old=alpha_old, K=per_face(K), S_mass=cells[1], v_p=cells[2], S_momentum=cells[3],
+            rho=per_face(rho), alpha_f=per_face(alpha_f), dp=pressure_difference(grid, p, d),
+            u_old=per_face(u_old), u_prev=per_face(u_prev),
+            extra_diag=per_face(0.0 if extra_diag is None else extra_diag), active=active, value=value, vol=vol)
+        scalars = MomentumScalars(d, float(dt), float(relax), float(alpha_floor), float(gravity_m_s2[d]),
+                                  float(geo.area[d]), bool(consistent), extra_diag is not None)
+        diag, b, denom, d_coef, weight = _system_nb(terms, scalars)
+        return MomentumSystem(assemble(S, diag, links), b.ravel(), d_coef, fixed, denom, weight.ravel())
+    a_t = (rho if rho_old is None else rho_old) * np.maximum(to_faces(alpha_old, d), alpha_floor) * vol / dt
     a_P += a_nb_sum + a_t + K + to_faces(coupling.S_mass_kg_m3s, d) * vol
     dp = pressure_difference(grid, p, d)
     b = (a_t * u_old + K * to_faces(coupling.v_p_m_s[d], d)

@@ -15,6 +15,7 @@ backflow through an outlet brings none of it.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from ..grid import Grid, sl
 from .linsolve import assemble, solve
@@ -112,5 +113,31 @@ def continuity_residual_m3_s(grid: Grid, *, alpha, alpha_old, face_alpha, vel, S
     In the cells of a `LiquidOutlet` this is minus the volume removed per second.
     """
     V = grid.cell_volume_m3
+    fields = (alpha, alpha_old, S_vol_1_s, *face_alpha, *vel)
+    if all(isinstance(f, np.ndarray) and f.dtype == np.float64 and f.ndim == 3 for f in fields):
+        area = np.array([grid.face_area_m2(a) for a in range(3)])
+        return _continuity_residual_nb(grid.fluid, alpha, alpha_old, S_vol_1_s, tuple(face_alpha), tuple(vel),
+                                       area, V, float(dt))
     div = sum(np.diff(face_alpha[a] * grid.face_area_m2(a) * vel[a], axis=a) for a in range(3))
     return np.where(grid.fluid, (alpha - alpha_old) * V / dt + div - S_vol_1_s * V, 0.0)
+
+
+@njit(cache=True)
+def _continuity_residual_nb(fluid, alpha, alpha_old, S_vol_1_s, face_alpha, vel, area, V, dt):
+    """`continuity_residual_m3_s` of float64 fields in one pass (its numpy form's operations, in its order)."""
+    n0, n1, n2 = alpha.shape
+    out = np.empty((n0, n1, n2))
+    fa0, fa1, fa2 = face_alpha
+    u0, u1, u2 = vel
+    for i in range(n0):
+        for j in range(n1):
+            for k in range(n2):
+                if not fluid[i, j, k]:
+                    out[i, j, k] = 0.0
+                    continue
+                d0 = fa0[i + 1, j, k] * area[0] * u0[i + 1, j, k] - fa0[i, j, k] * area[0] * u0[i, j, k]
+                d1 = fa1[i, j + 1, k] * area[1] * u1[i, j + 1, k] - fa1[i, j, k] * area[1] * u1[i, j, k]
+                d2 = fa2[i, j, k + 1] * area[2] * u2[i, j, k + 1] - fa2[i, j, k] * area[2] * u2[i, j, k]
+                div = 0.0 + d0 + d1 + d2  # the 0 that sum() starts from
+                out[i, j, k] = (alpha[i, j, k] - alpha_old[i, j, k]) * V / dt + div - S_vol_1_s[i, j, k] * V
+    return out
