@@ -452,7 +452,9 @@ def assemble_component(grid: Grid, d: int, *, rho: float, alpha: np.ndarray, alp
     cells = (alpha_old, coupling.S_mass_kg_m3s, coupling.v_p_m_s[d], coupling.S_momentum_N_m3[d])
     if all(_is_grid_field(f) for f in cells) and isinstance(p, np.ndarray) and p.dtype == np.float64:
         def per_face(x):
-            return np.broadcast_to(np.asarray(x, dtype=np.float64), S)
+            if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == S:
+                return x
+            return np.full(S, x, dtype=np.float64)
         terms = MomentumTerms(
             a_nb_sum=a_nb_sum, a_P=a_P, rho_inertia=per_face(rho if rho_old is None else rho_old),
             alpha_old=alpha_old, K=per_face(K), S_mass=cells[1], v_p=cells[2], S_momentum=cells[3],
