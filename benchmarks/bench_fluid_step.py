@@ -116,6 +116,9 @@ def compare_steps(recorded, old_module, repeats: int, tol: float | None, old_tol
     t_new = t_old = 0.0
     diff = {"velocity": 0.0, "pressure": 0.0, "enthalpy": 0.0}
     iters = {"new": 0, "old": 0}
+    solver, state, couplings, dt = recorded[0]
+    for s in (twin(solver, old_module, tol=old_tol), solver if tol is None else twin(solver, new_solver, tol=tol)):
+        timed_step(s, state, couplings, dt)  # untimed: compiles the old package's numba kernels (a fresh folder)
     for rep in range(repeats):
         for k, (solver, state, couplings, dt) in enumerate(recorded):
             old = twin(solver, old_module, tol=old_tol)
