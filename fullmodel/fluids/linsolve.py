@@ -139,11 +139,12 @@ class StencilMatrix:
         """(ab, k, order): LAPACK band storage for ``gbsv`` (k extra rows), half bandwidth, numbering."""
         num = _numbering(self.shape)
         ab = np.zeros((3 * num.half_band + 1, num.n))
-        flat = ab.reshape(-1)
-        flat[num.diag_at] = self.diag.ravel()
+        at, values = [num.diag_at], [self.diag]
         for a, upper, lower in self.links:
-            _scatter_add_nb(flat, num.upper_at[a], np.ravel(upper).astype(float, copy=False))
-            _scatter_add_nb(flat, num.lower_at[a], np.ravel(lower).astype(float, copy=False))
+            at += [num.upper_at[a], num.lower_at[a]]
+            values += [upper, lower]
+        flat_values = tuple(_writable(np.ravel(v).astype(float, copy=False)) for v in values)
+        _band_fill_nb(ab.reshape(-1), tuple(at), flat_values)
         return ab, num.half_band, num.order
 
 
@@ -162,11 +163,20 @@ def _add_links_nb(y, x, upper, lower, a):
                 y[i + s0, j + s1, k + s2] += lower[i, j, k] * x[i, j, k]
 
 
+def _writable(v: np.ndarray) -> np.ndarray:
+    """``v``, or a copy where it is read-only (the band fill takes a tuple of arrays of one numba type)."""
+    return v if v.flags.writeable else v.copy()
+
+
 @njit(cache=True)
-def _scatter_add_nb(flat, at, values):
-    """flat[at] += values for distinct positions ``at`` (numpy's fancy ``+=``, one pass)."""
-    for e in range(at.shape[0]):
-        flat[at[e]] += values[e]
+def _band_fill_nb(flat, at, values):
+    """flat[at[0]] = values[0], then flat[at[m]] += values[m] for m >= 1, each at[m] distinct positions."""
+    for e in range(at[0].shape[0]):
+        flat[at[0][e]] = values[0][e]
+    for m in range(1, len(at)):
+        positions, v = at[m], values[m]
+        for e in range(positions.shape[0]):
+            flat[positions[e]] += v[e]
 
 
 def assemble(shape: tuple[int, ...], diag: np.ndarray, links: list[tuple[int, np.ndarray, np.ndarray]],
