@@ -1,4 +1,4 @@
-"""The ``cdmelt`` command: plan, run, validate.
+"""The ``cdmelt`` command: plan, run, validate, sweep.
 
 The library raises; only this module turns a :class:`~toolkit.errors.CdmeltError`
 into a one-line message on stderr and a non-zero exit code (DESIGN.md §7).
@@ -102,6 +102,12 @@ def cmd_validate(args) -> int:
     return 0 if report.all_passed else EXIT_CHECKS_FAILED
 
 
+def cmd_sweep(args) -> int:
+    from cdmelt.sweep import command
+
+    return command.run(args, show_progress=log.isEnabledFor(logging.INFO))
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="cdmelt", description="Melting in packed beds: reduced models, "
                                 "validation report, and (later) the three-fluid CFD-DEM solver.")
@@ -131,6 +137,12 @@ def build_parser() -> argparse.ArgumentParser:
     sv.add_argument("--out", default="report", help="report folder (default ./report)")
     sv.add_argument("--jobs", type=int, default=None, help="parallel cases (default: cores)")
     sv.set_defaults(func=cmd_validate)
+
+    from cdmelt.sweep.command import add_arguments as add_sweep_arguments
+
+    sw = sub.add_parser("sweep", help="run a sweep of a scene's cases on Dask (cores, a scheduler, SLURM/PBS)")
+    add_sweep_arguments(sw)
+    sw.set_defaults(func=cmd_sweep)
     return p
 
 

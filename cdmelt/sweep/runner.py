@@ -1,0 +1,102 @@
+"""One case of a sweep, run in its own folder (on a Dask worker or in this process).
+
+:func:`run_case` runs the case with a named runner and writes ``case.json`` (hash, status, wall time, the
+one-line error of a failed case) atomically last, so a folder with ``case.json`` status ``done`` and the
+same hash is a finished case and any other folder is run again. Each start appends the worker's process id
+to ``attempts.log`` (a case whose worker was killed shows two starts).
+
+Runners (:data:`RUNNERS`):
+
+- ``run``: the ``cdmelt run`` sub-command itself (``cdmelt.cli``), with the case's overrides as ``--set``
+  and the sweep's ``model`` as ``--model``: the case folder is what ``cdmelt run --out`` writes.
+- ``gasifier_steady``: the 1D gasifier (:mod:`reduced.gasifier1d`) from its relaxed start to the steady
+  state by the window criterion (as the validation sensitivity study), written by
+  :func:`reduced.gasifier1d.run.write_results`; its metrics are (mean, std) over the judged steps.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import time
+from pathlib import Path
+
+from toolkit.errors import CdmeltError
+from toolkit.results import SUMMARY, atomic_write_text
+
+CASE_FILE = "case.json"
+ATTEMPTS_FILE = "attempts.log"
+DONE, FAILED = "done", "failed"
+
+
+def _run_cli(scene_path: str, overrides: tuple, out: Path, model: str | None) -> None:
+    from cdmelt import cli
+
+    argv = ["run", scene_path, "--out", str(out)]
+    for o in overrides:
+        argv += ["--set", o]
+    if model:
+        argv += ["--model", model]
+    args = cli.build_parser().parse_args(argv)
+    logging.getLogger("cdmelt").setLevel(logging.ERROR)      # warnings: see `cdmelt plan`
+    args.func(args)
+
+
+def _run_gasifier_steady(scene_path: str, overrides: tuple, out: Path, model: str | None) -> None:
+    from reduced.gasifier1d import run as g1d
+    from reduced.gasifier1d.params import params_from_scene
+    from toolkit.scene import load_scene
+
+    scene = load_scene(scene_path, overrides)
+    result, _ = g1d.run_steady(params_from_scene(scene), scene=scene, start="relaxed", criterion="window")
+    g1d.write_results(result, out)
+
+
+RUNNERS = {"run": _run_cli, "gasifier_steady": _run_gasifier_steady}
+
+
+def one_line(exc: BaseException) -> str:
+    """The error as one line: a cdmelt error's own message, otherwise its type and first line."""
+    text = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+    if isinstance(exc, CdmeltError):
+        return text or type(exc).__name__
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def read_case(case_dir: Path) -> dict | None:
+    """The ``case.json`` of a case folder, or None if there is none (never run, or not finished)."""
+    try:
+        return json.loads((Path(case_dir) / CASE_FILE).read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def read_summary(case_dir: Path) -> dict:
+    try:
+        return json.loads((Path(case_dir) / SUMMARY).read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def run_case(runner: str, scene_path: str, overrides: tuple, case_dir: str, case_hash: str,
+             model: str | None = None, label: str = "") -> dict:
+    """Run one case into ``case_dir``; returns (and writes as ``case.json``) its record: label, hash,
+    status (``done`` or ``failed``), wall_s, error (one line, empty when done), pid, host."""
+    out = Path(case_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / CASE_FILE).unlink(missing_ok=True)
+    with open(out / ATTEMPTS_FILE, "a") as fh:
+        fh.write(f"{os.getpid()} {time.time():.3f}\n")
+    t0 = time.perf_counter()
+    try:
+        RUNNERS[runner](scene_path, tuple(overrides), out, model)
+    except Exception as exc:  # noqa: BLE001 - a failing case is a result of the sweep, recorded in one line
+        status, error = FAILED, one_line(exc)
+    else:
+        status, error = DONE, ""
+    record = {"label": label, "hash": case_hash, "status": status, "wall_s": time.perf_counter() - t0,
+              "error": error, "overrides": list(overrides), "runner": runner, "model": model, "pid": os.getpid(),
+              "host": os.uname().nodename}
+    atomic_write_text(out / CASE_FILE, json.dumps(record, indent=2))
+    return record
