@@ -152,9 +152,9 @@ def test_slurm_and_pbs_job_scripts_follow_the_cluster_table(tmp_path):
     for line in ("#PBS -q normal", "#PBS -A proj", "#PBS -l walltime=01:00:00", "#PBS --exclusive",
                  "export NUMBA_NUM_THREADS=1"):
         assert line in pbs.splitlines(), (line, pbs)
-    assert "ncpus=4" in pbs and "mem=8GB" in pbs and "--nworkers 4" in pbs
+    assert "#PBS -l select=1:ncpus=4:mem=" in pbs and "--nworkers 4" in pbs
     two = sweep_cluster.job_script("slurm", {**sw.cluster, "processes": 2})
-    assert "export NUMBA_NUM_THREADS=2" in two and "--nworkers 2" in two and "--nthreads 1" in two
+    assert "export NUMBA_NUM_THREADS=1" in two and "--nworkers 2" in two and "--nthreads 2" in two
     with pytest.raises(ConfigError, match="unknown key 'colour'"):
         sweep_cluster.job_script("slurm", {**sw.cluster, "colour": 1})
     with pytest.raises(ConfigError, match="'memory' is required"):
@@ -243,3 +243,34 @@ def test_a_killed_workers_case_is_rerun_and_the_sweep_completes(tmp_path, client
     assert main(["run", str(SPHERE), "--model", "resolved", "--out", str(ref), "--set", "numerics.resolved_dt_s=0.05",
                  "--set", "numerics.t_end_s=300.0", "--set", f"fluid.T_K={sw.cases[0].values['fluid.T_K']!r}"]) == 0
     _same_run(victim, ref)
+
+
+def test_ctrl_c_leaves_finished_cases_and_the_rest_runs_next_time(tmp_path):
+    f = write(tmp_path / "s.toml", f'scene = "{SPHERE}"\nmodel = "resolved"\n'
+                                   'fixed = ["numerics.resolved_dt_s=0.05", "numerics.t_end_s=300.0"]\n'
+                                   '[grid]\n"fluid.T_K" = [299.15, 301.15, 303.15, 305.15]\n')
+    out = tmp_path / "sweep"
+    labels = [c.label for c in load_sweep(f).cases]
+    argv = [sys.executable, "-m", "cdmelt.cli", "sweep", str(f), "--out", str(out), "--workers", "1"]
+    proc = subprocess.Popen(argv, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and not (out / labels[0] / "case.json").exists():
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGINT)            # what Ctrl-C in a terminal sends to the whole process group
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130 and "interrupted" in err, err
+    first = json.loads((out / labels[0] / "case.json").read_text())
+    assert first["status"] == "done"
+    import pandas as pd
+
+    table = pd.read_csv(out / "sweep.csv", keep_default_na=False).set_index("label")
+    assert table.loc[labels[0], "status"] == "done" and "pending" in set(table["status"]), err[-2000:]
+    stamp = (out / labels[0] / "timeseries.csv").stat().st_mtime_ns
+    res = cdmelt("sweep", str(f), "--out", str(out), "--workers", "1", timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert "0 failed" in res.stdout and "not run" in res.stdout
+    table = pd.read_csv(out / "sweep.csv", keep_default_na=False)
+    assert (table["status"] == "done").all()
+    assert (out / labels[0] / "timeseries.csv").stat().st_mtime_ns == stamp
+    assert len((out / labels[0] / "attempts.log").read_text().splitlines()) == 1

@@ -4,8 +4,9 @@ PBS queue through dask-jobqueue, configured by the sweep file's ``[cluster]`` ta
 The ``[cluster]`` keys are dask-jobqueue's job arguments (``cores``, ``memory``, ``queue``, ``account``,
 ``walltime``, ``processes``, ``job_extra_directives``, ``job_script_prologue``, ``interface``,
 ``local_directory``, ``log_directory``, ...); ``cores`` and ``memory`` are required. Unless the table says
-otherwise each job runs one single-threaded worker process per core (``processes = cores``) and its
-prologue sets ``NUMBA_NUM_THREADS`` to the cores per process, so one case uses one core.
+otherwise each job runs one single-threaded worker process per core (``processes = cores``; fewer
+processes run ``cores / processes`` cases each, in threads) and its prologue sets ``NUMBA_NUM_THREADS=1``,
+so that one case uses one core.
 
 Example ``[cluster]`` for SLURM::
 
@@ -67,7 +68,7 @@ def queue_options(kind: str, table: dict) -> dict:
         raise ConfigError(f"[cluster]: processes = {processes!r} must be an integer in [1, cores = {cores}]")
     prologue = list(opts.get("job_script_prologue", []))
     if not any("NUMBA_NUM_THREADS" in line for line in prologue):
-        prologue.append(f"export NUMBA_NUM_THREADS={max(1, cores // processes)}")
+        prologue.append("export NUMBA_NUM_THREADS=1")
     opts["job_script_prologue"] = prologue
     return opts
 

@@ -145,14 +145,19 @@ def _run_on(client, sweep, todo, out, hashes, records, rows, progress, skipped) 
                            "wall_s": None, "error": case_runner.one_line(exc), "overrides": list(c.overrides),
                            "runner": sweep.runner, "model": sweep.model}
                     atomic_write_text(out / c.label / case_runner.CASE_FILE, json.dumps(rec, indent=2))
+                f.release()     # the scheduler forgets it: a worker lost later does not recompute it
                 records[c.label] = rec
                 counts["done" if rec["status"] == case_runner.DONE else "failed"] += 1
                 bar.update(1)
             write_table(out, sweep.keys, rows())
             show()
     finally:
-        if pending:     # interrupted: cancel what has not finished; finished cases are already recorded
+        if pending:     # interrupted: cancel what has not finished
             with contextlib.suppress(Exception):
                 client.cancel(list(pending), force=True)
+        for c in todo:  # cases that finished on their worker before their result was taken here
+            rec = case_runner.read_case(out / c.label)
+            if c.label not in records and rec is not None and rec.get("hash") == hashes[c.label]:
+                records[c.label] = rec
         write_table(out, sweep.keys, rows())
         bar.close()

@@ -82,8 +82,13 @@ def read_summary(case_dir: Path) -> dict:
 def run_case(runner: str, scene_path: str, overrides: tuple, case_dir: str, case_hash: str,
              model: str | None = None, label: str = "") -> dict:
     """Run one case into ``case_dir``; returns (and writes as ``case.json``) its record: label, hash,
-    status (``done`` or ``failed``), wall_s, error (one line, empty when done), pid, host."""
+    status (``done`` or ``failed``), wall_s, error (one line, empty when done), pid, host. A case already
+    done with this hash is not run again (Dask recomputes a result lost with its worker): its record is
+    returned as it is."""
     out = Path(case_dir)
+    earlier = read_case(out)
+    if earlier is not None and earlier.get("status") == DONE and earlier.get("hash") == case_hash:
+        return earlier
     out.mkdir(parents=True, exist_ok=True)
     (out / CASE_FILE).unlink(missing_ok=True)
     with open(out / ATTEMPTS_FILE, "a") as fh:

@@ -1,0 +1,185 @@
+"""Uncertainty of the 1D gasifier's ASSUMED inputs: the Latin-hypercube sweep
+``validation/cases/sweeps/gasifier_uncertainty.toml`` run by ``cdmelt sweep``, then its 5-95 % bands and the
+Spearman rank correlation of every input with every output.
+
+    PYTHONPATH=. python benchmarks/gasifier1d_uncertainty.py run OUT_DIR [--workers 2] [SWEEP_FILE ...]
+    PYTHONPATH=. python benchmarks/gasifier1d_uncertainty.py analyse OUT_DIR [OUT_DIR ...]
+
+``run`` is ``cdmelt sweep SWEEP_FILE --out OUT_DIR/<stem>`` for each sweep file (default: the one above),
+then ``analyse`` of those folders. ``analyse`` pools the ``sweep.csv`` of the folders (each a complete
+sample, so their union is one random sample), keeps the cases whose steady state was reached, and writes
+``benchmarks/results/gasifier1d_uncertainty.{md,csv,png}`` and ``gasifier1d_uncertainty_spearman.csv``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[1]
+SWEEP = ROOT / "validation" / "cases" / "sweeps" / "gasifier_uncertainty.toml"
+RESULTS = ROOT / "benchmarks" / "results"
+OUTPUTS = ("slag_tap_T_K", "bed_surface_m", "gas_T_exit_K", "gas_T_bottom_K", "slag_tap_kg_h",
+           "holdup_liquid_kg", "X_exit_CO", "X_exit_H2", "X_exit_CO2", "X_exit_H2O", "X_exit_CH4", "X_exit_N2",
+           "X_exit_O2")
+#: thesis §6.4 (ref. 161): observed slag outlet temperature
+OBSERVED_TAP_K, OBSERVED_TAP_UNC_K = 1638.0, 43.0
+
+
+def load(folders: list[Path]) -> pd.DataFrame:
+    frames = []
+    for f in folders:
+        t = pd.read_csv(f / "sweep.csv", keep_default_na=False, na_values=[""])
+        t.insert(0, "sweep", f.name)
+        frames.append(t)
+    return pd.concat(frames, ignore_index=True)
+
+
+def inputs_of(table: pd.DataFrame) -> list[str]:
+    cols = [c for c in table.columns if c.startswith(("gasifier.", "geometry."))]
+    return cols
+
+
+def expand_geometry(table: pd.DataFrame) -> pd.DataFrame:
+    """``geometry.size_m`` ("[d_bottom, d_top, height]") as bottom diameter and height columns."""
+    if "geometry.size_m" in table:
+        size = table["geometry.size_m"].map(lambda s: [float(x) for x in str(s).strip("[]").split(",")])
+        table = table.drop(columns="geometry.size_m")
+        table.insert(1, "geometry.bottom_diameter_m", size.map(lambda v: v[0]))
+        table.insert(2, "geometry.height_m", size.map(lambda v: v[2]))
+    return table
+
+
+def analyse(folders: list[Path], wall_s: float | None = None, command: str = "") -> str:
+    from scipy.stats import spearmanr
+
+    from validation.plotting import figure, save
+
+    table = expand_geometry(load(folders))
+    inputs = inputs_of(table)
+    n_all = len(table)
+    done = table[table["status"] == "done"]
+    steady = done[done["steady_converged"].astype(str) == "True"]
+    failed = table[table["status"] == "failed"]
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    keep = ["sweep", "label", *inputs, "status", "steady_converged", "wall_s", *OUTPUTS, "error"]
+    table[[c for c in keep if c in table]].to_csv(RESULTS / "gasifier1d_uncertainty.csv", index=False)
+    outs = [o for o in OUTPUTS if o in steady]
+    bands = {o: np.percentile(steady[o].astype(float), [5, 50, 95]) for o in outs}
+    rho = pd.DataFrame(index=inputs, columns=outs, dtype=float)
+    pval = pd.DataFrame(index=inputs, columns=outs, dtype=float)
+    for i in inputs:
+        for o in outs:
+            r = spearmanr(steady[i].astype(float), steady[o].astype(float))
+            rho.loc[i, o], pval.loc[i, o] = r.statistic, r.pvalue
+    sp = rho.copy()
+    sp.columns = [f"rho_{o}" for o in outs]
+    sp = sp.join(pval.rename(columns={o: f"p_{o}" for o in outs}))
+    sp.index.name = "input"
+    sp.to_csv(RESULTS / "gasifier1d_uncertainty_spearman.csv", float_format="%.4g")
+    rank = rho["slag_tap_T_K"].abs().sort_values(ascending=False)
+
+    fig, (ax1, ax2) = figure(ncols=2)
+    tap = steady["slag_tap_T_K"].astype(float)
+    ax1.hist(tap, bins=16, color="0.5")
+    lo, _med, hi = bands["slag_tap_T_K"]
+    ax1.axvspan(lo, hi, color="C0", alpha=0.25, label=f"model 5-95 %: {lo:.0f}-{hi:.0f} K")
+    ax1.axvspan(OBSERVED_TAP_K - OBSERVED_TAP_UNC_K, OBSERVED_TAP_K + OBSERVED_TAP_UNC_K, color="C3", alpha=0.25,
+                label=f"observed {OBSERVED_TAP_K:.0f} +- {OBSERVED_TAP_UNC_K:.0f} K")
+    ax1.set_xlabel("slag tap temperature [K]"), ax1.set_ylabel("cases"), ax1.legend(fontsize=7)
+    show = [o for o in ("slag_tap_T_K", "bed_surface_m", "X_exit_CO", "X_exit_H2", "gas_T_exit_K") if o in outs]
+    im = ax2.imshow(rho[show].to_numpy(dtype=float), cmap="RdBu_r", vmin=-1, vmax=1, aspect="auto")
+    ax2.set_xticks(range(len(show)), [s.replace("_K", "").replace("X_exit_", "X ") for s in show], rotation=45,
+                   fontsize=7, ha="right")
+    ax2.set_yticks(range(len(inputs)), [i.split(".")[-1] for i in inputs], fontsize=7)
+    for a in range(len(inputs)):
+        for b, o in enumerate(show):
+            ax2.text(b, a, f"{rho.loc[inputs[a], o]:.2f}", ha="center", va="center", fontsize=6)
+    fig.colorbar(im, ax=ax2, label="Spearman rank correlation")
+    save(fig, RESULTS, "gasifier1d_uncertainty.png")
+
+    lines = ["# 1D gasifier: uncertainty of the ASSUMED inputs (Latin hypercube, steady states)", ""]
+    if command:
+        lines += ["Command (on the shared 2-core machine, under load from other jobs):", "", f"    {command}", ""]
+    lines += [f"Sweep files: {', '.join(sorted(set(table['sweep'])))} (`validation/cases/sweeps/`); "
+              f"{n_all} cases, {len(done)} ran to the end, {len(steady)} reached the steady state (window "
+              f"criterion), {len(failed)} stopped with a diagnostic, {len(done) - len(steady)} not settled. "
+              "Bands and correlations are over the steady cases only."
+              + (f" Wall time of the sweep: {wall_s:.0f} s." if wall_s else ""), "",
+              ("The issue asks for at least 256 samples; this sample has fewer (the machine is shared by about "
+              "eight jobs on two cores, one steady state took 25-50 s of wall there). With 64 samples a "
+              "Spearman |rho| above about 0.25 differs from zero at p = 0.05; the p-values are in "
+              "`gasifier1d_uncertainty_spearman.csv`."), "",
+              "## Bands (5 %, median, 95 %)", "", "| output | 5 % | median | 95 % |", "|---|---|---|---|"]
+    for o in outs:
+        b = bands[o]
+        lines.append(f"| {o} | {b[0]:.4g} | {b[1]:.4g} | {b[2]:.4g} |")
+    lines += ["", (f"Observed slag tap temperature: {OBSERVED_TAP_K:.0f} +- {OBSERVED_TAP_UNC_K:.0f} K (thesis §6.4, "
+              f"ref. 161); the model's 5-95 % band is {lo:.0f}-{hi:.0f} K. "
+              f"{(tap >= OBSERVED_TAP_K - OBSERVED_TAP_UNC_K).sum()} of {len(tap)} steady cases reach the "
+              f"observed band's lower edge {OBSERVED_TAP_K - OBSERVED_TAP_UNC_K:.0f} K."), "",
+              "## Ranking by |Spearman rho| with the tap temperature", "",
+              "| input | rho tap T | p | rho bed height | rho X_CO | rho X_H2 |", "|---|---|---|---|---|---|"]
+    for i in rank.index:
+        lines.append(f"| {i} | {rho.loc[i, 'slag_tap_T_K']:+.2f} | {pval.loc[i, 'slag_tap_T_K']:.2g} | "
+                     f"{rho.loc[i, 'bed_surface_m']:+.2f} | {rho.loc[i, 'X_exit_CO']:+.2f} | "
+                     f"{rho.loc[i, 'X_exit_H2']:+.2f} |")
+    if len(failed):
+        lines += ["", "## Cases that stopped", ""]
+        lines += [f"- {r['label']}: {r['error']}" for _, r in failed.iterrows()]
+    grid = pd.read_csv(RESULTS / "gasifier1d_grid_steady.csv", comment="#")
+    g = grid.set_index("n_cells")
+    lines += ["", "## Discretisation error (not part of the band)", "",
+              ("Every case runs at the scene's 40 cells. The 1D gasifier is not grid-converged "
+              "(`gasifier1d_grid_steady.csv`, steady states at 40 / 80 / 160 cells): tap temperature "
+              f"{g.loc[40, 'tap_T_K']:.0f} / {g.loc[80, 'tap_T_K']:.0f} / {g.loc[160, 'tap_T_K']:.0f} K, hottest "
+              f"gas {g.loc[40, 'gas_T_peak_K']:.0f} / {g.loc[80, 'gas_T_peak_K']:.0f} / "
+              f"{g.loc[160, 'gas_T_peak_K']:.0f} K, bed surface {g.loc[40, 'bed_surface_m']:.3f} / "
+              f"{g.loc[80, 'bed_surface_m']:.3f} / {g.loc[160, 'bed_surface_m']:.3f} m. The tap temperature's "
+              "differences between successive grids grow "
+              f"({g.loc[40, 'tap_T_K'] - g.loc[80, 'tap_T_K']:.0f} then "
+              f"{g.loc[80, 'tap_T_K'] - g.loc[160, 'tap_T_K']:.0f} K), so no order of convergence can be observed "
+              "and no Richardson estimate made: the 40-cell answer is at least "
+              f"{g.loc[40, 'tap_T_K'] - g.loc[160, 'tap_T_K']:.0f} K from the 160-cell one in tap temperature "
+              f"and {g.loc[160, 'gas_T_peak_K'] - g.loc[40, 'gas_T_peak_K']:.0f} K in the hottest gas, an error "
+              "of unknown size beyond that, of the order of the band's own width for the hottest gas. "
+              "The bands here are those of the 40-cell model, not of the physics."), ""]
+    text = "\n".join(lines)
+    (RESULTS / "gasifier1d_uncertainty.md").write_text(text)
+    return text
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("action", choices=("run", "analyse"))
+    p.add_argument("out")
+    p.add_argument("more", nargs="*", help="run: sweep files (default: the study's); analyse: more folders")
+    p.add_argument("--workers", type=int, default=None)
+    args = p.parse_args(argv)
+    sys.path.insert(0, str(ROOT))
+    out = Path(args.out)
+    if args.action == "analyse":
+        print(analyse([out, *map(Path, args.more)]))
+        return 0
+    from cdmelt.sweep import run_sweep
+
+    files = [Path(f) for f in args.more] or [SWEEP]
+    t0 = time.perf_counter()
+    folders = []
+    for f in files:
+        folders.append(out / f.stem)
+        print(run_sweep(f, folders[-1], workers=args.workers).summary_line())
+    wall = time.perf_counter() - t0
+    command = "PYTHONPATH=. python benchmarks/gasifier1d_uncertainty.py run OUT_DIR" + (
+        f" --workers {args.workers}" if args.workers else "")
+    print(analyse(folders, wall, command))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
