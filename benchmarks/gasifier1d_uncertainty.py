@@ -41,18 +41,27 @@ def load(folders: list[Path]) -> pd.DataFrame:
 
 
 def inputs_of(table: pd.DataFrame) -> list[str]:
-    cols = [c for c in table.columns if c.startswith(("gasifier.", "geometry."))]
-    return cols
+    return [c for c in table.columns if c.startswith(("gasifier.", "geometry."))]
+
+
+GEOMETRY_NAMES = {"geometry.size_m.0": "geometry.bottom_diameter_m", "geometry.size_m.1": "geometry.top_diameter_m",
+                  "geometry.size_m.2": "geometry.height_m"}
 
 
 def expand_geometry(table: pd.DataFrame) -> pd.DataFrame:
-    """``geometry.size_m`` ("[d_bottom, d_top, height]") as bottom diameter and height columns."""
-    if "geometry.size_m" in table:
-        size = table["geometry.size_m"].map(lambda s: [float(x) for x in str(s).strip("[]").split(",")])
-        table = table.drop(columns="geometry.size_m")
-        table.insert(1, "geometry.bottom_diameter_m", size.map(lambda v: v[0]))
-        table.insert(2, "geometry.height_m", size.map(lambda v: v[2]))
-    return table
+    """The shaft's array elements (``geometry.size_m.0`` ...) under the names of what they are."""
+    return table.rename(columns=GEOMETRY_NAMES)
+
+
+def ranges_table(sweep_file: Path) -> list[str]:
+    import tomllib
+
+    ranges = tomllib.loads(sweep_file.read_text())["sample"]["ranges"]
+    rows = ["| input | low | high | distribution |", "|---|---|---|---|"]
+    for k, v in ranges.items():
+        rows.append(f"| {GEOMETRY_NAMES.get(k, k)} | {v[0]:g} | {v[1]:g} | "
+                    f"{'log-uniform' if len(v) > 2 and v[2] == 'log' else 'uniform'} |")
+    return rows
 
 
 def analyse(folders: list[Path], wall_s: float | None = None, command: str = "") -> str:
@@ -83,6 +92,10 @@ def analyse(folders: list[Path], wall_s: float | None = None, command: str = "")
     sp.index.name = "input"
     sp.to_csv(RESULTS / "gasifier1d_uncertainty_spearman.csv", float_format="%.4g")
     rank = rho["slag_tap_T_K"].abs().sort_values(ascending=False)
+    ran = table[table["status"].isin(["done", "failed"])]
+    stopped = (ran["status"] == "failed").astype(float)
+    rho_stop = {i: spearmanr(ran[i].astype(float), stopped).statistic if stopped.any() else float("nan")
+                for i in inputs}
 
     fig, (ax1, ax2) = figure(ncols=2)
     tap = steady["slag_tap_T_K"].astype(float)
@@ -115,6 +128,7 @@ def analyse(folders: list[Path], wall_s: float | None = None, command: str = "")
               "eight jobs on two cores, one steady state took 25-50 s of wall there). With 64 samples a "
               "Spearman |rho| above about 0.25 differs from zero at p = 0.05; the p-values are in "
               "`gasifier1d_uncertainty_spearman.csv`."), "",
+              "## Ranges sampled (ours: the thesis gives none of these values)", "", *ranges_table(SWEEP), "",
               "## Bands (5 %, median, 95 %)", "", "| output | 5 % | median | 95 % |", "|---|---|---|---|"]
     for o in outs:
         b = bands[o]
@@ -124,11 +138,14 @@ def analyse(folders: list[Path], wall_s: float | None = None, command: str = "")
               f"{(tap >= OBSERVED_TAP_K - OBSERVED_TAP_UNC_K).sum()} of {len(tap)} steady cases reach the "
               f"observed band's lower edge {OBSERVED_TAP_K - OBSERVED_TAP_UNC_K:.0f} K."), "",
               "## Ranking by |Spearman rho| with the tap temperature", "",
-              "| input | rho tap T | p | rho bed height | rho X_CO | rho X_H2 |", "|---|---|---|---|---|---|"]
+              ("Last column: rank correlation of the input with the case having stopped (1) or not (0), over "
+              "all cases that ran."), "",
+              "| input | rho tap T | p | rho bed height | rho X_CO | rho X_H2 | rho stopped |",
+              "|---|---|---|---|---|---|---|"]
     for i in rank.index:
         lines.append(f"| {i} | {rho.loc[i, 'slag_tap_T_K']:+.2f} | {pval.loc[i, 'slag_tap_T_K']:.2g} | "
                      f"{rho.loc[i, 'bed_surface_m']:+.2f} | {rho.loc[i, 'X_exit_CO']:+.2f} | "
-                     f"{rho.loc[i, 'X_exit_H2']:+.2f} |")
+                     f"{rho.loc[i, 'X_exit_H2']:+.2f} | {rho_stop[i]:+.2f} |")
     if len(failed):
         lines += ["", "## Cases that stopped", ""]
         lines += [f"- {r['label']}: {r['error']}" for _, r in failed.iterrows()]
@@ -144,11 +161,14 @@ def analyse(folders: list[Path], wall_s: float | None = None, command: str = "")
               "differences between successive grids grow "
               f"({g.loc[40, 'tap_T_K'] - g.loc[80, 'tap_T_K']:.0f} then "
               f"{g.loc[80, 'tap_T_K'] - g.loc[160, 'tap_T_K']:.0f} K), so no order of convergence can be observed "
-              "and no Richardson estimate made: the 40-cell answer is at least "
-              f"{g.loc[40, 'tap_T_K'] - g.loc[160, 'tap_T_K']:.0f} K from the 160-cell one in tap temperature "
-              f"and {g.loc[160, 'gas_T_peak_K'] - g.loc[40, 'gas_T_peak_K']:.0f} K in the hottest gas, an error "
-              "of unknown size beyond that, of the order of the band's own width for the hottest gas. "
-              "The bands here are those of the 40-cell model, not of the physics."), ""]
+              "and no Richardson estimate made. The 40-cell tap temperature is "
+              f"{g.loc[40, 'tap_T_K'] - g.loc[160, 'tap_T_K']:.0f} K above the 160-cell one "
+              f"({100 * (g.loc[40, 'tap_T_K'] - g.loc[160, 'tap_T_K']) / (hi - lo):.0f} % of the 5-95 % band's "
+              f"width of {hi - lo:.0f} K), the hottest gas "
+              f"{g.loc[160, 'gas_T_peak_K'] - g.loc[40, 'gas_T_peak_K']:.0f} K below it and the bed surface "
+              f"{100 * (g.loc[40, 'bed_surface_m'] - g.loc[160, 'bed_surface_m']):.1f} cm above it; how far "
+              "either is from the grid-converged answer is not known. The bands here are those of the 40-cell "
+              "model, not of the physics."), ""]
     text = "\n".join(lines)
     (RESULTS / "gasifier1d_uncertainty.md").write_text(text)
     return text
