@@ -126,12 +126,12 @@ def test_bad_sweep_files_are_refused_in_one_line(tmp_path, capsys, body, words):
     assert not (tmp_path / "out").exists()
 
 
-def test_unreachable_scheduler_is_refused_in_one_line(tmp_path):
+def test_unreachable_scheduler_is_refused_in_one_line(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(sweep_cluster, "CONNECT_TIMEOUT_S", 2)
     f = write(tmp_path / "s.toml", f'scene = "{SPHERE}"\nmodel = "lumped"\n[grid]\n"fluid.T_K" = [300.0]\n')
-    res = cdmelt("sweep", str(f), "--out", str(tmp_path / "out"), "--scheduler", "tcp://127.0.0.1:9")
-    assert res.returncode == 2, res.stderr
-    lines = res.stderr.strip().splitlines()
-    assert len(lines) == 1 and "cannot reach the scheduler" in lines[0] and "Traceback" not in res.stderr
+    assert main(["sweep", str(f), "--out", str(tmp_path / "out"), "--scheduler", "tcp://127.0.0.1:9"]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("cdmelt: error: --scheduler 'tcp://127.0.0.1:9': cannot reach")
 
 
 # --- job scripts of the queues (no queue needed) --------------------------------------------------------------
@@ -245,6 +245,7 @@ def test_a_killed_workers_case_is_rerun_and_the_sweep_completes(tmp_path, client
     _same_run(victim, ref)
 
 
+@pytest.mark.slow
 def test_ctrl_c_leaves_finished_cases_and_the_rest_runs_next_time(tmp_path):
     f = write(tmp_path / "s.toml", f'scene = "{SPHERE}"\nmodel = "resolved"\n'
                                    'fixed = ["numerics.resolved_dt_s=0.05", "numerics.t_end_s=300.0"]\n'

@@ -73,18 +73,20 @@ def queue_options(kind: str, table: dict) -> dict:
     return opts
 
 
-def queue_cluster(kind: str, table: dict):
-    """A dask-jobqueue cluster object (no job submitted until it is scaled)."""
+def queue_cluster(kind: str, table: dict, dashboard_address: str | None = None):
+    """A dask-jobqueue cluster object (no job submitted until it is scaled); its scheduler's dashboard on
+    ``dashboard_address`` (default: Dask's, port 8787)."""
     cls = _queue_class(kind)
+    scheduler = {} if dashboard_address is None else {"dashboard_address": dashboard_address}
     try:
-        return cls(dashboard_address=None, silence_logs="error", **queue_options(kind, table))
+        return cls(silence_logs="error", scheduler_options=scheduler, **queue_options(kind, table))
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"[cluster]: {str(exc).splitlines()[0]}") from None
 
 
 def job_script(kind: str, table: dict) -> str:
     """The batch script dask-jobqueue would submit for one job of the ``[cluster]`` table (no queue needed)."""
-    cluster = queue_cluster(kind, table)
+    cluster = queue_cluster(kind, table, dashboard_address=":0")
     try:
         return cluster.job_script()
     finally:
