@@ -9,7 +9,15 @@ Example::
                        workers=2)
 """
 
-from .design import Case, Sweep, case_hash, load_sweep
-from .engine import SweepResult, run_sweep
+_EXPORTS = {"Case": "design", "Sweep": "design", "case_hash": "design", "load_sweep": "design",
+            "SweepResult": "engine", "run_sweep": "engine"}
+__all__ = list(_EXPORTS)
 
-__all__ = ["Case", "Sweep", "SweepResult", "case_hash", "load_sweep", "run_sweep"]
+
+def __getattr__(name):
+    """Import on first use, so that building the command's parser stays light."""
+    if name in _EXPORTS:
+        import importlib
+
+        return getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
