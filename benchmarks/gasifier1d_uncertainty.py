@@ -64,7 +64,7 @@ def ranges_table(sweep_file: Path) -> list[str]:
     return rows
 
 
-def analyse(folders: list[Path], wall_s: float | None = None, command: str = "") -> str:
+def analyse(folders: list[Path], wall_s: float | None = None, command: str = "", note: str = "") -> str:
     from scipy.stats import spearmanr
 
     from validation.plotting import figure, save
@@ -119,15 +119,17 @@ def analyse(folders: list[Path], wall_s: float | None = None, command: str = "")
     lines = ["# 1D gasifier: uncertainty of the ASSUMED inputs (Latin hypercube, steady states)", ""]
     if command:
         lines += ["Command (on the shared 2-core machine, under load from other jobs):", "", f"    {command}", ""]
+    if note:
+        lines += [note, ""]
     lines += [f"Sweep files: {', '.join(sorted(set(table['sweep'])))} (`validation/cases/sweeps/`); "
               f"{n_all} cases, {len(done)} ran to the end, {len(steady)} reached the steady state (window "
               f"criterion), {len(failed)} stopped with a diagnostic, {len(done) - len(steady)} not settled. "
               "Bands and correlations are over the steady cases only."
               + (f" Wall time of the sweep: {wall_s:.0f} s." if wall_s else ""), "",
-              ("The issue asks for at least 256 samples; this sample has fewer (the machine is shared by about "
-              "eight jobs on two cores, one steady state took 25-50 s of wall there). With 64 samples a "
-              "Spearman |rho| above about 0.25 differs from zero at p = 0.05; the p-values are in "
-              "`gasifier1d_uncertainty_spearman.csv`."), "",
+              (f"The issue asks for at least 256 samples; this sample has {len(steady)} steady cases (the machine "
+              "is shared by about eight jobs on two cores; a case took 7-728 s of wall there). With "
+              f"{len(steady)} samples a Spearman |rho| above about {1.96 / np.sqrt(max(len(steady) - 1, 1)):.2f} "
+              "differs from zero at p = 0.05; the p-values are in `gasifier1d_uncertainty_spearman.csv`."), "",
               "## Ranges sampled (ours: the thesis gives none of these values)", "", *ranges_table(SWEEP), "",
               "## Bands (5 %, median, 95 %)", "", "| output | 5 % | median | 95 % |", "|---|---|---|---|"]
     for o in outs:
@@ -180,11 +182,14 @@ def main(argv=None) -> int:
     p.add_argument("out")
     p.add_argument("more", nargs="*", help="run: sweep files (default: the study's); analyse: more folders")
     p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--wall-s", type=float, default=None, help="analyse: the sweep's wall time, for the report")
+    p.add_argument("--command", default="", help="analyse: the command that made the folders, for the report")
+    p.add_argument("--note", default="", help="analyse: a paragraph for the report (how the sweep ended)")
     args = p.parse_args(argv)
     sys.path.insert(0, str(ROOT))
     out = Path(args.out)
     if args.action == "analyse":
-        print(analyse([out, *map(Path, args.more)]))
+        print(analyse([out, *map(Path, args.more)], args.wall_s, args.command, args.note))
         return 0
     from cdmelt.sweep import run_sweep
 
