@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from reduced.bed1d import run_scene
-from toolkit.scene import load_scene
+from cdmelt.reduced.bed1d import run_scene
+from cdmelt.toolkit.scene import load_scene
 
 SCENE = Path(__file__).resolve().parents[1] / "validation" / "cases" / "wax_bed.toml"
 LAYER = "layer1_wax"

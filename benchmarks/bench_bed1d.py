@@ -29,10 +29,10 @@ import tomllib
 from pathlib import Path
 
 
-from reduced.bed1d import build_setup, run_scene, run_setup
-from reduced.bed1d.model import DEFAULT_RTOL
-from toolkit.refdata import stated
-from toolkit.scene import load_scene
+from cdmelt.reduced.bed1d import build_setup, run_scene, run_setup
+from cdmelt.reduced.bed1d.model import DEFAULT_RTOL
+from cdmelt.toolkit.refdata import stated
+from cdmelt.toolkit.scene import load_scene
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = Path(__file__).parent / "results"

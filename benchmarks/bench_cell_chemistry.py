@@ -38,9 +38,9 @@ import cantera as ct
 import numba
 import numpy as np
 
-from toolkit.chemistry import mechanism_path
-from toolkit.gas_kinetics import ChemistrySettings, react_cells
-from toolkit.gas_thermo import SPECIES
+from cdmelt.toolkit.chemistry import mechanism_path
+from cdmelt.toolkit.gas_kinetics import ChemistrySettings, react_cells
+from cdmelt.toolkit.gas_thermo import SPECIES
 
 RESULTS = Path(__file__).parent / "results" / "cell_chemistry_bench.csv"
 STEPS_S = (1e-4, 1e-3, 1e-2)

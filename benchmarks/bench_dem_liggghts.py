@@ -37,8 +37,8 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from fullmodel.dem import Cylinder, Engine, PairTable, Particles, Plane
-from fullmodel.dem.packing import lattice_insertion
+from cdmelt.fullmodel.dem import Cylinder, Engine, PairTable, Particles, Plane
+from cdmelt.fullmodel.dem.packing import lattice_insertion
 
 HERE = Path(__file__).resolve().parent
 DECK = HERE / "liggghts_settled_bed.in"

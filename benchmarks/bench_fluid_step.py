@@ -42,15 +42,15 @@ from pathlib import Path
 
 import numpy as np
 
-import fullmodel
-import fullmodel.fluids.solver as new_solver
-from fullmodel.driver import run_scene
-from toolkit.scene import load_scene
+from cdmelt import fullmodel
+import cdmelt.fullmodel.fluids.solver as new_solver
+from cdmelt.fullmodel.driver import run_scene
+from cdmelt.toolkit.scene import load_scene
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = Path(__file__).parent / "results"
 BED = ROOT / "validation" / "cases" / "ice_bed_floating.toml"
-OLD_PACKAGE = "fullmodel._fluids_head"
+OLD_PACKAGE = "cdmelt.fullmodel._fluids_head"
 TOLS = (1e-9, 1e-7, 1e-6)
 
 

@@ -29,9 +29,9 @@ from pathlib import Path
 
 import numba
 
-from fullmodel.driver import run_scene
-from fullmodel.setup import build_setup
-from toolkit.scene import load_scene
+from cdmelt.fullmodel.driver import run_scene
+from cdmelt.fullmodel.setup import build_setup
+from cdmelt.toolkit.scene import load_scene
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = Path(__file__).parent / "results"
@@ -46,7 +46,7 @@ def mesh_study(t_end_s: float) -> list[dict]:
     """Packed-bed mass at t_end on each mesh and the finest, with wall times."""
     import csv
 
-    from validation.plotting import figure, save
+    from cdmelt.validation.plotting import figure, save
 
     rows = []
     with tempfile.TemporaryDirectory() as tmp:

@@ -32,8 +32,8 @@ WALL_COLUMNS = ("wall_fluid_s", "wall_dem_s", "wall_coupling_s", "wall_melt_s", 
 
 def child(t_end_s: float, out: Path) -> None:
     """The timed run of one tree (imports from the tree on PYTHONPATH); prints its JSON line."""
-    from fullmodel.driver import run_scene
-    from toolkit.scene import load_scene
+    from cdmelt.fullmodel.driver import run_scene
+    from cdmelt.toolkit.scene import load_scene
 
     bed = Path("validation/cases/ice_bed_floating.toml")
     run_scene(load_scene(bed, ["numerics.t_end_s=1"]), out / "warm", progress=False)

@@ -27,15 +27,15 @@ from pathlib import Path
 
 import numpy as np
 
-from fullmodel.fluids import (
+from cdmelt.fullmodel.fluids import (
     Coupling,
     FlowState,
     FluidPhase,
     FluidSolver,
     SolverSettings,
 )
-from fullmodel.fluids.gas import IdealGas
-from fullmodel.grid import Grid, Patch
+from cdmelt.fullmodel.fluids.gas import IdealGas
+from cdmelt.fullmodel.grid import Grid, Patch
 
 RESULTS = Path(__file__).parent / "results"
 GAS = FluidPhase.gas("gas", mu_Pa_s=1.8e-5, k_W_mK=0.03, ideal_gas=IdealGas(101325.0))

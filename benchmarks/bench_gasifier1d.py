@@ -40,10 +40,10 @@ from pathlib import Path
 
 import numpy as np
 
-from reduced.gasifier1d.model import SETTLE_STEPS, solve_steady
-from reduced.gasifier1d.run import Series, run_shaft, run_steady, window_metrics
-from reduced.gasifier1d.transient import Shaft, branch
-from validation.cases_gasifier import LONG_T_END_S, base_params
+from cdmelt.reduced.gasifier1d.model import SETTLE_STEPS, solve_steady
+from cdmelt.reduced.gasifier1d.run import Series, run_shaft, run_steady, window_metrics
+from cdmelt.reduced.gasifier1d.transient import Shaft, branch
+from cdmelt.validation.cases_gasifier import LONG_T_END_S, base_params
 
 RESULTS = Path(__file__).parent / "results"
 
@@ -184,8 +184,8 @@ def converge() -> None:
     """March from the swept start (8 sweeps) for CONVERGE_STEPS full steps: the step and window residuals and the
     slow inventories every 50 steps, to show that the march converges to a state that repeats itself (the steady
     state the criteria measure the distance from) and how fast."""
-    from reduced.gasifier1d.ledger import steady_residual, window_residual
-    from reduced.gasifier1d.model import WINDOW_STEPS, starting_shaft
+    from cdmelt.reduced.gasifier1d.ledger import steady_residual, window_residual
+    from cdmelt.reduced.gasifier1d.model import WINDOW_STEPS, starting_shaft
 
     params = base_params()
     sh = starting_shaft(params, "sweep")

@@ -25,9 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
-from reduced import lumped, resolved
-from toolkit.correlations import NUSSELT_ID
-from toolkit.materials import fluid, solid
+from cdmelt.reduced import lumped, resolved
+from cdmelt.toolkit.correlations import NUSSELT_ID
+from cdmelt.toolkit.materials import fluid, solid
 
 RESULTS = Path(__file__).parent / "results" / "particle_speed_accuracy.csv"
 LUMPED_STEPS_S = (1.0, 0.1, 0.01, 0.001)

@@ -32,11 +32,11 @@ from pathlib import Path
 
 import numpy as np
 
-from fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver, PhaseInlet, SolverSettings
-from fullmodel.fluids.gas import IdealGas
-from fullmodel.grid import Grid, Patch
-from fullmodel.reacting.gas_step import ReactingGasStep
-from fullmodel.reacting.mixture_viscosity import MixtureTransport
+from cdmelt.fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver, PhaseInlet, SolverSettings
+from cdmelt.fullmodel.fluids.gas import IdealGas
+from cdmelt.fullmodel.grid import Grid, Patch
+from cdmelt.fullmodel.reacting.gas_step import ReactingGasStep
+from cdmelt.fullmodel.reacting.mixture_viscosity import MixtureTransport
 
 RESULTS = Path(__file__).parent / "results"
 FEED = {"CO": 0.03, "H2": 0.002, "O2": 0.05, "H2O": 0.05, "N2": 0.868}

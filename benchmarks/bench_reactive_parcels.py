@@ -23,11 +23,11 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.bench_gas_step import GAS, _case, _timed
-from fullmodel.coupling import make_kernel
-from fullmodel.reactive_particles import CLASS_NAMES, ParcelGas, ParcelLawSettings, cell_sources, step_parcels
-from toolkit import melting
-from toolkit import particle_laws as pl
-from toolkit.gasmix import SPECIES
+from cdmelt.fullmodel.coupling import make_kernel
+from cdmelt.fullmodel.reactive_particles import CLASS_NAMES, ParcelGas, ParcelLawSettings, cell_sources, step_parcels
+from cdmelt.toolkit import melting
+from cdmelt.toolkit import particle_laws as pl
+from cdmelt.toolkit.gasmix import SPECIES
 
 RESULTS = Path(__file__).parent / "results"
 SETTINGS = ParcelLawSettings(458e3, 1.0, melting.NONISO_CONSISTENT, pl.WATER_BOILING_POINT_K, False)

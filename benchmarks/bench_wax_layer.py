@@ -59,8 +59,8 @@ TIMERS = ["wall_fluid_s", "wall_dem_s", "wall_coupling_s", "wall_melt_s"]
 def run(root: Path, names: list[str], threads: int = 1) -> None:
     import numba
 
-    from fullmodel.driver import run_scene
-    from toolkit.scene import load_scene
+    from cdmelt.fullmodel.driver import run_scene
+    from cdmelt.toolkit.scene import load_scene
 
     numba.set_num_threads(threads)
     for name in names or list(CONFIGS):

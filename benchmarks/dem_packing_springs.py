@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numba
 
-from fullmodel.dem import packing as pk
+from cdmelt.fullmodel.dem import packing as pk
 
 SCENES = ("packing_S1", "packing_S2", "packing_S3")
 HEIGHTS = ("glass/wax", "wax/glass", "top")

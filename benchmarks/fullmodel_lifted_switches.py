@@ -14,8 +14,8 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
-from fullmodel import driver
-from toolkit.scene import load_scene
+from cdmelt.fullmodel import driver
+from cdmelt.toolkit.scene import load_scene
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = ROOT / "validation" / "cases"

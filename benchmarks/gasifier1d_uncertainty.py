@@ -67,7 +67,7 @@ def ranges_table(sweep_file: Path) -> list[str]:
 def analyse(folders: list[Path], wall_s: float | None = None, command: str = "", note: str = "") -> str:
     from scipy.stats import spearmanr
 
-    from validation.plotting import figure, save
+    from cdmelt.validation.plotting import figure, save
 
     table = expand_geometry(load(folders))
     inputs = inputs_of(table)

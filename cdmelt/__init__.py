@@ -21,7 +21,7 @@ import argparse
 from dataclasses import dataclass
 from pathlib import Path
 
-from toolkit.errors import CdmeltError, ConfigError
+from cdmelt.toolkit.errors import CdmeltError, ConfigError
 
 __all__ = ["load_scene", "plan", "run", "validate", "example_scene", "RunResult", "CdmeltError", "ConfigError"]
 
@@ -31,10 +31,10 @@ def example_scene(name: str) -> Path:
 
     >>> example_scene("wax_bed.toml").name
     'wax_bed.toml'
-    >>> sorted(p.name for p in example_scene("sweeps").iterdir())[:1]
-    ['ice_bed_floating_conditions.toml']
+    >>> "ice_bed_floating_conditions.toml" in [p.name for p in example_scene("sweeps").iterdir()]
+    True
     """
-    import validation
+    from cdmelt import validation
 
     path = Path(validation.__file__).parent / "cases" / name
     if not path.exists():
@@ -57,7 +57,7 @@ def load_scene(path: str | Path, overrides: list[str] | tuple[str, ...] = ()):
     ...     print(exc)
     solids[1].diameter_m = -1.0 is out of range; allowed [1e-05, 1.0]
     """
-    from toolkit.scene import load_scene as _load
+    from cdmelt.toolkit.scene import load_scene as _load
 
     return _load(path, overrides)
 
@@ -71,7 +71,7 @@ def plan(scene, overrides: list[str] | tuple[str, ...] = ()):
     >>> p.model, p.active_physics()["solid ice"]
     ('resolved', 'isothermal')
     """
-    from toolkit.plan import make_plan
+    from cdmelt.toolkit.plan import make_plan
 
     if isinstance(scene, (str, Path)):
         scene = load_scene(scene, overrides)
@@ -91,7 +91,7 @@ class RunResult:
         """``timeseries.csv`` as a pandas DataFrame (first column ``t_s``, units in the column names)."""
         import pandas as pd
 
-        from toolkit import results
+        from cdmelt.toolkit import results
 
         return pd.read_csv(self.out / results.TIMESERIES)
 
@@ -112,7 +112,7 @@ def run(scene: str | Path, out: str | Path | None = None, *, overrides: list[str
     't_s'
     """
     from cdmelt import cli
-    from toolkit import results
+    from cdmelt.toolkit import results
 
     overrides = list(overrides)
     if out is None:
@@ -133,7 +133,7 @@ def validate(suite: str = "quick", out: str | Path = "report", jobs: int | None 
     >>> report.all_passed  # doctest: +SKIP
     True
     """
-    from validation.suite import run_suite
+    from cdmelt.validation.suite import run_suite
 
     if suite not in ("quick", "full"):
         raise ConfigError(f"suite = {suite!r} is not allowed; allowed values: 'quick', 'full'")

@@ -12,8 +12,8 @@ import os
 import sys
 from pathlib import Path
 
-import toolkit
-from toolkit.errors import CdmeltError
+from cdmelt import toolkit
+from cdmelt.toolkit.errors import CdmeltError
 
 log = logging.getLogger("cdmelt")
 
@@ -41,8 +41,8 @@ def threads_line() -> str:
 
 
 def cmd_plan(args) -> int:
-    from toolkit.plan import make_plan
-    from toolkit.scene import load_scene
+    from cdmelt.toolkit.plan import make_plan
+    from cdmelt.toolkit.scene import load_scene
 
     scene = load_scene(args.scene, args.set)
     print(make_plan(scene).text())
@@ -51,9 +51,9 @@ def cmd_plan(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from toolkit import outdir
-    from toolkit.plan import make_plan
-    from toolkit.scene import load_scene
+    from cdmelt.toolkit import outdir
+    from cdmelt.toolkit.plan import make_plan
+    from cdmelt.toolkit.scene import load_scene
 
     scene = load_scene(args.scene, args.set)
     plan = make_plan(scene)
@@ -69,10 +69,10 @@ def cmd_run(args) -> int:
 
 
 def _run_model(args, scene, plan, model, out) -> None:
-    from toolkit.errors import ModelNotAvailableError
+    from cdmelt.toolkit.errors import ModelNotAvailableError
 
     if model == "full":
-        from fullmodel.driver import run_scene as full_run
+        from cdmelt.fullmodel.driver import run_scene as full_run
 
         summary = full_run(scene, out, restart_from=out if args.restart else None,
                            progress=log.isEnabledFor(logging.INFO), log=log.info)
@@ -81,7 +81,7 @@ def _run_model(args, scene, plan, model, out) -> None:
                  summary["sim_time_s"], summary["wall_time_s"], closure["mass_kg"]["relative_error"],
                  closure["energy_J"]["relative_error"])
     elif scene.scene.kind == "single_particle":
-        from reduced import single
+        from cdmelt.reduced import single
 
         run = single.run_with_checkpoints(scene, out, args.model, restart=args.restart, log=log.info)
         single.write_run(run, scene, out, plan.text())
@@ -90,14 +90,14 @@ def _run_model(args, scene, plan, model, out) -> None:
                      name, m["t_melt_start_s"], m["t_removed_s"], m["heat_in_J"], m["ledger_error"])
     elif model == "bed1d":
         try:
-            from reduced.bed1d import run as bed_run
+            from cdmelt.reduced.bed1d import run as bed_run
         except ImportError:
             raise ModelNotAvailableError("the 1D bed model is not in this version of cdmelt") from None
         result = bed_run.run_scene(scene, out_dir=out, restart=args.restart, log=log.info)
         bed_run.write_results(result, out)
     elif model == "gasifier1d":
-        from reduced.gasifier1d import run as gasifier_run
-        from toolkit.errors import ConfigError
+        from cdmelt.reduced.gasifier1d import run as gasifier_run
+        from cdmelt.toolkit.errors import ConfigError
 
         if args.restart:
             raise ConfigError("--restart: the 1D gasifier writes no checkpoint (a run from its start-up bed takes "
@@ -112,8 +112,8 @@ def _run_model(args, scene, plan, model, out) -> None:
 
 
 def cmd_validate(args) -> int:
-    from toolkit import outdir
-    from validation.suite import run_suite
+    from cdmelt.toolkit import outdir
+    from cdmelt.validation.suite import run_suite
 
     with outdir.open_run_folder(args.out) as out:
         report = run_suite(args.suite, out, jobs=args.jobs)

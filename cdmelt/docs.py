@@ -14,7 +14,7 @@ import types
 import typing
 from pathlib import Path
 
-from toolkit.scene import Scene
+from cdmelt.toolkit.scene import Scene
 
 DEFAULT_OUT = Path("docs") / "scene_reference.md"
 

@@ -10,8 +10,8 @@ raises it; the dry value is Ergun's equation summed over the bed above the probe
 import sys
 
 import cdmelt
-from toolkit.correlations import ergun_pressure_gradient_Pa_m
-from toolkit.derived import fluid_state
+from cdmelt.toolkit.correlations import ergun_pressure_gradient_Pa_m
+from cdmelt.toolkit.derived import fluid_state
 
 
 def main(out: str = "results/wax_bed") -> None:

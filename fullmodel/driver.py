@@ -63,9 +63,9 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from toolkit import checkpoint, derived, melting, results
-from toolkit.errors import CdmeltError, ConfigError, SolverDivergedError
-from toolkit.plan import make_plan
+from cdmelt.toolkit import checkpoint, derived, melting, results
+from cdmelt.toolkit.errors import CdmeltError, ConfigError, SolverDivergedError
+from cdmelt.toolkit.plan import make_plan
 
 from . import output
 from .coupling import CellSources, ParticleExchange, build_coupling, fluid_at_particles, make_kernel

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from toolkit.errors import ConfigError
+from cdmelt.toolkit.errors import ConfigError
 
 AXES = "xyz"
 SIDES = ("x-", "x+", "y-", "y+", "z-", "z+")

@@ -32,8 +32,8 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from toolkit.errors import ConfigError, ModelRangeError
-from toolkit.liquid_solid_heat import critical_surface_tension_N_m, wetted_h_W_m2K_nb
+from cdmelt.toolkit.errors import ConfigError, ModelRangeError
+from cdmelt.toolkit.liquid_solid_heat import critical_surface_tension_N_m, wetted_h_W_m2K_nb
 
 from .coupling import fluid_at_particles
 from .dem.conduction import (conduction_data_from_scene, pair_conductance_nb, pair_heat_nb,

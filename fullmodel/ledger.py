@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from toolkit.errors import ConfigError
+from cdmelt.toolkit.errors import ConfigError
 
 QUANTITIES = ("mass_kg", "energy_J")
 

@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 import numba as nb
 import numpy as np
 
-from toolkit import melting
-from toolkit.errors import ConfigError
+from cdmelt.toolkit import melting
+from cdmelt.toolkit.errors import ConfigError
 
 HANDOVER_MODES = ("instant", "relaxed")
 

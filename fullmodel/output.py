@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from toolkit import checkpoint, results
-from toolkit.errors import ConfigError
+from cdmelt.toolkit import checkpoint, results
+from cdmelt.toolkit.errors import ConfigError
 
 from .dem.particles import STATE_ARRAYS
 from .dem.vtk import PvdSeries

@@ -14,11 +14,11 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from toolkit import melting
-from toolkit import particle_laws as pl
-from toolkit.errors import ConfigError, ModelRangeError
-from toolkit.gasmix import SPECIES
-from toolkit.particle_laws import (ASH, CHAR, N_MASSES, N_STATE, STATE_ACCOUNT_J, STATE_M_SOLIDUS_KG, STATE_T_K)
+from cdmelt.toolkit import melting
+from cdmelt.toolkit import particle_laws as pl
+from cdmelt.toolkit.errors import ConfigError, ModelRangeError
+from cdmelt.toolkit.gasmix import SPECIES
+from cdmelt.toolkit.particle_laws import (ASH, CHAR, N_MASSES, N_STATE, STATE_ACCOUNT_J, STATE_M_SOLIDUS_KG, STATE_T_K)
 
 CLASS_NAMES = pl.PARTICLE_CLASS_NAMES
 """Parcel class ids index this tuple: 0 'msw', 1 'coal', 2 'slag'."""

@@ -49,9 +49,9 @@ from pathlib import Path
 
 import numpy as np
 
-from toolkit import derived, materials
-from toolkit.errors import ConfigError, ModelNotAvailableError
-from toolkit.plan import FLUID_SUBSTANCE, MELT_SUBSTANCE, melting_law
+from cdmelt.toolkit import derived, materials
+from cdmelt.toolkit.errors import ConfigError, ModelNotAvailableError
+from cdmelt.toolkit.plan import FLUID_SUBSTANCE, MELT_SUBSTANCE, melting_law
 
 from .dem import Engine, Particles
 from .dem.packing import load_packing, pour_and_settle, save_packing, settle

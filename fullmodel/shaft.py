@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from toolkit.errors import ConfigError
+from cdmelt.toolkit.errors import ConfigError
 
 from .dem.walls import Frustum, Plane
 from .grid import Grid

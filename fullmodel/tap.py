@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from toolkit.errors import ConfigError
+from cdmelt.toolkit.errors import ConfigError
 
 from .fluids.state import LiquidOutlet
 from .grid import Grid

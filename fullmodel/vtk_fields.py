@@ -10,8 +10,8 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from toolkit.errors import ConfigError
-from toolkit.outdir import atomic_write_text
+from cdmelt.toolkit.errors import ConfigError
+from cdmelt.toolkit.outdir import atomic_write_text
 
 from .grid import Grid
 

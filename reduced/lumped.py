@@ -32,8 +32,8 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from toolkit import melting
-from toolkit.convection import particle_h_W_m2K_nb
+from cdmelt.toolkit import melting
+from cdmelt.toolkit.convection import particle_h_W_m2K_nb
 
 LAW_INERT, LAW_ISOTHERMAL, LAW_NONISOTHERMAL = 0, 1, 2
 LAWS = {"inert": LAW_INERT, "isothermal": LAW_ISOTHERMAL, "nonisothermal": LAW_NONISOTHERMAL}

@@ -14,14 +14,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from toolkit import correlations, gasmix, melting
-from toolkit import particle_laws as pl
-from toolkit.particle_laws import (WATER, VOLATILE, CHAR, ASH, N_MASSES, STATE_T_K, STATE_ACCOUNT_J,
+from cdmelt.toolkit import correlations, gasmix, melting
+from cdmelt.toolkit import particle_laws as pl
+from cdmelt.toolkit.particle_laws import (WATER, VOLATILE, CHAR, ASH, N_MASSES, STATE_T_K, STATE_ACCOUNT_J,
     STATE_M_SOLIDUS_KG, STATE_RHO_SOLIDUS_KG_M3)
-from toolkit.errors import ConfigError
-from toolkit.gasmix import SPECIES
+from cdmelt.toolkit.errors import ConfigError
+from cdmelt.toolkit.gasmix import SPECIES
 
-from toolkit.convection import particle_h_W_m2K_nb
+from cdmelt.toolkit.convection import particle_h_W_m2K_nb
 
 LAW_NAMES = {v: k for k, v in pl.LAWS.items()}
 """Law id (the ``law`` column) -> name (Table 3.1)."""

@@ -105,11 +105,11 @@ import numpy as np
 from scipy.linalg import lapack
 from skfem import Basis, BilinearForm, ElementLineP1, LinearForm, MeshLine, asm
 
-from reduced.lumped import COLUMNS as LUMPED_COLUMNS
-from reduced.lumped import EXTENSIVE, LAWS, LumpedSetup
-from toolkit.convection import particle_h_W_m2K_nb
-from toolkit.errors import ConfigError, SolverDivergedError
-from toolkit.materials import T_REF_K
+from cdmelt.reduced.lumped import COLUMNS as LUMPED_COLUMNS
+from cdmelt.reduced.lumped import EXTENSIVE, LAWS, LumpedSetup
+from cdmelt.toolkit.convection import particle_h_W_m2K_nb
+from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
+from cdmelt.toolkit.materials import T_REF_K
 
 #: Columns of the resolved time series: the lumped ones (T_K is the mass-mean
 #: temperature) plus the surface and centre temperatures.
@@ -580,7 +580,7 @@ class Stepper:
     """
 
     def __init__(self, setup: ResolvedSetup, snapshot: dict | None = None):
-        from toolkit.checkpoint import unpack_floats
+        from cdmelt.toolkit.checkpoint import unpack_floats
 
         _validate(setup)
         self.s = setup
@@ -635,7 +635,7 @@ class Stepper:
         self.stopped = True
 
     def snapshot(self) -> dict:
-        from toolkit.checkpoint import pack_floats
+        from cdmelt.toolkit.checkpoint import pack_floats
 
         r = self.run
         return {"floats": pack_floats([getattr(r, n) for n in _RUN_FLOATS]), "T": pack_floats(r.T),

@@ -14,12 +14,12 @@ from pathlib import Path
 
 import numpy as np
 
-from toolkit import checkpoint, derived, melting, results
-from toolkit.checkpoint import CheckpointError, pack_floats, unpack_floats
-from toolkit.convection import NU_CONSTANT
-from toolkit.correlations import NUSSELT_ID
-from toolkit.errors import ConfigError, ModelNotAvailableError
-from toolkit.plan import make_plan, melting_law
+from cdmelt.toolkit import checkpoint, derived, melting, results
+from cdmelt.toolkit.checkpoint import CheckpointError, pack_floats, unpack_floats
+from cdmelt.toolkit.convection import NU_CONSTANT
+from cdmelt.toolkit.correlations import NUSSELT_ID
+from cdmelt.toolkit.errors import ConfigError, ModelNotAvailableError
+from cdmelt.toolkit.plan import make_plan, melting_law
 
 from . import lumped
 from .lumped import LumpedSetup, integrate

@@ -18,17 +18,17 @@ from fluids.packed_bed import Ergun
 from scipy.integrate import quad
 from scipy.special import i0e
 
-from reduced.bed1d import build_setup, model, run_scene, run_setup, write_results
-from reduced.bed1d.grid import cells_per_layer, make_grid, bed_geometry
-from reduced.bed1d.liquid import (DROPLET_DIAMETER_MIN_M, droplet_diameter_nb, liquid_speed_nb,
+from cdmelt.reduced.bed1d import build_setup, model, run_scene, run_setup, write_results
+from cdmelt.reduced.bed1d.grid import cells_per_layer, make_grid, bed_geometry
+from cdmelt.reduced.bed1d.liquid import (DROPLET_DIAMETER_MIN_M, droplet_diameter_nb, liquid_speed_nb,
                                   viscosity_nb, viscosity_table)
-from reduced.bed1d.solids import LAW_BAND_K, solid_rates_nb
-from reduced.lumped import LAW_ISOTHERMAL, LAW_NONISOTHERMAL, LumpedSetup, integrate
-from toolkit import melting
-from toolkit.correlations import DRAG_PAIR_ID, NUSSELT_ID, droplet_diameter_m, ergun_pressure_gradient_Pa_m
-from toolkit.errors import ConfigError
-from toolkit.materials import wax_liquid_viscosity_Pa_s
-from toolkit.scene import load_scene, scene_from_dict
+from cdmelt.reduced.bed1d.solids import LAW_BAND_K, solid_rates_nb
+from cdmelt.reduced.lumped import LAW_ISOTHERMAL, LAW_NONISOTHERMAL, LumpedSetup, integrate
+from cdmelt.toolkit import melting
+from cdmelt.toolkit.correlations import DRAG_PAIR_ID, NUSSELT_ID, droplet_diameter_m, ergun_pressure_gradient_Pa_m
+from cdmelt.toolkit.errors import ConfigError
+from cdmelt.toolkit.materials import wax_liquid_viscosity_Pa_s
+from cdmelt.toolkit.scene import load_scene, scene_from_dict
 
 CASES = Path(__file__).resolve().parent.parent / "validation" / "cases"
 WAX = CASES / "wax_bed.toml"
@@ -308,7 +308,7 @@ def test_melting_band_changes_the_melting_time_by_less_than_1e_3():
 
 
 def lumped_twin(setup, law, T_solidus, T_liquidus, latent, T0, cp_fluid, rho_fluid, k_fluid, mu_fluid):
-    """reduced.lumped on the particle of a one-cell bed: its N particles as one parcel in a
+    """cdmelt.reduced.lumped on the particle of a one-cell bed: its N particles as one parcel in a
     well-mixed cell through which the bed's flow passes (cell_conductance = G A c_p)."""
     rho_s = float(setup.rho_s[0])
     d0 = float((6 * setup.M0[0] / (setup.count[0] * rho_s * math.pi)) ** (1 / 3))

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from toolkit import chemistry
-from toolkit.errors import ConfigError, ModelRangeError
-from toolkit.gasmix import SPECIES, gas_mixture
-from toolkit.refdata import read_table
+from cdmelt.toolkit import chemistry
+from cdmelt.toolkit.errors import ConfigError, ModelRangeError
+from cdmelt.toolkit.gasmix import SPECIES, gas_mixture
+from cdmelt.toolkit.refdata import read_table
 
 R_J_KMOL_K = 8314.462618  # CODATA 2018
 ATM_Pa = 101325.0

@@ -8,9 +8,9 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from toolkit import chemistry, materials, melting
-from toolkit import particle_laws as pl
-from toolkit.gasmix import SPECIES
+from cdmelt.toolkit import chemistry, materials, melting
+from cdmelt.toolkit import particle_laws as pl
+from cdmelt.toolkit.gasmix import SPECIES
 
 DATA = pl.law_data()
 MSW, COAL, SLAG = (pl.particle_class(n) for n in ("msw", "coal", "slag"))

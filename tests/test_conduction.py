@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 from scipy.linalg import eigh
 
-from fullmodel.dem import Engine, PairTable, Particles, Plane
-from fullmodel.dem.conduction import conduction_data, conduction_data_from_scene, contact_heat_rates_W
-from toolkit.contact_conduction import contact_conductance_W_K, parcel_conductance_W_K, pair_contact_radius_m
-from toolkit.errors import ConfigError
-from toolkit.scene import load_scene
+from cdmelt.fullmodel.dem import Engine, PairTable, Particles, Plane
+from cdmelt.fullmodel.dem.conduction import conduction_data, conduction_data_from_scene, contact_heat_rates_W
+from cdmelt.toolkit.contact_conduction import contact_conductance_W_K, parcel_conductance_W_K, pair_contact_radius_m
+from cdmelt.toolkit.errors import ConfigError
+from cdmelt.toolkit.scene import load_scene
 
 RHO, CP, K_GLASS, K_WAX = 2500.0, 840.0, 1.05, 0.25
 

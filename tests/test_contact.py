@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from toolkit import contact as c
-from toolkit.errors import ConfigError
+from cdmelt.toolkit import contact as c
+from cdmelt.toolkit.errors import ConfigError
 
 # Thesis Table 4.1 (ice density) and Table 4.2 / section 4.3.1 (ice sphere, DEM set).
 RHO_ICE = 920.0

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from fullmodel.coupling import FluidAtParticles, ParticleExchange
-from fullmodel.dem import Engine, PairTable, Particles
+from cdmelt.fullmodel.coupling import FluidAtParticles, ParticleExchange
+from cdmelt.fullmodel.dem import Engine, PairTable, Particles
 
 # thesis Table 4.1: water at 299.15 K and ice; the thesis's DEM step 1 ms and CFD step 0.1 s (§4.2)
 RHO_W, MU_W, CP_W, K_W = 995.67, 800.82e-6, 4180.0, 0.62

@@ -4,14 +4,14 @@ import math
 import numpy as np
 import pytest
 
-from fullmodel.coupling import CellSources, FluidAtParticles, ParticleExchange, build_coupling, fluid_at_particles
-from fullmodel.coupling import make_kernel
-from fullmodel.dem import Particles
-from fullmodel.fluids import FlowState, FluidPhase
-from fullmodel.grid import T_REF_K, Grid
-from toolkit.convection import NU_CONSTANT, particle_h_W_m2K_nb
-from toolkit.correlations import NUSSELT_ID
-from toolkit.errors import ConfigError, ModelNotAvailableError, ModelRangeError
+from cdmelt.fullmodel.coupling import CellSources, FluidAtParticles, ParticleExchange, build_coupling, fluid_at_particles
+from cdmelt.fullmodel.coupling import make_kernel
+from cdmelt.fullmodel.dem import Particles
+from cdmelt.fullmodel.fluids import FlowState, FluidPhase
+from cdmelt.fullmodel.grid import T_REF_K, Grid
+from cdmelt.toolkit.convection import NU_CONSTANT, particle_h_W_m2K_nb
+from cdmelt.toolkit.correlations import NUSSELT_ID
+from cdmelt.toolkit.errors import ConfigError, ModelNotAvailableError, ModelRangeError
 
 # thesis Table 4.1: water at 299.15 K, ice
 RHO_W, MU_W, CP_W, K_W = 995.67, 800.82e-6, 4180.0, 0.62
@@ -154,7 +154,7 @@ def test_build_coupling_fields_by_hand():
 def test_gidaspow_uses_the_solid_fraction_not_one_minus_the_gas():
     # Three fluids: gas 0.5, melt 0.1, solid 0.4 around a particle. The pairwise drag is
     # K(alpha_s = 0.4, alpha_g = 0.5) V_p / 0.4, not K(0.5, 0.5) V_p / 0.5 (1 - alpha_g counts the melt as solid).
-    from toolkit.correlations import gidaspow_K
+    from cdmelt.toolkit.correlations import gidaspow_K
     p = Particles()
     p.add([[0.0, 0.0, 0.0]], 0.011, 900.0, 0)
     fa = FluidAtParticles(u_m_s=np.array([[0.0, 0.0, 0.6]]), T_K=np.full(1, 363.15), alpha_f=np.full(1, 0.5),
@@ -166,7 +166,7 @@ def test_gidaspow_uses_the_solid_fraction_not_one_minus_the_gas():
 
 @pytest.mark.parametrize("name", list(NUSSELT_ID) + ["constant"])
 def test_vectorised_particle_h_equals_the_numba_one(name):
-    from toolkit.convection import particle_h_W_m2K
+    from cdmelt.toolkit.convection import particle_h_W_m2K
 
     rng = np.random.default_rng(3)
     d = np.concatenate([[0.0], rng.uniform(1e-3, 0.05, 30)])       # a vanished particle gets h = 0

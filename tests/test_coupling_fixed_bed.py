@@ -15,11 +15,11 @@ import math
 import numpy as np
 import pytest
 
-from fullmodel.coupling import CellSources, ParticleExchange, build_coupling, fluid_at_particles, make_kernel
-from fullmodel.dem import Particles
-from fullmodel.fluids import FlowState, FluidPhase, FluidSolver, SolverSettings
-from fullmodel.grid import Grid, Patch
-from toolkit.correlations import ergun_pressure_gradient_Pa_m
+from cdmelt.fullmodel.coupling import CellSources, ParticleExchange, build_coupling, fluid_at_particles, make_kernel
+from cdmelt.fullmodel.dem import Particles
+from cdmelt.fullmodel.fluids import FlowState, FluidPhase, FluidSolver, SolverSettings
+from cdmelt.fullmodel.grid import Grid, Patch
+from cdmelt.toolkit.correlations import ergun_pressure_gradient_Pa_m
 
 # thesis Table 4.1 water
 WATER = FluidPhase("water", rho_kg_m3=995.67, mu_Pa_s=800.82e-6, cp_J_kgK=4180.0, k_W_mK=0.62)

@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from fullmodel.coupling import CellSources, build_coupling, make_kernel
-from fullmodel.dem import Particles
-from fullmodel.grid import Grid, cylinder_mask
-from toolkit.errors import ConfigError
+from cdmelt.fullmodel.coupling import CellSources, build_coupling, make_kernel
+from cdmelt.fullmodel.dem import Particles
+from cdmelt.fullmodel.grid import Grid, cylinder_mask
+from cdmelt.toolkit.errors import ConfigError
 
 
 def _grid(shape=(8, 7, 6), lengths=(0.16, 0.14, 0.12), mask_diameter=None):

@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from fullmodel.dem import Engine, PairTable, Particles, Plane
-from toolkit import contact as c
+from cdmelt.fullmodel.dem import Engine, PairTable, Particles, Plane
+from cdmelt.toolkit import contact as c
 
 D = 0.01          # sphere diameter [m]
 RHO = 2500.0      # glass, thesis Table 5.1 [kg/m3]

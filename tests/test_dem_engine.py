@@ -7,11 +7,11 @@ import numba
 import numpy as np
 import pytest
 
-from fullmodel.dem import Cylinder, Engine, Frustum, PairTable, Particles, Plane
-from fullmodel.dem.neighbours import build_pairs, cell_grid, cell_sort, max_cutoff, pairs_brute_force
-from fullmodel.dem.walls import FRUSTUM, pack_walls, wall_contact_nb
-from toolkit import contact as c
-from toolkit.errors import ConfigError, SolverDivergedError
+from cdmelt.fullmodel.dem import Cylinder, Engine, Frustum, PairTable, Particles, Plane
+from cdmelt.fullmodel.dem.neighbours import build_pairs, cell_grid, cell_sort, max_cutoff, pairs_brute_force
+from cdmelt.fullmodel.dem.walls import FRUSTUM, pack_walls, wall_contact_nb
+from cdmelt.toolkit import contact as c
+from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
 
 D, RHO = 0.01, 2500.0
 M = RHO * math.pi * D**3 / 6.0
@@ -32,7 +32,7 @@ def _box(length):
 
 def _cloud(n, radius, height, rng, d=(0.008, 0.012)):
     """n spheres at rest on a lattice in a cylinder, sizes drawn from d."""
-    from fullmodel.dem.packing import lattice_insertion
+    from cdmelt.fullmodel.dem.packing import lattice_insertion
     diam = rng.uniform(*d, n)
     x = lattice_insertion(diam, radius, 0.0, rng)
     p = Particles()
@@ -223,7 +223,7 @@ def test_stability_map_points():
     # collision a heap keeps energy control and a head-on collision for eta = 0.6 is
     # off by at most the 4.8 % of toolkit.contact's table; at 1.2 steps the heap run
     # stops with SolverDivergedError before any NaN.
-    from fullmodel.dem import stability as st
+    from cdmelt.fullmodel.dem import stability as st
     numba.set_num_threads(1)
     err = st.head_on_restitution(0.6, 15.0) / 0.6 - 1.0
     assert np.abs(err).max() == pytest.approx(0.0482, abs=0.002)

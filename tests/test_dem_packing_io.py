@@ -10,10 +10,10 @@ import numba
 import numpy as np
 import pytest
 
-from fullmodel.dem import packing as pk
-from fullmodel.dem.vtk import PvdSeries
-from toolkit.errors import ConfigError
-from toolkit.scene import load_scene
+from cdmelt.fullmodel.dem import packing as pk
+from cdmelt.fullmodel.dem.vtk import PvdSeries
+from cdmelt.toolkit.errors import ConfigError
+from cdmelt.toolkit.scene import load_scene
 
 CASES = Path(__file__).resolve().parents[1] / "validation" / "cases"
 
@@ -78,7 +78,7 @@ def test_pour_and_settle_small_layered_bed_and_reload(tmp_path):
 
 
 def test_vtu_and_pvd_are_readable_xml_with_the_data(tmp_path):
-    from fullmodel.dem import Particles
+    from cdmelt.fullmodel.dem import Particles
     p = Particles()
     p.add([[0.0, 0.1, 0.2], [1.0, 1.1, 1.2]], [0.01, 0.02], 2500.0, [0, 1], n_p=[1.0, 8.0])
     series = PvdSeries(tmp_path, "bed")
@@ -122,7 +122,7 @@ def test_coarse_graining_equivalence_s1_s2_s3():
     # radius, measured 0.18-0.67 %). With Table 5.1's springs S3 is 8.2 % above S1 (dem_packing_study.md §7: the particle bed
     # is compressed about N_p^(2/3) times more, relative to the size, than the parcel bed).
     # About 40 min on one thread. Regenerates benchmarks/results/dem_packing_S123_springs8.json.
-    from fullmodel.dem.packing import run_s123
+    from cdmelt.fullmodel.dem.packing import run_s123
     numba.set_num_threads(1)
     out = Path(__file__).resolve().parents[1] / "benchmarks" / "results" / "dem_packing_S123_springs8.json"
     results = run_s123(out, spring_factor=8.0)
@@ -134,7 +134,7 @@ def test_compact_runs_while_the_bed_moves_and_stops_at_rest():
     # One 10 mm glass sphere dropped from 0.1 m onto a plane (eta 0.3): its centroid moves during the
     # fall and the bounces (free fall sqrt(2 * 0.095 / 9.81) = 0.139 s), then rests at r - mg/K = 0.005 - 6.4e-6 m. With a
     # 0.1 s window and 1e-3 of the height, `compact` must stop after the fall but long before until_s.
-    from fullmodel.dem import Engine, PairTable, Particles, Plane
+    from cdmelt.fullmodel.dem import Engine, PairTable, Particles, Plane
     numba.set_num_threads(1)
     p = Particles()
     p.add([[0.0, 0.0, 0.1]], 0.01, 2500.0, 0)
@@ -153,7 +153,7 @@ def test_compact_runs_while_the_bed_moves_and_stops_at_rest():
 def test_packing_saved_without_coupling_arrays_loads_with_zero_fluid(tmp_path):
     # Packings written before the fluid coupling existed have no drag/fluid arrays: they read as zeros,
     # while a packing missing a mechanical array (here the diameters) is refused by name.
-    from fullmodel.dem import Particles
+    from cdmelt.fullmodel.dem import Particles
     p = Particles()
     p.add([[0.0, 0.0, 0.1], [0.0, 0.0, 0.2]], 0.01, 2500.0, 0)
     pk.save_packing(tmp_path / "new.npz", p)
@@ -178,7 +178,7 @@ def test_stack_under_its_weight_compresses_parcels_about_l_squared_less():
     # is l times smaller in metres and l^2 times smaller relative to its radius. The stacks shorten by
     # n (n + 1) / 2 and (n / l) (n / l + 1) / 2 times m g / K, a ratio l^2 (n + 1) / (n + l) = 3.71
     # (l^2 = 4 for a deep bed).
-    from fullmodel.dem import Engine, PairTable, Particles, Plane
+    from cdmelt.fullmodel.dem import Engine, PairTable, Particles, Plane
     numba.set_num_threads(1)
     d, K, rho, g = 0.01, 6000.0, 2500.0, 9.81
     m = rho * math.pi * d**3 / 6.0                       # one constituent [kg]
@@ -220,7 +220,7 @@ def test_contact_statistics_by_hand():
     # 0.0205 m apart (a gap); far away a parcel of N_p = 8 of 0.01 m spheres (contact radius 0.01 m)
     # touching a sphere of r = 0.005 m with centres 0.014 m apart: overlap 0.001 m, 0.2 of the smaller
     # radius (0.1 of the larger). Two contacts in six bodies: coordination 2/3; mean 0.15, max 0.2.
-    from fullmodel.dem import Particles
+    from cdmelt.fullmodel.dem import Particles
     p = Particles()
     p.add([[0, 0, 0], [0.019, 0, 0], [0.0395, 0, 0]], 0.02, 2500.0, 0)
     p.add([[1.0, 0, 0]], 0.01, 2500.0, 0, n_p=8.0)
@@ -240,7 +240,7 @@ def test_interface_is_the_equal_volume_dividing_surface():
     # 2 pi (1 - z^2) and pi (1 - (z - 1)^2)) cross elsewhere, at z = sqrt(3) - 1 = 0.732.
     from scipy.optimize import brentq
 
-    from fullmodel.dem import Particles
+    from cdmelt.fullmodel.dem import Particles
 
     def structure(n_bottom):
         p = Particles()

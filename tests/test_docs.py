@@ -10,8 +10,8 @@ import pytest
 
 import cdmelt
 from cdmelt.docs import scene_keys, scene_reference, write_scene_reference
-from toolkit.scene import Scene
-from toolkit.schema import describe
+from cdmelt.toolkit.scene import Scene
+from cdmelt.toolkit.schema import describe
 
 CDMELT_MODULES = ["cdmelt"] + [f"cdmelt.{m.name}" for m in pkgutil.iter_modules(cdmelt.__path__)]
 

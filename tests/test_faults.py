@@ -16,7 +16,7 @@ import pandas as pd
 import pytest
 
 from cdmelt.cli import main
-from toolkit import checkpoint, outdir, results
+from cdmelt.toolkit import checkpoint, outdir, results
 
 CASES = Path(__file__).resolve().parents[1] / "validation" / "cases"
 WAX = str(CASES / "wax_parcel.toml")
@@ -108,8 +108,8 @@ def test_bed1d_killed_by_pid_restarts_to_the_uninterrupted_files(tmp_path):
 
 
 def test_resolved_interrupted_restarts_to_the_uninterrupted_rows(tmp_path, monkeypatch):
-    from reduced import single
-    from toolkit.scene import load_scene
+    from cdmelt.reduced import single
+    from cdmelt.toolkit.scene import load_scene
 
     scene = load_scene(ICE, ["numerics.t_end_s=60"])
     straight = single.run_with_checkpoints(scene, tmp_path / "ref", "resolved", checkpoint_wall_s=1e9)
@@ -408,10 +408,10 @@ def test_full_model_killed_by_pid_restarts_to_the_uninterrupted_rows(tmp_path):
 
 
 def test_full_model_failing_before_its_first_output_says_no_checkpoint_was_written(tmp_path, monkeypatch):
-    from fullmodel import driver
-    from fullmodel.fluids import FluidSolver
-    from toolkit.errors import SolverDivergedError
-    from toolkit.scene import load_scene
+    from cdmelt.fullmodel import driver
+    from cdmelt.fullmodel.fluids import FluidSolver
+    from cdmelt.toolkit.errors import SolverDivergedError
+    from cdmelt.toolkit.scene import load_scene
 
     original = FluidSolver.step
 

@@ -9,15 +9,15 @@ import pytest
 from scipy import stats
 from scipy.spatial import cKDTree
 
-from fullmodel.dem.feed import (Feed, FeedClass, FeedRegion, RosinRammler, add_batch, feed_from_scene,
+from cdmelt.fullmodel.dem.feed import (Feed, FeedClass, FeedRegion, RosinRammler, add_batch, feed_from_scene,
                                 feed_step)
-from fullmodel.dem.particles import Particles
-from fullmodel.dem.walls import FRUSTUM, pack_walls, wall_contact_nb
-from fullmodel.grid import Grid, Patch, cylinder_mask
-from fullmodel.shaft import cone_diameter_m, cone_mask, frustum_volume_m3, shaft_walls
-from fullmodel.tap import check_tap_cell, slag_tap, slag_tap_cell
-from toolkit.errors import ConfigError
-from toolkit.scene import load_scene
+from cdmelt.fullmodel.dem.particles import Particles
+from cdmelt.fullmodel.dem.walls import FRUSTUM, pack_walls, wall_contact_nb
+from cdmelt.fullmodel.grid import Grid, Patch, cylinder_mask
+from cdmelt.fullmodel.shaft import cone_diameter_m, cone_mask, frustum_volume_m3, shaft_walls
+from cdmelt.fullmodel.tap import check_tap_cell, slag_tap, slag_tap_cell
+from cdmelt.toolkit.errors import ConfigError
+from cdmelt.toolkit.scene import load_scene
 
 CASES = Path(__file__).resolve().parents[1] / "validation" / "cases"
 TOP_DISC = FeedRegion.disc((0.0, 0.0), 0.45, 3.5, 3.9)
@@ -292,8 +292,8 @@ def test_feeding_a_dem_shaft_keeps_parcels_apart_and_the_mass_counted():
     # shaft; the parcels fall onto the floor. Each batch is placed clear of the engine's particles, and the
     # engine holds the fed mass. One class keeps the constituent masses within 1.6x, so one spring gives
     # every collision 20-40 steps.
-    from fullmodel.dem.engine import Engine
-    from fullmodel.dem.forces import PairTable
+    from cdmelt.fullmodel.dem.engine import Engine
+    from cdmelt.fullmodel.dem.forces import PairTable
 
     coal = next(c for c in gasifier_feed().classes if c.name == "coal")
     feed = Feed((FeedClass("coal", 0, 1e4, coal.parcel_diameter_m, coal.sizes, coal.density_kg_m3, coal.T_K),),
@@ -321,10 +321,10 @@ def test_slag_drains_through_the_tap_cell_only():
     # A 0.2 m pool of liquid slag (alpha 0.1) in a box with a gas outlet on top; the tap on the x- wall
     # at the bottom empties its cell every step. What the pool loses is what the tap reports, and more
     # than the tap cell held: the pool flows towards it.
-    from fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver, SolverSettings
-    from fullmodel.fluids.interphase import PhasePair, gas_liquid_drag, gas_liquid_heat
-    from fullmodel.fluids.solver import phase_inventory
-    from toolkit.materials import fluid
+    from cdmelt.fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver, SolverSettings
+    from cdmelt.fullmodel.fluids.interphase import PhasePair, gas_liquid_drag, gas_liquid_heat
+    from cdmelt.fullmodel.fluids.solver import phase_inventory
+    from cdmelt.toolkit.materials import fluid
 
     air = fluid("air_table_5_1")
     gas = FluidPhase("air", air.density_kg_m3, air.viscosity_Pa_s, air.cp_J_kgK, air.conductivity_W_mK)

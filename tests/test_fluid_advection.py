@@ -8,8 +8,8 @@ must be 1 +- 0.2 and the error must fall below 1 % on the finest grid.
 """
 import numpy as np
 
-from fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver
-from fullmodel.grid import Grid, Patch, T_REF_K
+from cdmelt.fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver
+from cdmelt.fullmodel.grid import Grid, Patch, T_REF_K
 
 # unit properties (a non-dimensional test problem): Pe = rho cp u L / k = 5, H L^2 / k = 5
 PHASE = FluidPhase("unit", rho_kg_m3=1.0, mu_Pa_s=1.0, cp_J_kgK=1.0, k_W_mK=0.2)

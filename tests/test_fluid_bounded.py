@@ -10,16 +10,16 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver, SolverSettings
-from fullmodel.fluids.interphase import ALPHA_Q_MIN, PhasePair, gas_liquid_drag, gas_liquid_heat
-from fullmodel.fluids.particle_drag import particle_K_faces
-from fullmodel.fluids.solver import phase_inventory
-from fullmodel.fluids.state import PhaseInlet
-from fullmodel.fluids.viscosity import Laminar
-from fullmodel.grid import Grid, Patch
-from toolkit.correlations import gidaspow_K
-from toolkit.errors import ConfigError, SolverDivergedError
-from toolkit.materials import fluid
+from cdmelt.fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver, SolverSettings
+from cdmelt.fullmodel.fluids.interphase import ALPHA_Q_MIN, PhasePair, gas_liquid_drag, gas_liquid_heat
+from cdmelt.fullmodel.fluids.particle_drag import particle_K_faces
+from cdmelt.fullmodel.fluids.solver import phase_inventory
+from cdmelt.fullmodel.fluids.state import PhaseInlet
+from cdmelt.fullmodel.fluids.viscosity import Laminar
+from cdmelt.fullmodel.grid import Grid, Patch
+from cdmelt.toolkit.correlations import gidaspow_K
+from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
+from cdmelt.toolkit.materials import fluid
 
 _air = fluid("air_table_5_1")
 AIR = FluidPhase("air", _air.density_kg_m3, _air.viscosity_Pa_s, _air.cp_J_kgK, _air.conductivity_W_mK)

@@ -1,10 +1,10 @@
 """A vertical cylinder cut from the box by a cell mask: no flow in or into the masked cells."""
 import numpy as np
 
-from fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver
-from fullmodel.fluids.momentum import to_faces
-from fullmodel.fluids.pressure import volume_imbalance
-from fullmodel.grid import Grid, Patch, cylinder_mask
+from cdmelt.fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver
+from cdmelt.fullmodel.fluids.momentum import to_faces
+from cdmelt.fullmodel.fluids.pressure import volume_imbalance
+from cdmelt.fullmodel.grid import Grid, Patch, cylinder_mask
 
 WATER = FluidPhase("water", rho_kg_m3=998.2, mu_Pa_s=1.0e-3, cp_J_kgK=4182.0, k_W_mK=0.6)
 

@@ -9,9 +9,9 @@ Viscous and convective terms vanish for the uniform flow (symmetry sides).
 import numpy as np
 import pytest
 
-from fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver, SolverSettings
-from fullmodel.grid import Grid, Patch
-from toolkit.correlations import ergun_K, ergun_pressure_gradient_Pa_m
+from cdmelt.fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver, SolverSettings
+from cdmelt.fullmodel.grid import Grid, Patch
+from cdmelt.toolkit.correlations import ergun_K, ergun_pressure_gradient_Pa_m
 
 WATER = FluidPhase("water", rho_kg_m3=998.2, mu_Pa_s=1.0e-3, cp_J_kgK=4182.0, k_W_mK=0.6)
 SYMMETRY = {s: Patch("symmetry") for s in ("y-", "y+", "z-", "z+")}

@@ -11,10 +11,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver
-from fullmodel.fluids.solver import PhaseFlows, SolverSettings
-from fullmodel.grid import Grid, Patch
-from toolkit.errors import ConfigError
+from cdmelt.fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver
+from cdmelt.fullmodel.fluids.solver import PhaseFlows, SolverSettings
+from cdmelt.fullmodel.grid import Grid, Patch
+from cdmelt.toolkit.errors import ConfigError
 
 WATER = FluidPhase("water", rho_kg_m3=998.2, mu_Pa_s=1.0e-3, cp_J_kgK=4182.0, k_W_mK=0.6)
 DT_S = 0.4

@@ -12,18 +12,18 @@
 import numpy as np
 import pytest
 
-from fullmodel.fluids import (
+from cdmelt.fullmodel.fluids import (
     Coupling,
     FlowState,
     FluidPhase,
     FluidSolver,
     SolverSettings,
 )
-from fullmodel.fluids.gas import AIR, IdealGas, R_J_molK, nasa_thermo, uniform_Y
-from fullmodel.fluids.solver import phase_inventory
-from fullmodel.grid import Grid, Patch
-from toolkit.errors import ConfigError
-from toolkit.gasmix import SPECIES, mixture_properties
+from cdmelt.fullmodel.fluids.gas import AIR, IdealGas, R_J_molK, nasa_thermo, uniform_Y
+from cdmelt.fullmodel.fluids.solver import phase_inventory
+from cdmelt.fullmodel.grid import Grid, Patch
+from cdmelt.toolkit.errors import ConfigError
+from cdmelt.toolkit.gasmix import SPECIES, mixture_properties
 
 P_OP = 101325.0
 GAS = IdealGas(P_OP)

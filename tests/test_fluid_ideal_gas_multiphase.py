@@ -12,7 +12,7 @@
 import numpy as np
 import pytest
 
-from fullmodel.fluids import (
+from cdmelt.fullmodel.fluids import (
     Coupling,
     FlowState,
     FluidPhase,
@@ -20,18 +20,18 @@ from fullmodel.fluids import (
     PhaseInlet,
     SolverSettings,
 )
-from fullmodel.fluids.gas import IdealGas
-from fullmodel.fluids.interphase import (
+from cdmelt.fullmodel.fluids.gas import IdealGas
+from cdmelt.fullmodel.fluids.interphase import (
     ALPHA_Q_MIN,
     PhasePair,
     gas_liquid_drag,
     gas_liquid_heat,
 )
-from fullmodel.fluids.solver import phase_inventory, species_inventory_kg
-from fullmodel.fluids.state import LiquidOutlet
-from fullmodel.grid import Grid, Patch
-from toolkit.correlations import gidaspow_K
-from toolkit.materials import wax_liquid_viscosity_Pa_s
+from cdmelt.fullmodel.fluids.solver import phase_inventory, species_inventory_kg
+from cdmelt.fullmodel.fluids.state import LiquidOutlet
+from cdmelt.fullmodel.grid import Grid, Patch
+from cdmelt.toolkit.correlations import gidaspow_K
+from cdmelt.toolkit.materials import wax_liquid_viscosity_Pa_s
 
 GAS = FluidPhase.gas("gas", mu_Pa_s=2.0e-5, k_W_mK=0.03, ideal_gas=IdealGas(101325.0))
 WAX = FluidPhase("wax", 770.0, float(wax_liquid_viscosity_Pa_s(340.0)), 3100.0, 0.12)

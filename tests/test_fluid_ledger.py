@@ -9,11 +9,11 @@ to 1e-6 relative (the scheme is conservative, so it is far tighter).
 import numpy as np
 import pytest
 
-from fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver
-from fullmodel.fluids.pressure import volume_imbalance
-from fullmodel.fluids.solver import fluid_inventory
-from fullmodel.grid import Grid, Patch
-from fullmodel.ledger import Ledger, fluid_step_flows
+from cdmelt.fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver
+from cdmelt.fullmodel.fluids.pressure import volume_imbalance
+from cdmelt.fullmodel.fluids.solver import fluid_inventory
+from cdmelt.fullmodel.grid import Grid, Patch
+from cdmelt.fullmodel.ledger import Ledger, fluid_step_flows
 
 WATER = FluidPhase("water", rho_kg_m3=998.2, mu_Pa_s=1.0e-3, cp_J_kgK=4182.0, k_W_mK=0.6)
 

@@ -4,7 +4,7 @@ import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from fullmodel.fluids.linsolve import BANDED_MAX_HALF_BANDWIDTH, StencilMatrix, _numbering, assemble, solve
+from cdmelt.fullmodel.fluids.linsolve import BANDED_MAX_HALF_BANDWIDTH, StencilMatrix, _numbering, assemble, solve
 
 
 def random_stencil(shape, seed=0, keep_rows=None) -> StencilMatrix:
@@ -81,7 +81,7 @@ def test_scaled_bicgstab_meets_the_direct_solution_on_a_phase_coupled_block():
     predictor's block), rows scaled over 10 decades as fixed faces and floored phases make them: the
     Jacobi-scaled BiCGSTAB finds a known solution to 1e-12 (measured 9e-13 of |x| about 3; SuperLU on
     the unscaled rows: 3e-8)."""
-    from fullmodel.fluids.coupled import block_matrix
+    from cdmelt.fullmodel.fluids.coupled import block_matrix
 
     rng = np.random.default_rng(3)
     shape = (8, 7, 9)

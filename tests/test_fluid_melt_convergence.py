@@ -10,10 +10,10 @@ from pathlib import Path
 
 import numpy as np
 
-from fullmodel import driver
-from fullmodel.fluids.particle_drag import push_is_lo
-from fullmodel.grid import Grid
-from toolkit.scene import load_scene
+from cdmelt.fullmodel import driver
+from cdmelt.fullmodel.fluids.particle_drag import push_is_lo
+from cdmelt.fullmodel.grid import Grid
+from cdmelt.toolkit.scene import load_scene
 
 CASES = Path(__file__).resolve().parents[1] / "validation" / "cases"
 BOX = ["geometry.shape=box", "geometry.size_m=[0.09,0.03,0.3]", "geometry.flow_axis=z", "grid.cell_size_m=0.03",

@@ -9,10 +9,10 @@ import types
 import numpy as np
 import pytest
 
-from fullmodel.fluids import momentum
-from fullmodel.fluids.momentum import to_faces
-from fullmodel.fluids.volume_fraction import continuity_residual_m3_s
-from fullmodel.grid import Grid, Patch, sl
+from cdmelt.fullmodel.fluids import momentum
+from cdmelt.fullmodel.fluids.momentum import to_faces
+from cdmelt.fullmodel.fluids.volume_fraction import continuity_residual_m3_s
+from cdmelt.fullmodel.grid import Grid, Patch, sl
 
 CASES = [
     ((4, 3, 5), {"z-": Patch("inlet", velocity_m_s=0.2), "z+": Patch("outlet", p_Pa=10.0, backflow="total_pressure")},

@@ -10,15 +10,15 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver, SolverSettings
-from fullmodel.fluids.interphase import PhasePair, gas_liquid_drag, gas_liquid_heat
-from fullmodel.fluids.solver import phase_inventory
-from fullmodel.fluids.state import LiquidOutlet, PhaseInlet
-from fullmodel.grid import Grid, Patch
-from toolkit.correlations import (DROPLET_DIAMETER_MIN_M, droplet_diameter_m, gas_liquid_heat_W_m3, gidaspow_K,
+from cdmelt.fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver, SolverSettings
+from cdmelt.fullmodel.fluids.interphase import PhasePair, gas_liquid_drag, gas_liquid_heat
+from cdmelt.fullmodel.fluids.solver import phase_inventory
+from cdmelt.fullmodel.fluids.state import LiquidOutlet, PhaseInlet
+from cdmelt.fullmodel.grid import Grid, Patch
+from cdmelt.toolkit.correlations import (DROPLET_DIAMETER_MIN_M, droplet_diameter_m, gas_liquid_heat_W_m3, gidaspow_K,
                                   interfacial_area_density_1_m, ranz_marshall)
-from toolkit.groups import nusselt_to_h, prandtl, reynolds
-from toolkit.materials import fluid, wax_liquid_viscosity_Pa_s
+from cdmelt.toolkit.groups import nusselt_to_h, prandtl, reynolds
+from cdmelt.toolkit.materials import fluid, wax_liquid_viscosity_Pa_s
 
 _air = fluid("air_table_5_1")
 AIR = FluidPhase("air", _air.density_kg_m3, _air.viscosity_Pa_s, _air.cp_J_kgK, _air.conductivity_W_mK)

@@ -11,10 +11,10 @@ with 'static' backflow p_cell = p_out. Where fluid leaves, the two agree exactly
 import numpy as np
 import pytest
 
-from fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver
-from fullmodel.fluids.solver import SolverSettings
-from fullmodel.grid import Grid, Patch
-from toolkit.errors import ConfigError
+from cdmelt.fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver
+from cdmelt.fullmodel.fluids.solver import SolverSettings
+from cdmelt.fullmodel.grid import Grid, Patch
+from cdmelt.toolkit.errors import ConfigError
 
 AIR = FluidPhase("air", rho_kg_m3=1.2, mu_Pa_s=1.8e-5, cp_J_kgK=1006.0, k_W_mK=0.026)
 P_OUT_PA = 100.0

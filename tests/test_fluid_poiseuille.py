@@ -7,8 +7,8 @@ error (np.polyfit of log error against log h) must be 2 +- 0.2.
 """
 import numpy as np
 
-from fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver, SolverSettings
-from fullmodel.grid import Grid, Patch
+from cdmelt.fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver, SolverSettings
+from cdmelt.fullmodel.grid import Grid, Patch
 
 WATER = FluidPhase("water", rho_kg_m3=998.2, mu_Pa_s=1.0e-3, cp_J_kgK=4182.0, k_W_mK=0.6)
 H, L, DP = 0.01, 0.04, 0.02

@@ -12,7 +12,7 @@
 import numpy as np
 import pytest
 
-from fullmodel.fluids import (
+from cdmelt.fullmodel.fluids import (
     Coupling,
     FlowState,
     FluidPhase,
@@ -20,11 +20,11 @@ from fullmodel.fluids import (
     PhaseInlet,
     SolverSettings,
 )
-from fullmodel.fluids.gas import IdealGas, composition_vector
-from fullmodel.fluids.solver import phase_inventory, species_inventory_kg
-from fullmodel.grid import Grid, Patch
-from toolkit.errors import ConfigError
-from toolkit.gasmix import SPECIES
+from cdmelt.fullmodel.fluids.gas import IdealGas, composition_vector
+from cdmelt.fullmodel.fluids.solver import phase_inventory, species_inventory_kg
+from cdmelt.fullmodel.grid import Grid, Patch
+from cdmelt.toolkit.errors import ConfigError
+from cdmelt.toolkit.gasmix import SPECIES
 
 P_OP = 101325.0
 AIR_GAS = IdealGas(P_OP)

@@ -3,8 +3,8 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
-from fullmodel.grid import Grid
-from fullmodel.vtk_fields import write_pvd, write_vtr
+from cdmelt.fullmodel.grid import Grid
+from cdmelt.fullmodel.vtk_fields import write_pvd, write_vtr
 
 
 def test_vtr_round_trip(tmp_path):

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from toolkit.errors import ConfigError, ModelRangeError
-from toolkit.fluidprops import (
+from cdmelt.toolkit.errors import ConfigError, ModelRangeError
+from cdmelt.toolkit.fluidprops import (
     FLUIDS,
     T_REF_K,
     FluidState,

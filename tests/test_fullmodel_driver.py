@@ -8,10 +8,10 @@ import pandas as pd
 import pytest
 
 from cdmelt.cli import main
-from fullmodel import driver, output
-from fullmodel.fluids import FluidSolver
-from toolkit.errors import ConfigError, SolverDivergedError
-from toolkit.scene import load_scene
+from cdmelt.fullmodel import driver, output
+from cdmelt.fullmodel.fluids import FluidSolver
+from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
+from cdmelt.toolkit.scene import load_scene
 
 CASES = Path(__file__).resolve().parents[1] / "validation" / "cases"
 #: The single ice sphere of thesis §4.2.1 in its 500 x 152 x 130 mm channel, on a coarse 50 mm grid.
@@ -123,7 +123,7 @@ def test_plane_mean_pressure_is_exact_for_a_linear_field_and_refuses_outside_the
     """The wax bed's probe (thesis §5.2.1: surface average at y = 0.05 m): on the 0.3 m cylinder of
     30 mm cells a field p = 700 - 1000 z [Pa] is averaged over the masked plane to 700 - 50 = 650 Pa
     exactly (linear between the centres at 45 and 75 mm); a probe below the first centre is refused."""
-    from fullmodel.setup import build_grid
+    from cdmelt.fullmodel.setup import build_grid
 
     grid = build_grid(load_scene(CASES / "wax_bed_full.toml"))
     z = grid.origin_m[2] + (np.arange(grid.shape[2]) + 0.5) * grid.h[2]

@@ -11,12 +11,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fullmodel import driver
-from fullmodel.coupling.liquid_forces import pressure_gradient_Pa_m
-from fullmodel.heat_sources import fold, split
-from fullmodel.setup import build_grid
-from toolkit.errors import ConfigError, ModelRangeError
-from toolkit.scene import load_scene
+from cdmelt.fullmodel import driver
+from cdmelt.fullmodel.coupling.liquid_forces import pressure_gradient_Pa_m
+from cdmelt.fullmodel.heat_sources import fold, split
+from cdmelt.fullmodel.setup import build_grid
+from cdmelt.toolkit.errors import ConfigError, ModelRangeError
+from cdmelt.toolkit.scene import load_scene
 
 CASES = Path(__file__).resolve().parents[1] / "validation" / "cases"
 BOX = ["geometry.shape=box", "geometry.size_m=[0.09,0.03,0.3]", "geometry.flow_axis=z", "grid.cell_size_m=0.03",

@@ -6,14 +6,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fullmodel.dem import Particles
-from fullmodel.melt import HandOver, MeltState, melt_fluid_step, particle_energy_J
-from fullmodel.setup import fluid_phase, solid_laws
-from reduced.lumped import integrate
-from reduced.single import lumped_setup
-from toolkit import melting
-from toolkit.convection import particle_h_W_m2K_nb
-from toolkit.scene import load_scene
+from cdmelt.fullmodel.dem import Particles
+from cdmelt.fullmodel.melt import HandOver, MeltState, melt_fluid_step, particle_energy_J
+from cdmelt.fullmodel.setup import fluid_phase, solid_laws
+from cdmelt.reduced.lumped import integrate
+from cdmelt.reduced.single import lumped_setup
+from cdmelt.toolkit import melting
+from cdmelt.toolkit.convection import particle_h_W_m2K_nb
+from cdmelt.toolkit.scene import load_scene
 
 CASES = Path(__file__).resolve().parents[1] / "validation" / "cases"
 
@@ -136,7 +136,7 @@ def test_instant_hand_over_is_a_spike():
 
 def _wax(n_p=1.0):
     scene = load_scene(CASES / "wax_three_particles.toml", ["physics.fluid_coupling=prescribed", "numerics.dt_s=0.01"])
-    from toolkit.materials import solid
+    from cdmelt.toolkit.materials import solid
     liquid_cp = solid("wax").cp_liquid_J_kgK
     phase = fluid_phase(scene)
     laws = solid_laws(scene, type(phase)("liquid", 770.0, 1e-3, liquid_cp, 0.12))

@@ -12,9 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fullmodel import driver
-from toolkit.errors import ConfigError
-from toolkit.scene import load_scene
+from cdmelt.fullmodel import driver
+from cdmelt.toolkit.errors import ConfigError
+from cdmelt.toolkit.scene import load_scene
 
 CASES = Path(__file__).resolve().parents[1] / "validation" / "cases"
 BOX = ["geometry.shape=box", "geometry.size_m=[0.09,0.03,0.3]", "geometry.flow_axis=z", "grid.cell_size_m=0.03",

@@ -6,9 +6,9 @@ import numba
 import numpy as np
 import pytest
 
-from fullmodel import setup
-from toolkit.errors import ConfigError, ModelNotAvailableError
-from toolkit.scene import load_scene
+from cdmelt.fullmodel import setup
+from cdmelt.toolkit.errors import ConfigError, ModelNotAvailableError
+from cdmelt.toolkit.scene import load_scene
 
 CASES = Path(__file__).resolve().parents[1] / "validation" / "cases"
 CHANNEL = ["geometry.shape=box", "geometry.size_m=[0.5,0.152,0.13]", "geometry.flow_axis=x", "numerics.dt_s=0.1",

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from fullmodel.grid import Grid
-from validation.cases_full import sphere_scene
-from validation.cases_full_stability import (bed_fields, bed_porosity, interface_crossing_m, mid_plane_alpha,
+from cdmelt.fullmodel.grid import Grid
+from cdmelt.validation.cases_full import sphere_scene
+from cdmelt.validation.cases_full_stability import (bed_fields, bed_porosity, interface_crossing_m, mid_plane_alpha,
                                              outcome_of, table_4_3, watched_run)
 
 

@@ -11,9 +11,9 @@ the steps are refused by name; the run-only keys leave the cached packing's key 
 import numpy as np
 import pytest
 
-from fullmodel import driver, setup
+from cdmelt.fullmodel import driver, setup
 from test_fullmodel_driver import bed, cache, sphere  # noqa: F401  (the small scenes and their packing cache)
-from toolkit.errors import ConfigError
+from cdmelt.toolkit.errors import ConfigError
 
 T_END_S = 10.0
 

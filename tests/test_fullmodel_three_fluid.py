@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fullmodel import driver, output
-from fullmodel.grid import T_REF_K
-from toolkit.scene import load_scene
+from cdmelt.fullmodel import driver, output
+from cdmelt.fullmodel.grid import T_REF_K
+from cdmelt.toolkit.scene import load_scene
 
 CASES = Path(__file__).resolve().parents[1] / "validation" / "cases"
 BOX = ["geometry.shape=box", "geometry.size_m=[0.09,0.03,0.3]", "geometry.flow_axis=z", "grid.cell_size_m=0.03",

@@ -6,9 +6,9 @@ import cantera as ct
 import numpy as np
 import pytest
 
-from toolkit.chemistry import gas, mechanism_path
-from toolkit.errors import ConfigError, SolverDivergedError
-from toolkit.gas_kinetics import (
+from cdmelt.toolkit.chemistry import gas, mechanism_path
+from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
+from cdmelt.toolkit.gas_kinetics import (
     RAMP_CONCENTRATION_KMOL_M3,
     STATUS_OK,
     STATUS_TEMPERATURE_RANGE,
@@ -23,7 +23,7 @@ from toolkit.gas_kinetics import (
     react_cells,
     rodas_work_nb,
 )
-from toolkit.gas_thermo import (
+from cdmelt.toolkit.gas_thermo import (
     SPECIES,
     mixture_enthalpy_J_kg_nb,
     temperature_from_enthalpy_nb,

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from toolkit.chemistry import gas
-from toolkit.errors import ConfigError
-from toolkit.gas_thermo import (
+from cdmelt.toolkit.chemistry import gas
+from cdmelt.toolkit.errors import ConfigError
+from cdmelt.toolkit.gas_thermo import (
     GAS_CONSTANT_J_KMOL_K,
     SPECIES,
     density_kg_m3_nb,
@@ -110,8 +110,8 @@ def test_front_end_matches_kernels_and_refuses_bad_input():
 
 def test_numba_mixture_thermo_on_cell_arrays_matches_cantera():
     """Species on the first axis, cells (3, 4): h, c_p against Cantera, T(h) back to T, range refused."""
-    from toolkit.errors import ModelRangeError
-    from toolkit.gas_thermo import NumbaMixtureThermo
+    from cdmelt.toolkit.errors import ModelRangeError
+    from cdmelt.toolkit.gas_thermo import NumbaMixtureThermo
 
     thermo, g = NumbaMixtureThermo(), gas()
     rng = np.random.default_rng(3)

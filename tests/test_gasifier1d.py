@@ -7,17 +7,17 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from toolkit import particle_laws as pl
-from toolkit.correlations import breitbach_barthels_conductivity_W_mK, breitbach_barthels_conductivity_W_mK_nb
-from toolkit.errors import ModelRangeError, SolverDivergedError
-from reduced.gasifier1d import GasifierParams, Shaft
-from reduced.gasifier1d import gas as gasmod
-from reduced.gasifier1d.cell import implicit_char_mole_fractions
-from reduced.gasifier1d.cohorts import char_conductance_nb, step_cohorts_nb
-from reduced.gasifier1d.conduction import bed_conduction_W
-from reduced.gasifier1d.grid import build_grid
-from reduced.gasifier1d.liquid import Holdup, Percolation
-from reduced.gasifier1d.ledger import steady_residual
+from cdmelt.toolkit import particle_laws as pl
+from cdmelt.toolkit.correlations import breitbach_barthels_conductivity_W_mK, breitbach_barthels_conductivity_W_mK_nb
+from cdmelt.toolkit.errors import ModelRangeError, SolverDivergedError
+from cdmelt.reduced.gasifier1d import GasifierParams, Shaft
+from cdmelt.reduced.gasifier1d import gas as gasmod
+from cdmelt.reduced.gasifier1d.cell import implicit_char_mole_fractions
+from cdmelt.reduced.gasifier1d.cohorts import char_conductance_nb, step_cohorts_nb
+from cdmelt.reduced.gasifier1d.conduction import bed_conduction_W
+from cdmelt.reduced.gasifier1d.grid import build_grid
+from cdmelt.reduced.gasifier1d.liquid import Holdup, Percolation
+from cdmelt.reduced.gasifier1d.ledger import steady_residual
 
 SP = {s: i for i, s in enumerate(gasmod.SPECIES)}
 
@@ -235,9 +235,9 @@ def test_scene_carries_the_assumed_parameters():
     """validation/cases/gasifier.toml states every assumption; params_from_scene reads them all."""
     from pathlib import Path
 
-    from toolkit.scene import load_scene
-    from reduced.gasifier1d import params_from_scene
-    from reduced.gasifier1d.params import SCENE_ASSUMED
+    from cdmelt.toolkit.scene import load_scene
+    from cdmelt.reduced.gasifier1d import params_from_scene
+    from cdmelt.reduced.gasifier1d.params import SCENE_ASSUMED
 
     scene = load_scene(Path(__file__).parent.parent / "validation" / "cases" / "gasifier.toml")
     p = params_from_scene(scene, wall_htc_W_m2K=0.0)
@@ -248,7 +248,7 @@ def test_scene_carries_the_assumed_parameters():
 
 
 def test_no_recycling_branch_stops_the_slag_feed_and_keeps_the_state(reacting):
-    from reduced.gasifier1d.transient import branch
+    from cdmelt.reduced.gasifier1d.transient import branch
 
     sh, *_ = reacting
     nr = branch(sh, slag_recycle_kg_h=0.0)

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from reduced.gasifier1d import GasifierParams, Shaft
-from reduced.gasifier1d import cell as cellmod
-from reduced.gasifier1d import gas as gasmod
+from cdmelt.reduced.gasifier1d import GasifierParams, Shaft
+from cdmelt.reduced.gasifier1d import cell as cellmod
+from cdmelt.reduced.gasifier1d import gas as gasmod
 
 
 def _counted(f):
@@ -120,7 +120,7 @@ def test_secant_root_held_at_a_bound_is_no_root_and_the_bracket_names_the_cell()
     """A residual that stays positive (T_mix always 10 K above T) has no root in [255, 5800] K: the walk reaches
     the upper bound and gives up instead of returning it as a root (the clamp made its step zero), and the
     caller's bracket then raises naming the cell, as before the secant."""
-    from toolkit.errors import SolverDivergedError
+    from cdmelt.toolkit.errors import SolverDivergedError
 
     f, calls = _counted(lambda T: 10.0)
     assert cellmod.secant_root(f, 5790.0, -1.0) == (None, None)

@@ -7,11 +7,11 @@ import pytest
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
-from toolkit import particle_laws as pl
-from reduced.gasifier1d import GasifierParams
-from reduced.gasifier1d import gas as gasmod
-from reduced.gasifier1d.column import Column, merge_pieces_nb
-from reduced.gasifier1d.grid import build_grid
+from cdmelt.toolkit import particle_laws as pl
+from cdmelt.reduced.gasifier1d import GasifierParams
+from cdmelt.reduced.gasifier1d import gas as gasmod
+from cdmelt.reduced.gasifier1d.column import Column, merge_pieces_nb
+from cdmelt.reduced.gasifier1d.grid import build_grid
 
 DATA = pl.law_data()
 SLAG = pl.particle_class("slag")
@@ -135,8 +135,8 @@ def test_limiter_stops_a_zero_order_reaction_where_its_reactant_runs_out():
 def test_the_scene_reaches_a_steady_state_that_closes_its_ledgers():
     """40 cells from the ASSUMED start-up: the relative accumulation per step falls below 1e-3 for 10 steps
     (about 22000 s simulated, ~1 min), and C, H, O, N and energy close to 1e-10 over the whole march."""
-    from validation.cases_gasifier import base_params
-    from reduced.gasifier1d.model import solve_steady
+    from cdmelt.validation.cases_gasifier import base_params
+    from cdmelt.reduced.gasifier1d.model import solve_steady
 
     st = solve_steady(base_params(), strict=True)
     assert st.converged and st.residual < 1e-3

@@ -4,12 +4,12 @@ criteria (.model criterion="consecutive" / "window", .ledger.window_residual) an
 import numpy as np
 import pytest
 
-from toolkit import particle_laws as pl
-from reduced.gasifier1d import GasifierParams, Shaft
-from reduced.gasifier1d import steady
-from reduced.gasifier1d.ledger import steady_residual, window_residual
-from reduced.gasifier1d.life import LIFE_TOO_LONG, march_life_nb
-from reduced.gasifier1d.model import SETTLE_STEPS, WINDOW_STEPS, run_to_steady
+from cdmelt.toolkit import particle_laws as pl
+from cdmelt.reduced.gasifier1d import GasifierParams, Shaft
+from cdmelt.reduced.gasifier1d import steady
+from cdmelt.reduced.gasifier1d.ledger import steady_residual, window_residual
+from cdmelt.reduced.gasifier1d.life import LIFE_TOO_LONG, march_life_nb
+from cdmelt.reduced.gasifier1d.model import SETTLE_STEPS, WINDOW_STEPS, run_to_steady
 
 
 def _row(t_s, acc, through):
@@ -150,8 +150,8 @@ def test_swept_start_marches_to_the_time_marched_steady_state():
     """The swept start (then the unchanged march) against the march from the start-up, 40 cells (~80 s):
     tap within 2 K, lowest gas within 5 K, exit gas within 5 K, bed surface within one cell, coal hold-up
     within 1 %; both ledgers close."""
-    from validation.cases_gasifier import base_params
-    from reduced.gasifier1d.model import solve_steady
+    from cdmelt.validation.cases_gasifier import base_params
+    from cdmelt.reduced.gasifier1d.model import solve_steady
 
     p = base_params()
     ref = solve_steady(p, strict=True)
@@ -173,8 +173,8 @@ def test_window_criterion_from_the_swept_start_reaches_the_reference_steady_stat
     reference), 40 cells (~80 s), each state as the means over the steps its criterion judged: tap within 2 K,
     gas at the tuyeres and exit gas within 5 K, tapping rate within 1 %, bed surface within one cell; the
     window residual below the tolerance; the ledger closes."""
-    from validation.cases_gasifier import base_params
-    from reduced.gasifier1d.run import run_steady
+    from cdmelt.validation.cases_gasifier import base_params
+    from cdmelt.reduced.gasifier1d.run import run_steady
 
     p = base_params()
     ref, _ = run_steady(p)
@@ -193,7 +193,7 @@ def test_step_without_the_freeboard_steps_the_bed_exactly():
     """40 steps of the reacting scene's start-up without the freeboard against 40 full ones: the column, the
     liquid hold-up and the gas of every cell up to the margin above the bed are the same to the bit (nothing
     below depends on the freeboard), and the accumulations the steps return are the booked ones to the bit."""
-    from reduced.gasifier1d.transient import FREEBOARD_MARGIN
+    from cdmelt.reduced.gasifier1d.transient import FREEBOARD_MARGIN
 
     runs = []
     for freeboard in (True, False):
@@ -221,8 +221,8 @@ def test_relaxed_start_reaches_a_state_that_stays():
     than the tolerance; the ledger of the judged steps closes. (Measured: 0.016 K, 7.8e-5, 3.0e-5, steps up to
     1.7e-4. From the swept start the criterion is met by chance after 187 steps with the slag hold-up 0.8 %
     short of the converged one, and this fails: 0.47 %, coal 0.25 %, a step accumulating 8.7e-3.)"""
-    from validation.cases_gasifier import base_params
-    from reduced.gasifier1d.model import solve_steady
+    from cdmelt.validation.cases_gasifier import base_params
+    from cdmelt.reduced.gasifier1d.model import solve_steady
 
     p = base_params()
     st = solve_steady(p, start="relaxed", criterion="window")

@@ -4,8 +4,8 @@ import CoolProp.CoolProp as CP
 import numpy as np
 import pytest
 
-from toolkit.errors import ConfigError, ModelRangeError
-from toolkit.gasmix import SPECIES, gas_mixture, gas_property_table, mass_fraction_vector, mixture_properties
+from cdmelt.toolkit.errors import ConfigError, ModelRangeError
+from cdmelt.toolkit.gasmix import SPECIES, gas_mixture, gas_property_table, mass_fraction_vector, mixture_properties
 
 R_J_molK = 8.314462618  # CODATA 2018
 ATOMIC_WEIGHT = {"H": 1.008, "C": 12.011, "N": 14.007, "O": 15.999}  # IUPAC conventional values

@@ -6,9 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from toolkit import correlations as c
-from toolkit import groups as g
-from toolkit.errors import ConfigError, ModelNotAvailableError, ModelRangeError
+from cdmelt.toolkit import correlations as c
+from cdmelt.toolkit import groups as g
+from cdmelt.toolkit.errors import ConfigError, ModelNotAvailableError, ModelRangeError
 
 # Thesis Table 4.1 water (299.15 K) and the 36 mm ice sphere at 0.06 m/s (§4.2.1).
 RHO_W, CP_W, K_W, MU_W = 995.67, 4180.0, 0.62, 800.82e-6
@@ -436,7 +436,7 @@ def test_droplet_diameter_area_and_heat():
 
 def test_droplet_diameter_numba_twin_agrees_and_floors():
     """Eq. 51 twin: same as the numpy version, and the 1 mm floor of the thesis UDF."""
-    from toolkit.correlations import DROPLET_DIAMETER_MIN_M, droplet_diameter_m, droplet_diameter_nb
+    from cdmelt.toolkit.correlations import DROPLET_DIAMETER_MIN_M, droplet_diameter_m, droplet_diameter_nb
 
     for a in (0.0, 1e-9, 1e-4, 0.05, 0.3):
         assert droplet_diameter_nb(a, 2.7e-5, DROPLET_DIAMETER_MIN_M) == pytest.approx(
@@ -450,7 +450,7 @@ def test_particle_h_by_hand_and_its_switches():
     # 36 mm sphere in water at 0.06 m/s (thesis §4.2): rho 996.5, mu 8.7e-4, k 0.6, Pr 5.9 (round numbers for
     # the hand calculation). Re = 996.5 * 0.06 * 0.036 / 8.7e-4 = 2474.07; Ranz-Marshall Nu = 2 + 0.6 Re^0.5 Pr^(1/3)
     # = 2 + 0.6 * 49.7400 * 1.80697 = 55.9272; h = Nu k / d = 932.12 W/(m2 K).
-    from toolkit.convection import NU_CONSTANT, particle_h_W_m2K_nb
+    from cdmelt.toolkit.convection import NU_CONSTANT, particle_h_W_m2K_nb
     rm = c.NUSSELT_ID["ranz_marshall"]
     h = particle_h_W_m2K_nb(0.036, 0.06, 996.5, 8.7e-4, 0.6, 5.9, rm, 0.0, 1.0, 0.0)
     assert h == pytest.approx(932.12, rel=1e-5)

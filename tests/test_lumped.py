@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from reduced import analytic
-from reduced.lumped import LumpedSetup, integrate
-from toolkit.correlations import NUSSELT_ID, ranz_marshall
-from toolkit.melting import NONISO_CONSISTENT, NONISO_THESIS
+from cdmelt.reduced import analytic
+from cdmelt.reduced.lumped import LumpedSetup, integrate
+from cdmelt.toolkit.correlations import NUSSELT_ID, ranz_marshall
+from cdmelt.toolkit.melting import NONISO_CONSISTENT, NONISO_THESIS
 
 # Table 4.1: water and ice
 WATER = dict(fluid_density_kg_m3=995.67, fluid_cp_J_kgK=4180.0, fluid_conductivity_W_mK=0.62,

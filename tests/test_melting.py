@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from toolkit import melting
-from toolkit.melting import T_REF_K
+from cdmelt.toolkit import melting
+from cdmelt.toolkit.melting import T_REF_K
 
 ICE = dict(density_kg_m3=920.0, cp_J_kgK=2100.0, latent_J_kg=334000.0, T_melt_K=273.15)
 WAX = dict(density=900.0, cp=2500.0, latent=166000.0, T_s=320.15, T_l=347.15)

@@ -10,14 +10,14 @@
 import numpy as np
 import pytest
 
-from fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver, PhaseInlet, SolverSettings
-from fullmodel.fluids.gas import IdealGas
-from fullmodel.fluids.solver import phase_inventory, species_inventory_kg
-from fullmodel.grid import Grid, Patch
-from fullmodel.reacting.gas_step import ReactingGasStep, eos_density_kg_m3
-from toolkit.errors import ConfigError, SolverDivergedError
-from toolkit.gas_kinetics import ChemistrySettings, element_mass_matrix
-from toolkit.gasmix import SPECIES
+from cdmelt.fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver, PhaseInlet, SolverSettings
+from cdmelt.fullmodel.fluids.gas import IdealGas
+from cdmelt.fullmodel.fluids.solver import phase_inventory, species_inventory_kg
+from cdmelt.fullmodel.grid import Grid, Patch
+from cdmelt.fullmodel.reacting.gas_step import ReactingGasStep, eos_density_kg_m3
+from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
+from cdmelt.toolkit.gas_kinetics import ChemistrySettings, element_mass_matrix
+from cdmelt.toolkit.gasmix import SPECIES
 
 P_OP = 101325.0
 FEED = {"CO": 0.03, "H2": 0.002, "O2": 0.05, "H2O": 0.05, "N2": 0.868}

@@ -12,15 +12,15 @@
 import numpy as np
 import pytest
 
-from fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver, PhaseInlet, SolverSettings
-from fullmodel.fluids.gas import IdealGas
-from fullmodel.fluids.viscosity import Laminar
-from fullmodel.grid import Grid, Patch
-from fullmodel.fluids.solver import phase_inventory
-from fullmodel.reacting.mixture_viscosity import MixtureTransport, MixtureViscosity
-from toolkit import chemistry
-from toolkit.errors import ModelRangeError
-from toolkit.gasmix import SPECIES
+from cdmelt.fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver, PhaseInlet, SolverSettings
+from cdmelt.fullmodel.fluids.gas import IdealGas
+from cdmelt.fullmodel.fluids.viscosity import Laminar
+from cdmelt.fullmodel.grid import Grid, Patch
+from cdmelt.fullmodel.fluids.solver import phase_inventory
+from cdmelt.fullmodel.reacting.mixture_viscosity import MixtureTransport, MixtureViscosity
+from cdmelt.toolkit import chemistry
+from cdmelt.toolkit.errors import ModelRangeError
+from cdmelt.toolkit.gasmix import SPECIES
 
 FEED = {"CO": 0.03, "H2": 0.002, "O2": 0.05, "H2O": 0.05, "N2": 0.868}
 GAS = IdealGas(101325.0, FEED)

@@ -23,12 +23,12 @@ import numpy as np
 import pytest
 from scipy.optimize import fsolve
 
-from fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver, PhaseInlet, SolverSettings
-from fullmodel.fluids.gas import IdealGas
-from fullmodel.grid import Grid, Patch
-from fullmodel.reacting.gas_step import ReactingGasStep
-from toolkit import chemistry
-from toolkit.gasmix import SPECIES
+from cdmelt.fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver, PhaseInlet, SolverSettings
+from cdmelt.fullmodel.fluids.gas import IdealGas
+from cdmelt.fullmodel.grid import Grid, Patch
+from cdmelt.fullmodel.reacting.gas_step import ReactingGasStep
+from cdmelt.toolkit import chemistry
+from cdmelt.toolkit.gasmix import SPECIES
 
 ct = pytest.importorskip("cantera")
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from fullmodel.reacting.plug_flow import (
+from cdmelt.fullmodel.reacting.plug_flow import (
     ColumnSetup,
     cell_residence_times_s,
     chemistry_operator,
@@ -13,10 +13,10 @@ from fullmodel.reacting.plug_flow import (
     run_column,
     transport_operator,
 )
-from fullmodel.reacting.split import SPLITTING_ORDER, lie_step, split_step, strang_step
-from toolkit.chemistry import mechanism_path
-from toolkit.errors import ConfigError
-from toolkit.gas_kinetics import ChemistrySettings
+from cdmelt.fullmodel.reacting.split import SPLITTING_ORDER, lie_step, split_step, strang_step
+from cdmelt.toolkit.chemistry import mechanism_path
+from cdmelt.toolkit.errors import ConfigError
+from cdmelt.toolkit.gas_kinetics import ChemistrySettings
 
 ATM = ct.one_atm
 T_IN_K = 1300.0

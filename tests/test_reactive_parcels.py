@@ -3,14 +3,14 @@
 import numpy as np
 import pytest
 
-from fullmodel.coupling import make_kernel
-from fullmodel.grid import Grid
-from fullmodel.reactive_particles import (CLASS_NAMES, ParcelGas, ParcelLawSettings, cell_sources, parcel_classes,
+from cdmelt.fullmodel.coupling import make_kernel
+from cdmelt.fullmodel.grid import Grid
+from cdmelt.fullmodel.reactive_particles import (CLASS_NAMES, ParcelGas, ParcelLawSettings, cell_sources, parcel_classes,
                                           step_parcels)
-from toolkit import melting
-from toolkit import particle_laws as pl
-from toolkit.errors import ConfigError
-from toolkit.gasmix import SPECIES
+from cdmelt.toolkit import melting
+from cdmelt.toolkit import particle_laws as pl
+from cdmelt.toolkit.errors import ConfigError
+from cdmelt.toolkit.gasmix import SPECIES
 
 DATA = pl.law_data()
 CLASSES = parcel_classes()
@@ -240,9 +240,9 @@ def test_bad_parcel_input_is_refused_naming_it():
 def test_released_products_enter_an_ideal_gas_phase_as_its_species_and_energy_sources():
     """Drying and devolatilising MSW parcels (nothing consumed) feed one fluid step: the gas books as its
     species and energy sources exactly what the parcels released."""
-    from fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver, SolverSettings
-    from fullmodel.fluids.gas import IdealGas
-    from fullmodel.grid import Patch
+    from cdmelt.fullmodel.fluids import Coupling, FlowState, FluidPhase, FluidSolver, SolverSettings
+    from cdmelt.fullmodel.fluids.gas import IdealGas
+    from cdmelt.fullmodel.grid import Patch
 
     grid = Grid((3, 2, 1), (0.3, 0.2, 0.1), patches={"x-": Patch("inlet", velocity_m_s=0.3, T_K=300.0),
                                                       "x+": Patch("outlet", T_K=300.0)})

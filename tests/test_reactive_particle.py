@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from reduced import reactive
-from toolkit import melting
-from toolkit import particle_laws as pl
-from toolkit.errors import ConfigError
+from cdmelt.reduced import reactive
+from cdmelt.toolkit import melting
+from cdmelt.toolkit import particle_laws as pl
+from cdmelt.toolkit.errors import ConfigError
 
 # ASSUMED gas history (the thesis gives none for Fig. 6.2): 1700 K, 5 % O2, 20 % H2O, 10 % CO2 in N2,
 # 1 atm, 5 m/s slip, Ranz-Marshall. At 1500 K / 0.5 m/s the char is gone before the solidus and a

@@ -10,8 +10,8 @@ import shutil
 
 import pytest
 
-from toolkit import refdata
-from toolkit.errors import ConfigError
+from cdmelt.toolkit import refdata
+from cdmelt.toolkit.errors import ConfigError
 
 DATA = refdata.data_dir()
 DATA_FILES = sorted(p.name for p in DATA.glob("*.csv"))

@@ -22,12 +22,12 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from reduced import lumped, resolved
-from reduced.resolved import ResolvedSetup, integrate, reference_operators
-from toolkit.convection import particle_h_W_m2K_nb
-from toolkit.correlations import NUSSELT_ID
-from toolkit.errors import ConfigError
-from toolkit.materials import fluid, solid
+from cdmelt.reduced import lumped, resolved
+from cdmelt.reduced.resolved import ResolvedSetup, integrate, reference_operators
+from cdmelt.toolkit.convection import particle_h_W_m2K_nb
+from cdmelt.toolkit.correlations import NUSSELT_ID
+from cdmelt.toolkit.errors import ConfigError
+from cdmelt.toolkit.materials import fluid, solid
 
 ICE, WATER = solid("ice"), fluid("water_table_4_1")
 WAX, AIR = solid("wax"), fluid("air_table_5_1")

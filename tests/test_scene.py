@@ -5,10 +5,10 @@ from pathlib import Path
 
 import pytest
 
-from toolkit.errors import ConfigError
-from toolkit.plan import make_plan
-from toolkit.scene import apply_overrides, load_scene, scene_from_dict
-from toolkit.schema import describe
+from cdmelt.toolkit.errors import ConfigError
+from cdmelt.toolkit.plan import make_plan
+from cdmelt.toolkit.scene import apply_overrides, load_scene, scene_from_dict
+from cdmelt.toolkit.schema import describe
 
 CASES = Path(__file__).resolve().parents[1] / "validation" / "cases"
 SCENES = sorted(CASES.glob("*.toml"))
@@ -113,7 +113,7 @@ def test_scene_objects_are_frozen_and_plain():
 
 
 def test_schema_is_self_describing():
-    from toolkit.scene import Scene
+    from cdmelt.toolkit.scene import Scene
 
     rows = describe(Scene)
     keys = {r[0] for r in rows}

@@ -6,12 +6,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from reduced.bed1d import build_setup, model, run_setup
-from toolkit import liquid_solid_heat as lsh
-from toolkit import softening as sf
-from toolkit.errors import ConfigError
-from toolkit.materials import T_REF_K
-from toolkit.scene import load_scene
+from cdmelt.reduced.bed1d import build_setup, model, run_setup
+from cdmelt.toolkit import liquid_solid_heat as lsh
+from cdmelt.toolkit import softening as sf
+from cdmelt.toolkit.errors import ConfigError
+from cdmelt.toolkit.materials import T_REF_K
+from cdmelt.toolkit.scene import load_scene
 
 WAX = Path(__file__).resolve().parents[1] / "validation" / "cases" / "wax_bed.toml"
 SOFT = ["physics.softening=true", "solids.wax.softening={load_exponent=0.0}"]
@@ -178,8 +178,8 @@ def test_liquid_solid_heat_closes_the_energy_ledger(softened):
 
 
 def test_models_without_the_lifted_assumptions_refuse_them_by_name():
-    from fullmodel import setup as full_setup
-    from toolkit.errors import ModelNotAvailableError
+    from cdmelt.fullmodel import setup as full_setup
+    from cdmelt.toolkit.errors import ModelNotAvailableError
 
     full = WAX.parent / "wax_bed_full.toml"
     with pytest.raises(ModelNotAvailableError, match=r"physics\.softening = true is not in the full model"):

@@ -21,7 +21,7 @@ from cdmelt.cli import main
 from cdmelt.sweep import case_hash, load_sweep, run_sweep
 from cdmelt.sweep import cluster as sweep_cluster
 from cdmelt.sweep.design import unit_sample
-from toolkit.errors import ConfigError
+from cdmelt.toolkit.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = ROOT / "validation" / "cases"

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from validation import cases_particle, registry
-from validation.charts import pareto_front
-from validation.suite import run_suite
+from cdmelt.validation import cases_particle, registry
+from cdmelt.validation.charts import pareto_front
+from cdmelt.validation.suite import run_suite
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +56,7 @@ def test_a_broken_nusselt_law_makes_the_suite_fail(tmp_path, monkeypatch):
         return real(name, [*overrides, "physics.nusselt_factor=1.2"])
 
     monkeypatch.setattr(cases_particle, "case_scene", broken)
-    monkeypatch.setattr(registry, "CASE_MODULES", ("validation.cases_particle",))
+    monkeypatch.setattr(registry, "CASE_MODULES", ("cdmelt.validation.cases_particle",))
     only = {k: v for k, v in registry.REGISTRY.items() if k == "particle_analytic"}
     monkeypatch.setattr(registry, "REGISTRY", only)
     rep = run_suite("quick", tmp_path, jobs=1)

@@ -6,9 +6,9 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from fullmodel.setup import build_grid
-from toolkit.scene import load_scene
-from validation import cases_wax_layer as wl
+from cdmelt.fullmodel.setup import build_grid
+from cdmelt.toolkit.scene import load_scene
+from cdmelt.validation import cases_wax_layer as wl
 
 CASES = Path(__file__).resolve().parents[1] / "validation" / "cases"
 

@@ -16,8 +16,8 @@ from typing import NamedTuple
 import cantera as ct
 import numpy as np
 
-from toolkit.errors import ConfigError, ModelRangeError
-from toolkit.gasmix import MASS_FRACTION_SUM_TOLERANCE, SPECIES
+from cdmelt.toolkit.errors import ConfigError, ModelRangeError
+from cdmelt.toolkit.gasmix import MASS_FRACTION_SUM_TOLERANCE, SPECIES
 
 MECHANISM_FILE = "gasifier_mechanism.yaml"
 """File name of the mechanism inside the reference-data folder."""
@@ -37,7 +37,7 @@ REACTION_IDS = (
 
 def mechanism_path() -> Path:
     """Path of ``gasifier_mechanism.yaml`` in the reference-data folder (``$CDMELT_DATA_DIR`` honoured)."""
-    from toolkit.refdata import data_dir
+    from cdmelt.toolkit.refdata import data_dir
 
     return data_dir() / MECHANISM_FILE
 

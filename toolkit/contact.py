@@ -11,7 +11,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from toolkit.errors import ConfigError, SolverDivergedError
+from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
 
 RECOMMENDED_STEPS_PER_COLLISION = 15
 """Collision time over DEM step recommended at the start of melting (thesis section 4.3.3).

@@ -17,7 +17,7 @@ import math
 import numpy as np
 from numba import njit
 
-from toolkit.errors import ConfigError, ModelNotAvailableError, ModelRangeError
+from cdmelt.toolkit.errors import ConfigError, ModelNotAvailableError, ModelRangeError
 
 # ---------------------------------------------------------------------------
 # Nusselt laws for a sphere (and a packed bed)

@@ -14,7 +14,7 @@ import CoolProp.CoolProp as CP
 import numpy as np
 from numba import njit
 
-from toolkit.errors import ConfigError, ModelRangeError
+from cdmelt.toolkit.errors import ConfigError, ModelRangeError
 
 T_REF_K = 298.15
 """Reference temperature of the enthalpies [K] (thesis Eq. 4 and 13)."""

@@ -46,9 +46,9 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from toolkit import chemistry
-from toolkit.errors import ConfigError, SolverDivergedError
-from toolkit.gas_thermo import (
+from cdmelt.toolkit import chemistry
+from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
+from cdmelt.toolkit.gas_thermo import (
     N_SPECIES,
     SPECIES,
     GasThermoData,

@@ -28,9 +28,9 @@ import cantera as ct
 import numba as nb
 import numpy as np
 
-from toolkit import chemistry
-from toolkit.errors import ConfigError, ModelRangeError
-from toolkit.gasmix import MASS_FRACTION_SUM_TOLERANCE, SPECIES, mass_fraction_vector
+from cdmelt.toolkit import chemistry
+from cdmelt.toolkit.errors import ConfigError, ModelRangeError
+from cdmelt.toolkit.gasmix import MASS_FRACTION_SUM_TOLERANCE, SPECIES, mass_fraction_vector
 
 N_SPECIES = len(SPECIES)
 GAS_CONSTANT_J_KMOL_K = ct.gas_constant

@@ -13,8 +13,8 @@ from typing import NamedTuple
 import cantera as ct
 import numpy as np
 
-from toolkit.errors import ConfigError, ModelRangeError
-from toolkit.fluidprops import FluidState, PropertyTable
+from cdmelt.toolkit.errors import ConfigError, ModelRangeError
+from cdmelt.toolkit.fluidprops import FluidState, PropertyTable
 
 SPECIES = ("H2O", "CO2", "CO", "H2", "N2", "CH4", "C6H6", "O2")
 """The gasifier gas species, in the order of the mixture's species arrays."""

@@ -20,11 +20,11 @@ import cantera as ct
 import numba as nb
 import numpy as np
 
-from toolkit import chemistry, materials, melting
-from toolkit.errors import ConfigError, ModelRangeError
-from toolkit.gasmix import SPECIES
-from toolkit.materials import T_REF_K
-from toolkit.refdata import materials_table, read_table
+from cdmelt.toolkit import chemistry, materials, melting
+from cdmelt.toolkit.errors import ConfigError, ModelRangeError
+from cdmelt.toolkit.gasmix import SPECIES
+from cdmelt.toolkit.materials import T_REF_K
+from cdmelt.toolkit.refdata import materials_table, read_table
 
 COMPONENTS = ("water", "volatile", "char", "ash")
 """Particle components, in the order of the mass arrays."""

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from toolkit.errors import ConfigError
+from cdmelt.toolkit.errors import ConfigError
 
 DATA_DIR_ENV = "CDMELT_DATA_DIR"
 TABLE_KEYS = ("title", "source", "units", "uncertainty")

@@ -6,11 +6,11 @@ import time
 import tomllib
 from pathlib import Path
 
-from reduced.bed1d import run_scene
-from toolkit import derived, refdata
-from toolkit.correlations import ergun_pressure_gradient_Pa_m
-from toolkit.plan import make_plan
-from toolkit.scene import load_scene
+from cdmelt.reduced.bed1d import run_scene
+from cdmelt.toolkit import derived, refdata
+from cdmelt.toolkit.correlations import ergun_pressure_gradient_Pa_m
+from cdmelt.toolkit.plan import make_plan
+from cdmelt.toolkit.scene import load_scene
 
 from .cases_particle import CASES
 from .plotting import figure, save

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from toolkit import contact
-from toolkit.errors import SolverDivergedError
+from cdmelt.toolkit import contact
+from cdmelt.toolkit.errors import SolverDivergedError
 
 from .plotting import figure, save
 from .registry import CaseResult, case, check_rel
@@ -18,7 +18,7 @@ SPRING_N_M = 200.0
 
 
 @case("contact_law", "Linear spring-dashpot: restitution, collision time and the DEM-step stability map",
-      models=("toolkit.contact",))
+      models=("cdmelt.toolkit.contact",))
 def contact_law(out: Path) -> CaseResult:
     res = CaseResult("contact_law", "Linear spring-dashpot: restitution, collision time and the DEM-step "
                      "stability map")
@@ -29,9 +29,9 @@ def contact_law(out: Path) -> CaseResult:
     for eta in (0.3, 0.6, 0.8, 0.9):
         t_coll = float(contact.collision_time_s(SPRING_N_M, m12, eta))
         hit = contact.integrate_head_on_collision(ICE_MASS_KG, ICE_MASS_KG, SPRING_N_M, eta, 0.1, t_coll / 200)
-        res.checks.append(check_rel(f"restitution (eta = {eta})", "toolkit.contact", hit.restitution, eta, 5e-3,
+        res.checks.append(check_rel(f"restitution (eta = {eta})", "cdmelt.toolkit.contact", hit.restitution, eta, 5e-3,
                                     "the eta given (Eq. 23)", "required: within 0.5 %"))
-        res.checks.append(check_rel(f"contact duration [s] (eta = {eta})", "toolkit.contact",
+        res.checks.append(check_rel(f"contact duration [s] (eta = {eta})", "cdmelt.toolkit.contact",
                                     hit.contact_duration_s, t_coll, 1e-2, "Eq. 25", "one step in 200 is 0.5 %"))
     steps = [1.5, 2, 3, 4, 5, 8, 15, 30]
     fig, ax = figure()

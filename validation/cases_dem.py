@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from fullmodel.dem import stability
-from toolkit.contact import MIN_STEPS_PER_COLLISION, RECOMMENDED_STEPS_PER_COLLISION
+from cdmelt.fullmodel.dem import stability
+from cdmelt.toolkit.contact import MIN_STEPS_PER_COLLISION, RECOMMENDED_STEPS_PER_COLLISION
 
 from .plotting import figure, save
 from .registry import CaseResult, case, check_rel, check_true
@@ -18,7 +18,7 @@ KE_LOST_CONTROL = 0.1
 
 
 @case("dem_engine", "DEM engine: restitution through the engine and the stability map of a resting heap",
-      models=("fullmodel.dem",))
+      models=("cdmelt.fullmodel.dem",))
 def dem_engine(out: Path) -> CaseResult:
     res = CaseResult("dem_engine", "DEM engine: restitution through the engine and the stability map of a "
                      "resting heap")
@@ -28,7 +28,7 @@ def dem_engine(out: Path) -> CaseResult:
                  f"diagnostic', a kinetic energy above {KE_LOST_CONTROL} m g d is 'inaccurate' (energy control lost).")
     for eta in (0.3, 0.6, 0.8, 0.9):
         r = stability.head_on_restitution(eta, 400, phases=4)
-        res.checks.append(check_rel(f"restitution through the engine (eta = {eta})", "fullmodel.dem",
+        res.checks.append(check_rel(f"restitution through the engine (eta = {eta})", "cdmelt.fullmodel.dem",
                                     float(np.mean(r)), eta, 0.01, "the eta given (Eq. 23)", "required: within 1 %"))
     t0 = time.perf_counter()
     eta = 0.6
@@ -50,12 +50,12 @@ def dem_engine(out: Path) -> CaseResult:
     res.wall_s["heap sweep"] = time.perf_counter() - t0
     quiet = [n for n, o in outcome_at.items() if o.startswith("accurate")]
     res.checks.append(check_true("the heap stays quiet at the hard limit and at the thesis's 15 steps",
-                                 "fullmodel.dem", min(quiet) if quiet else np.nan,
+                                 "cdmelt.fullmodel.dem", min(quiet) if quiet else np.nan,
                                  outcome_at[float(MIN_STEPS_PER_COLLISION)].startswith("accurate")
                                  and outcome_at[float(RECOMMENDED_STEPS_PER_COLLISION)].startswith("accurate"),
                                  f"quiet at {MIN_STEPS_PER_COLLISION} and {RECOMMENDED_STEPS_PER_COLLISION}",
                                  "thesis §4.3.3 and toolkit.contact.MIN_STEPS_PER_COLLISION"))
-    res.checks.append(check_true("a step far above the limit stops with a diagnostic, not NaN", "fullmodel.dem",
+    res.checks.append(check_true("a step far above the limit stops with a diagnostic, not NaN", "cdmelt.fullmodel.dem",
                                  1.5, outcome_at[1.5] == "stopped with diagnostic", "SolverDivergedError",
                                  "required: stop with a clear error before any NaN"))
     fig, ax = figure()
@@ -75,9 +75,9 @@ SPRING_FACTOR = 8.0
 
 
 @case("packing_s123", "Coarse-graining equivalence of the layered packings S1, S2, S3 (thesis §5.3, Table 5.3)",
-      suite="full", scenes=("packing_S1", "packing_S2", "packing_S3"), models=("fullmodel.dem",))
+      suite="full", scenes=("packing_S1", "packing_S2", "packing_S3"), models=("cdmelt.fullmodel.dem",))
 def packing_s123(out: Path) -> CaseResult:
-    from fullmodel.dem.packing import run_s123
+    from cdmelt.fullmodel.dem.packing import run_s123
     title = "Coarse-graining equivalence of the layered packings S1, S2, S3 (thesis §5.3, Table 5.3)"
     res = CaseResult("packing_s123", title)
     res.setup = ("S1: 9273 glass (17 mm) + 4107 wax (11 mm) particles; S2: glass as parcels (N_p 4.47), wax as "
@@ -97,11 +97,11 @@ def packing_s123(out: Path) -> CaseResult:
     for name in ("packing_S2", "packing_S3"):
         r = results[name]
         for k, label in enumerate(("glass/wax interface", "wax/glass interface")):
-            res.checks.append(check_rel(f"{name}: {label} height [m]", "fullmodel.dem", r["interfaces_m"][k],
+            res.checks.append(check_rel(f"{name}: {label} height [m]", "cdmelt.fullmodel.dem", r["interfaces_m"][k],
                                         ref["interfaces_m"][k], 0.05, "S1 (particles), same pour", why))
-        res.checks.append(check_rel(f"{name}: bed top [m]", "fullmodel.dem", r["top_m"], ref["top_m"], 0.05,
+        res.checks.append(check_rel(f"{name}: bed top [m]", "cdmelt.fullmodel.dem", r["top_m"], ref["top_m"], 0.05,
                                     "S1 (particles), same pour", why))
-        res.checks.append(check_rel(f"{name}: solid volume [m3]", "fullmodel.dem", sum(r["solid_volume_m3"]),
+        res.checks.append(check_rel(f"{name}: solid volume [m3]", "cdmelt.fullmodel.dem", sum(r["solid_volume_m3"]),
                                     sum(ref["solid_volume_m3"]), 0.05, "S1 (particles), same pour", why))
     fig, ax = figure()
     for name, r in results.items():

@@ -4,7 +4,7 @@ meshes and two kernels, and the floating ice bed of §4.3.1 against the 1D bed m
 Both compare models on the same scene; nothing is tuned to the other model or to the thesis.
 Run as a script to write the charts and tables into ``results/validation/full``::
 
-    python -m validation.cases_full [--bed-only | --sphere-only] [--all-conditions]
+    python -m cdmelt.validation.cases_full [--bed-only | --sphere-only] [--all-conditions]
 """
 
 from __future__ import annotations
@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from toolkit.errors import ConfigError
-from toolkit.scene import load_scene
+from cdmelt.toolkit.errors import ConfigError
+from cdmelt.toolkit.scene import load_scene
 
 from .cases_particle import CASES
 from .plotting import figure, save
@@ -53,7 +53,7 @@ def scene_check_of_cell_kernel(cell_m: float) -> str:
 
 def lumped_sphere():
     """The lumped single-particle model on the scene's own step (1 ms) and fluid (0.06 m/s slip)."""
-    from reduced import single
+    from cdmelt.reduced import single
 
     scene = load_scene(CASES / "single_ice_sphere.toml", ["numerics.output_interval_s=1.0"])
     t0 = time.perf_counter()
@@ -72,7 +72,7 @@ def _alive_difference(t_full, d_full, t_ref, d_ref, t_end):
 
 def single_sphere_study(out: Path, kernels=KERNELS, meshes=MESHES, log=print) -> dict:
     """Run the sphere on every mesh x kernel and the lumped model; returns the numbers and writes the chart."""
-    from fullmodel.driver import run_scene
+    from cdmelt.fullmodel.driver import run_scene
 
     out = Path(out)
     lumped, lumped_wall = lumped_sphere()
@@ -128,8 +128,8 @@ def floating_bed_comparison(out: Path, condition: str = BED_CONDITION, t_end_s: 
     """Packed-bed mass over time of the full model and the 1D bed on one §4.3.1 inlet condition."""
     import tomllib
 
-    from fullmodel.driver import run_scene
-    from reduced.bed1d import run_scene as bed1d_run
+    from cdmelt.fullmodel.driver import run_scene
+    from cdmelt.reduced.bed1d import run_scene as bed1d_run
 
     out = Path(out)
     sweep = tomllib.loads((CASES / "sweeps" / "ice_bed_floating_conditions.toml").read_text())

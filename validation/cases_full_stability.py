@@ -23,7 +23,7 @@ width (the thesis's z = 0.076 m of 0.152 m; our y), at t = 50 and 60 s. Reported
 
 Run as a script to write the tables and charts into ``benchmarks/results``::
 
-    PYTHONPATH=. python -m validation.cases_full_stability [--stability-only | --bed-only]
+    PYTHONPATH=. python -m cdmelt.validation.cases_full_stability [--stability-only | --bed-only]
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from toolkit.scene import load_scene
+from cdmelt.toolkit.scene import load_scene
 
 from .cases_particle import CASES
 from .plotting import figure, save
@@ -127,9 +127,9 @@ def nonfloating_pair(label: str, overrides: list[str], out: Path, times_s=BED_TI
     """Run one (K, eta) pair of the non-floating bed with `fullmodel.driver.run_scene` to each time of
     ``times_s`` in turn (restarting from the checkpoint, which reproduces the uninterrupted run
     bitwise), and measure the bed on the fluid fraction of each checkpoint."""
-    from fullmodel import output
-    from fullmodel.driver import run_scene
-    from fullmodel.setup import build_grid
+    from cdmelt.fullmodel import output
+    from cdmelt.fullmodel.driver import run_scene
+    from cdmelt.fullmodel.setup import build_grid
 
     folder = Path(out) / f"nonfloating_{label}"
     entry = {"label": label, "times_s": list(times_s), "fields": [], "wall_s": 0.0}
@@ -288,9 +288,9 @@ def watched_run(scene, t_end_s: float, packing_cache=None, setup=None, stop=None
     ``setup`` (run -> None) may change the run before the first step; ``stop`` (run -> bool) ends it
     early.
     """
-    from fullmodel.driver import FullRun
-    from fullmodel.setup import PACKING_CACHE
-    from toolkit.errors import ConfigError, ModelRangeError, SolverDivergedError
+    from cdmelt.fullmodel.driver import FullRun
+    from cdmelt.fullmodel.setup import PACKING_CACHE
+    from cdmelt.toolkit.errors import ConfigError, ModelRangeError, SolverDivergedError
 
     out = {"stopped": "", "crashed": "", "nan": "", "step": 0, "rows": []}
     try:
@@ -383,7 +383,7 @@ def _lumped_heat_rate_W(t_s: float) -> float:
 def ratio_study(meshes=RATIO_MESHES_M, t_end_s: float = RATIO_WINDOW_S, log=None) -> dict:
     """(a) The single sphere at each mesh with the cell kernel, the Gaussian kernel and the Gaussian on
     the cell scale alone; heat rate at ``t_end_s`` against the lumped model's."""
-    from fullmodel.coupling import make_kernel
+    from cdmelt.fullmodel.coupling import make_kernel
 
     from .cases_full import sphere_scene
 

@@ -3,7 +3,7 @@ sensitivity to every assumed parameter.
 
 All three cases are in the ``full`` suite. Run one directly with::
 
-    PYTHONPATH=. python -m validation.cases_gasifier {recycling,long,sensitivity} [OUT_DIR]
+    PYTHONPATH=. python -m cdmelt.validation.cases_gasifier {recycling,long,sensitivity} [OUT_DIR]
 
 which prints its checks. The thesis's protocol (5000 s start-up, 600 s with and without recycling) is a
 transient: its figures are window means with their standard deviations. The steady states (the start-up
@@ -21,21 +21,21 @@ from pathlib import Path
 
 import numpy as np
 
-from reduced.gasifier1d import run as g1d
-from reduced.gasifier1d.model import WINDOW_STEPS
-from reduced.gasifier1d.params import GasifierParams, params_from_scene
-from reduced.gasifier1d.transient import branch
-from toolkit import particle_laws as pl
-from toolkit import refdata
-from toolkit.errors import CdmeltError
-from toolkit.gasmix import SPECIES
-from toolkit.scene import load_scene
+from cdmelt.reduced.gasifier1d import run as g1d
+from cdmelt.reduced.gasifier1d.model import WINDOW_STEPS
+from cdmelt.reduced.gasifier1d.params import GasifierParams, params_from_scene
+from cdmelt.reduced.gasifier1d.transient import branch
+from cdmelt.toolkit import particle_laws as pl
+from cdmelt.toolkit import refdata
+from cdmelt.toolkit.errors import CdmeltError
+from cdmelt.toolkit.gasmix import SPECIES
+from cdmelt.toolkit.scene import load_scene
 
 from .plotting import figure, save
 from .registry import CaseResult, case, check_below, check_true, reported
 
 SCENE = Path(__file__).parent / "cases" / "gasifier.toml"
-MODEL = "reduced.gasifier1d"
+MODEL = "cdmelt.reduced.gasifier1d"
 LEDGER_TOL = 1e-6
 STEADY_START, STEADY_CRITERION = "relaxed", "window"
 """How the recycling case solves its steady states (reduced.gasifier1d.model)."""

@@ -8,11 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
-from reduced import analytic, single
-from reduced.lumped import integrate
-from toolkit import materials, melting, refdata
-from toolkit.plan import make_plan
-from toolkit.scene import load_scene
+from cdmelt.reduced import analytic, single
+from cdmelt.reduced.lumped import integrate
+from cdmelt.toolkit import materials, melting, refdata
+from cdmelt.toolkit.plan import make_plan
+from cdmelt.toolkit.scene import load_scene
 
 from .plotting import figure, save
 from .registry import (CaseResult, PerfPoint, case, check_below, check_rel, check_true, reported)
@@ -245,7 +245,7 @@ def coarse_graining_reduced(out: Path) -> CaseResult:
 
 
 @case("removal_temperature", "Removal temperature of a non-isothermal particle from the diameter law Eq. 42",
-      scenes=("gasifier.toml",), models=("toolkit.melting",))
+      scenes=("gasifier.toml",), models=("cdmelt.toolkit.melting",))
 def removal_temperature(out: Path) -> CaseResult:
     """beta = 1 - (d/d0)^3 with d linear in T (Eq. 42) reaches 0.95 at theta = 1 - 0.05^(1/3)."""
     res = CaseResult("removal_temperature", "Removal temperature of a non-isothermal particle from the diameter "
@@ -264,7 +264,7 @@ def removal_temperature(out: Path) -> CaseResult:
     d = np.array([melting.melting_range_diameter_m(d0, T, T_s, T_l) for T in T_grid])
     b = 1.0 - (d / d0) ** 3
     T_toolkit = float(np.interp(beta, b, T_grid))
-    res.checks.append(check_rel("removal temperature of MSW/slag [K]", "toolkit.melting Eq. 42", T_toolkit,
+    res.checks.append(check_rel("removal temperature of MSW/slag [K]", "cdmelt.toolkit.melting Eq. 42", T_toolkit,
                                 stated.value, 1.0 / stated.value, f"thesis §{stated.section}: sample MSW particle "
                                 "removed at 1517 K (stated_results.csv)", "the thesis states whole kelvins: 1 K"))
     wax = materials.solid("wax")

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
-from reduced import reactive
-from toolkit import refdata
-from toolkit import particle_laws as pl
+from cdmelt.reduced import reactive
+from cdmelt.toolkit import refdata
+from cdmelt.toolkit import particle_laws as pl
 
 from .plotting import figure, save
 from .registry import CaseResult, case, check_abs, check_below, check_true, reported
@@ -25,7 +25,7 @@ _SHADE = {"vaporization": "tab:blue", "devolatilization": "tab:orange", "surface
 
 
 @case("msw_particle_life", "Life of a sample MSW particle: drying, devolatilization, char, combustion-melting",
-      models=("reduced.reactive",))
+      models=("cdmelt.reduced.reactive",))
 def msw_particle_life(out: Path) -> CaseResult:
     title = "Life of a sample MSW particle: drying, devolatilization, char, combustion-melting"
     res = CaseResult("msw_particle_life", title)
@@ -35,24 +35,24 @@ def msw_particle_life(out: Path) -> CaseResult:
                  "kinetics alone (no film limit), as the thesis.")
     t0 = time.perf_counter()
     r = reactive.integrate(SETUP)
-    res.wall_s["reduced.reactive"] = time.perf_counter() - t0
-    res.ledger["reduced.reactive"] = r.energy_closure
+    res.wall_s["cdmelt.reduced.reactive"] = time.perf_counter() - t0
+    res.ledger["cdmelt.reduced.reactive"] = r.energy_closure
     stated = refdata.stated("msw_sample_removal_temperature_K")
-    res.checks.append(check_abs("removal temperature [K]", "reduced.reactive", r.T_removed_K, stated.value, 1.0, "K",
+    res.checks.append(check_abs("removal temperature [K]", "cdmelt.reduced.reactive", r.T_removed_K, stated.value, 1.0, "K",
                                 f"thesis §{stated.section}: removed at 1517 K (stated_results.csv)",
                                 "Eq. 42 geometry: 1421 + (1 - 0.05^(1/3)) 152 = 1517.0 K; whole kelvins"))
     seq = r.law_sequence()
     want = ["vaporization", "devolatilization", "surface_reactions", "combustion_melting"]
-    res.checks.append(check_true("law sequence (number of laws)", "reduced.reactive", len(seq), seq == want,
+    res.checks.append(check_true("law sequence (number of laws)", "cdmelt.reduced.reactive", len(seq), seq == want,
                                  " -> ".join(want), "thesis Fig. 3.2 / Fig. 6.2", "got " + " -> ".join(seq)))
-    res.checks.append(check_below("energy ledger closure", "reduced.reactive", r.energy_closure, 1e-9,
+    res.checks.append(check_below("energy ledger closure", "cdmelt.reduced.reactive", r.energy_closure, 1e-9,
                                   "H_end + melt enthalpy - H_0 = heat from gas - gas enthalpy (particle_laws)"))
-    res.checks.append(check_below("element ledger closure (C, H, O, N)", "reduced.reactive", r.element_closure,
+    res.checks.append(check_below("element ledger closure (C, H, O, N)", "cdmelt.reduced.reactive", r.element_closure,
                                   1e-9, "particle + melt + exchanged gas"))
     for label, value in (("drying end", r.t_drying_end_s), ("devolatilization end", r.t_devolatilization_end_s),
                          ("solidus reached", r.t_solidus_s), ("char burnout", r.t_char_burnout_s),
                          ("removal", r.t_removed_s)):
-        res.checks.append(reported(f"time of {label} [s]", "reduced.reactive", value,
+        res.checks.append(reported(f"time of {label} [s]", "cdmelt.reduced.reactive", value,
                                    "no digitised data (Fig. 6.2); depends on the assumed gas history"))
     c = r.columns
     fig, (ax1, ax2) = figure(ncols=2)

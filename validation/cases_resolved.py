@@ -6,8 +6,8 @@ import dataclasses
 import time
 from pathlib import Path
 
-from reduced import lumped, resolved, single
-from toolkit.plan import make_plan
+from cdmelt.reduced import lumped, resolved, single
+from cdmelt.toolkit.plan import make_plan
 
 from .cases_particle import case_scene
 from .plotting import figure, save

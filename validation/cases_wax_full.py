@@ -29,8 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
-from fullmodel import driver
-from toolkit.scene import load_scene
+from cdmelt.fullmodel import driver
+from cdmelt.toolkit.scene import load_scene
 
 CASES = Path(__file__).resolve().parent / "cases"
 DT_FLUID_S = 2.0

@@ -18,7 +18,7 @@ is followed by what the thesis shows of this case:
 
 The thesis's "y" is our flow axis z. Planes between two cell layers are the mean of the two.
 
-Run: ``PYTHONPATH=. python -m validation.cases_wax_layer OUT [--t-end 500] [--set key=value ...]``
+Run: ``PYTHONPATH=. python -m cdmelt.validation.cases_wax_layer OUT [--t-end 500] [--set key=value ...]``
 -> OUT/run (results folder), OUT/wax_layer_maps.npz and .png, OUT/wax_layer_history.png,
 OUT/wax_layer.json. ``--restart`` continues OUT/run from its checkpoint.
 """
@@ -32,10 +32,10 @@ from pathlib import Path
 
 import numpy as np
 
-from fullmodel import driver
-from fullmodel.setup import GAS, LIQUID, build_grid
-from toolkit import refdata
-from toolkit.scene import load_scene
+from cdmelt.fullmodel import driver
+from cdmelt.fullmodel.setup import GAS, LIQUID, build_grid
+from cdmelt.toolkit import refdata
+from cdmelt.toolkit.scene import load_scene
 
 from .registry import CaseResult, case, check_below, reported
 
@@ -134,7 +134,7 @@ def wax_history(out_dir: Path) -> dict:
 def run_so_far(run_dir: Path) -> dict:
     """The figures of a results folder: its summary.json, or, for a run still going or stopped, the
     same figures from its last checkpoint (`fullmodel.output`)."""
-    from fullmodel import output
+    from cdmelt.fullmodel import output
 
     if (Path(run_dir) / "summary.json").exists():
         return json.loads((Path(run_dir) / "summary.json").read_text())
@@ -147,7 +147,7 @@ def run_so_far(run_dir: Path) -> dict:
 
 def bed1d_reference() -> dict:
     """The 1D bed model on the same physics (thesis §5.2 scene of `reduced.bed1d`)."""
-    from reduced.bed1d import run as bed1d_run
+    from cdmelt.reduced.bed1d import run as bed1d_run
 
     res = bed1d_run.run_scene(load_scene(BED1D_SCENE))
     out = {k: float(v) for k, v in res.metrics.items() if isinstance(v, (int, float))}
@@ -227,9 +227,9 @@ def full_wax_layer(out: Path) -> CaseResult:
                                th["wax_bed_base_pressure_mbar"]))
     bed = r["bed1d"]
     res.checks.append(reported("wax layer melted, 1D bed [s]", "bed1d", bed["layer_melted_s:layer1_wax"],
-                               "reduced.bed1d on wax_bed.toml (same physics, void 0.325)"))
+                               "cdmelt.reduced.bed1d on wax_bed.toml (same physics, void 0.325)"))
     res.checks.append(reported("pressure at y = 0.05 m, 1D bed [mbar]", "bed1d", bed["p_probe_base_mbar"],
-                               "reduced.bed1d on wax_bed.toml"))
+                               "cdmelt.reduced.bed1d on wax_bed.toml"))
     res.wall_s["full"] = r["wall_time_s"]
     return res
 

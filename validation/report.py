@@ -7,7 +7,7 @@ import math
 import platform
 import time
 
-from toolkit import __version__, outdir, refdata
+from cdmelt.toolkit import __version__, outdir, refdata
 
 from .registry import cases_for
 

@@ -11,7 +11,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
-from toolkit import outdir
+from cdmelt.toolkit import outdir
 
 from . import charts, report
 from .registry import CaseResult, cases_for

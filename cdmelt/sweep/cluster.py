@@ -25,7 +25,7 @@ import inspect
 import logging
 import os
 
-from toolkit.errors import ConfigError
+from cdmelt.toolkit.errors import ConfigError
 
 QUEUES = ("slurm", "pbs")
 CONNECT_TIMEOUT_S = 10

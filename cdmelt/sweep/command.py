@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 
-from toolkit.errors import ConfigError
+from cdmelt.toolkit.errors import ConfigError
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

@@ -42,8 +42,8 @@ from pathlib import Path
 
 import numpy as np
 
-from toolkit.errors import ConfigError
-from toolkit.scene import apply_overrides, load_scene, parse_override
+from cdmelt.toolkit.errors import ConfigError
+from cdmelt.toolkit.scene import apply_overrides, load_scene, parse_override
 
 TOP_KEYS = ("scene", "runner", "model", "fixed", "set", "grid", "sample", "cluster")
 SAMPLE_KEYS = ("method", "n", "seed", "ranges")

@@ -16,7 +16,7 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from toolkit.results import atomic_write_text
+from cdmelt.toolkit.results import atomic_write_text
 
 from . import runner as case_runner
 from .design import Sweep, case_hash, load_sweep
@@ -52,7 +52,7 @@ def _write_design(out: Path, sweep: Sweep, hashes: dict) -> None:
 
 
 def _running(client, keys: set) -> int:
-    """Cases executing now: this sweep's tasks on the workers, at most one per worker thread."""
+    """Cases executing at the call: this sweep's tasks on the workers, at most one per worker thread."""
     try:
         processing = client.processing()
         threads = sum(w.get("nthreads", 1) for w in client.scheduler_info()["workers"].values())

@@ -22,8 +22,8 @@ import os
 import time
 from pathlib import Path
 
-from toolkit.errors import CdmeltError
-from toolkit.results import SUMMARY, atomic_write_text
+from cdmelt.toolkit.errors import CdmeltError
+from cdmelt.toolkit.results import SUMMARY, atomic_write_text
 
 CASE_FILE = "case.json"
 ATTEMPTS_FILE = "attempts.log"
@@ -44,9 +44,9 @@ def _run_cli(scene_path: str, overrides: tuple, out: Path, model: str | None) ->
 
 
 def _run_gasifier_steady(scene_path: str, overrides: tuple, out: Path, model: str | None) -> None:
-    from reduced.gasifier1d import run as g1d
-    from reduced.gasifier1d.params import params_from_scene
-    from toolkit.scene import load_scene
+    from cdmelt.reduced.gasifier1d import run as g1d
+    from cdmelt.reduced.gasifier1d.params import params_from_scene
+    from cdmelt.toolkit.scene import load_scene
 
     scene = load_scene(scene_path, overrides)
     result, _ = g1d.run_steady(params_from_scene(scene), scene=scene, start="relaxed", criterion="window")

@@ -13,7 +13,7 @@ import io
 import math
 from pathlib import Path
 
-from toolkit.results import atomic_write_text
+from cdmelt.toolkit.results import atomic_write_text
 
 TABLE = "sweep.csv"
 FIXED_COLUMNS = ("label", "status", "wall_s", "error")

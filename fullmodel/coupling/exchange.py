@@ -22,11 +22,11 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from toolkit.convection import NU_CONSTANT, particle_h_W_m2K_nb
-from toolkit.correlations import (DRAG_PAIR_ID, NUSSELT_ID, drag_coefficient_morsi_alexander_nb, drag_pair_K_nb,
+from cdmelt.toolkit.convection import NU_CONSTANT, particle_h_W_m2K_nb
+from cdmelt.toolkit.correlations import (DRAG_PAIR_ID, NUSSELT_ID, drag_coefficient_morsi_alexander_nb, drag_pair_K_nb,
                                   relaxation_time_s_nb)
-from toolkit.errors import ConfigError, ModelNotAvailableError, ModelRangeError
-from toolkit.groups import reynolds_nb
+from cdmelt.toolkit.errors import ConfigError, ModelNotAvailableError, ModelRangeError
+from cdmelt.toolkit.groups import reynolds_nb
 
 from .kernel import Kernel
 

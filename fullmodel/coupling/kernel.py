@@ -58,7 +58,7 @@ import scipy.sparse as sp
 from numba import njit
 from scipy.spatial import cKDTree
 
-from toolkit.errors import ConfigError
+from cdmelt.toolkit.errors import ConfigError
 
 from ..grid import Grid
 

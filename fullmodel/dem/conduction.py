@@ -21,12 +21,12 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from toolkit.contact_conduction import (
+from cdmelt.toolkit.contact_conduction import (
     contact_conductance_W_K,
     pair_contact_radius_m,
     wall_contact_radius_m,
 )
-from toolkit.errors import ConfigError
+from cdmelt.toolkit.errors import ConfigError
 
 from .walls import wall_contact_nb
 
@@ -54,7 +54,7 @@ def conduction_data(k_class_W_mK, k_wall_W_mK=None, T_wall_K=()):
 
 def conduction_data_from_scene(scene):
     """ConductionData of a scene (class order = scene.solids); ConfigError names a class without conductivity."""
-    from toolkit import derived
+    from cdmelt.toolkit import derived
 
     ks = []
     for i, s in enumerate(scene.solids):

@@ -18,8 +18,8 @@ import numpy as np
 import numba
 from numba import njit
 
-from toolkit.contact import RECOMMENDED_STEPS_PER_COLLISION, collision_time_nb
-from toolkit.errors import ConfigError, SolverDivergedError
+from cdmelt.toolkit.contact import RECOMMENDED_STEPS_PER_COLLISION, collision_time_nb
+from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
 
 from . import forces as fo
 from .forces import pair_forces_parallel, pair_forces_range, pair_forces_scatter

@@ -24,7 +24,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from toolkit.errors import ConfigError
+from cdmelt.toolkit.errors import ConfigError
 
 #: Tries of random positions per parcel before the region counts as too full.
 MAX_TRIES_PER_PARCEL = 200
@@ -357,7 +357,7 @@ def feed_from_scene(scene, region: FeedRegion, spread=RR_SPREAD_ASSUMED, seed=0)
     its parcel diameter and size range (diameter_m .. diameter_max_m), material density and
     [gasifier] feed_T_K. `spread` is the ASSUMED Rosin–Rammler n of every class. The region must lie
     in the scene's domain (`check_region_in_geometry`)."""
-    from toolkit import derived
+    from cdmelt.toolkit import derived
 
     if getattr(scene, "gasifier", None) is None:
         raise ConfigError("feed_from_scene needs a scene with a [gasifier] section (the feed rates)")

@@ -37,9 +37,9 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from toolkit.contact import (coulomb_tangential_force_nb, normal_force_nb,
+from cdmelt.toolkit.contact import (coulomb_tangential_force_nb, normal_force_nb,
                              tangential_spring_force_nb)
-from toolkit.errors import ConfigError
+from cdmelt.toolkit.errors import ConfigError
 
 from .walls import wall_contact_nb
 

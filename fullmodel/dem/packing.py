@@ -28,8 +28,8 @@ import numbers
 
 import numpy as np
 
-from toolkit import derived
-from toolkit.errors import ConfigError, SolverDivergedError
+from cdmelt.toolkit import derived
+from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
 
 from .engine import Engine
 from .particles import STATE_ARRAYS, Particles
@@ -355,7 +355,7 @@ def load_stiffened_scene(path, spring_factor=1.0):
     The DEM step is kept, so the scene's own check refuses a factor that leaves fewer
     than `toolkit.contact.MIN_STEPS_PER_COLLISION` steps in a collision.
     """
-    from toolkit.scene import load_scene
+    from cdmelt.toolkit.scene import load_scene
 
     if isinstance(spring_factor, bool) or not (isinstance(spring_factor, numbers.Real) and spring_factor > 0
                                                 and math.isfinite(spring_factor)):

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from toolkit.errors import ConfigError
+from cdmelt.toolkit.errors import ConfigError
 
 #: Per-particle arrays, in the order `permute` applies them. Derived arrays
 #: (radius, mass, inertia) are recomputed from these, never stored apart.

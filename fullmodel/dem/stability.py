@@ -14,7 +14,7 @@ Two measurements per (N, eta), both with this engine:
   the energy of lifting the heap by one diameter.
 
 The thesis's recommendation, t_coll >= 15 dt (§4.3.3, `RECOMMENDED_STEPS_PER_COLLISION`),
-is marked on the map. Run ``python -m fullmodel.dem.stability`` to write
+is marked on the map. Run ``python -m cdmelt.fullmodel.dem.stability`` to write
 benchmarks/results/dem_stability_map.csv and .png.
 """
 
@@ -27,8 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from toolkit.contact import RECOMMENDED_STEPS_PER_COLLISION, collision_time_s
-from toolkit.errors import SolverDivergedError
+from cdmelt.toolkit.contact import RECOMMENDED_STEPS_PER_COLLISION, collision_time_s
+from cdmelt.toolkit.errors import SolverDivergedError
 
 from .engine import Engine
 from .forces import PairTable

@@ -10,7 +10,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from toolkit.outdir import atomic_write_text
+from cdmelt.toolkit.outdir import atomic_write_text
 
 _VTK_TYPES = {np.dtype(np.float64): "Float64", np.dtype(np.int64): "Int64", np.dtype(np.int32): "Int32",
               np.dtype(np.uint8): "UInt8"}

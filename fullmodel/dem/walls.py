@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from toolkit.errors import ConfigError
+from cdmelt.toolkit.errors import ConfigError
 
 PLANE = 0
 FRUSTUM = 1

@@ -18,8 +18,8 @@ from typing import Protocol
 
 import numpy as np
 
-from toolkit.errors import ConfigError, ModelRangeError
-from toolkit.gasmix import (
+from cdmelt.toolkit.errors import ConfigError, ModelRangeError
+from cdmelt.toolkit.gasmix import (
     MASS_FRACTION_SUM_TOLERANCE,
     SPECIES,
     gas_mixture,

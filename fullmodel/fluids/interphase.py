@@ -16,10 +16,10 @@ from typing import Callable
 
 import numpy as np
 
-from toolkit.correlations import (DRAG_PAIR, DROPLET_DIAMETER_MIN_M, denser_first, droplet_diameter_m,
+from cdmelt.toolkit.correlations import (DRAG_PAIR, DROPLET_DIAMETER_MIN_M, denser_first, droplet_diameter_m,
                                   gas_liquid_heat_W_m3, interfacial_area_density_1_m, ranz_marshall)
-from toolkit.errors import ConfigError
-from toolkit.groups import nusselt_to_h, prandtl, reynolds
+from cdmelt.toolkit.errors import ConfigError
+from cdmelt.toolkit.groups import nusselt_to_h, prandtl, reynolds
 
 ALPHA_Q_MIN = 1e-8
 """Smallest fraction of the lighter phase passed to a drag law (the laws need alpha_q > 0)."""

@@ -20,7 +20,7 @@ import scipy.sparse.linalg as spla
 from numba import njit
 from scipy.linalg import lapack
 
-from toolkit.errors import ConfigError, SolverDivergedError
+from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
 
 from ..grid import sl
 

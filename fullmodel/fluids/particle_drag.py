@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from toolkit.correlations import DRAG_PAIR
+from cdmelt.toolkit.correlations import DRAG_PAIR
 
 from ..grid import Grid, sl
 from .interphase import ALPHA_Q_MIN

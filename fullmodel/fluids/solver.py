@@ -69,8 +69,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from toolkit.correlations import DRAG_PAIR
-from toolkit.errors import ConfigError, SolverDivergedError
+from cdmelt.toolkit.correlations import DRAG_PAIR
+from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
 
 from ..grid import T_REF_K, Grid, Patch, side_name, sl
 from . import coupled, energy, linsolve, momentum, pressure, transport

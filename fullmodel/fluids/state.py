@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from toolkit.errors import ConfigError
+from cdmelt.toolkit.errors import ConfigError
 
 from ..grid import T_REF_K, Grid
 from .gas import IdealGas, composition_vector, uniform_Y

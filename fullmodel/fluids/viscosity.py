@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from toolkit.materials import wax_liquid_viscosity_Pa_s
+from cdmelt.toolkit.materials import wax_liquid_viscosity_Pa_s
 
 PHASE_VISCOSITY = {"wax_liquid": wax_liquid_viscosity_Pa_s}
 """Viscosity laws mu(T_K) [Pa s] by name: 'wax_liquid' is thesis Table 5.1, 0.001 exp(-4.25 + 1790/T)."""

@@ -21,8 +21,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from toolkit.errors import ConfigError, ModelRangeError, SolverDivergedError
-from toolkit.gas_kinetics import STATUS_MESSAGES, STATUS_OK, ChemistrySettings, react_cells
+from cdmelt.toolkit.errors import ConfigError, ModelRangeError, SolverDivergedError
+from cdmelt.toolkit.gas_kinetics import STATUS_MESSAGES, STATUS_OK, ChemistrySettings, react_cells
 
 from ..fluids.solver import FluidSolver, StepReport, merged_report
 from ..fluids.state import Coupling, FlowState

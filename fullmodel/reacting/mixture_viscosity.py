@@ -11,8 +11,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from toolkit.errors import ModelRangeError
-from toolkit.gas_thermo import (
+from cdmelt.toolkit.errors import ModelRangeError
+from cdmelt.toolkit.gas_thermo import (
     N_SPECIES,
     gas_thermo_data,
     mixture_conductivity_W_mK_nb,

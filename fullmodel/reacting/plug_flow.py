@@ -20,10 +20,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from fullmodel.reacting.split import SPLITTINGS, split_step
-from toolkit.errors import ConfigError, SolverDivergedError
-from toolkit.gas_kinetics import ChemistrySettings, react_cells
-from toolkit.gas_thermo import (
+from cdmelt.fullmodel.reacting.split import SPLITTINGS, split_step
+from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
+from cdmelt.toolkit.gas_kinetics import ChemistrySettings, react_cells
+from cdmelt.toolkit.gas_thermo import (
     N_SPECIES,
     checked_mass_fractions,
     checked_pressure,

@@ -23,7 +23,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import TypeVar
 
-from toolkit.errors import ConfigError
+from cdmelt.toolkit.errors import ConfigError
 
 State = TypeVar("State")
 Operator = Callable[[State, float], State]

@@ -37,8 +37,8 @@ from __future__ import annotations
 
 import numba as nb
 
-from toolkit.convection import particle_h_W_m2K_nb
-from toolkit.correlations import NUSSELT_ID, drag_pair_K_nb
+from cdmelt.toolkit.convection import particle_h_W_m2K_nb
+from cdmelt.toolkit.correlations import NUSSELT_ID, drag_pair_K_nb
 
 _WAKAO_KAGUEI = NUSSELT_ID["wakao_kaguei"]
 

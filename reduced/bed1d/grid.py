@@ -23,8 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from toolkit import derived
-from toolkit.errors import ConfigError
+from cdmelt.toolkit import derived
+from cdmelt.toolkit.errors import ConfigError
 
 
 @dataclass(frozen=True)

@@ -62,11 +62,11 @@ import math
 import numba as nb
 import numpy as np
 
-from toolkit.correlations import (DROPLET_DIAMETER_MIN_M, drag_pair_K_nb, droplet_diameter_nb,  # noqa: F401
+from cdmelt.toolkit.correlations import (DROPLET_DIAMETER_MIN_M, drag_pair_K_nb, droplet_diameter_nb,  # noqa: F401
                                   ranz_marshall_nb)
-from toolkit.errors import ModelNotAvailableError
-from toolkit.groups import nusselt_to_h_nb, reynolds_nb
-from toolkit.materials import T_REF_K, wax_liquid_viscosity_Pa_s
+from cdmelt.toolkit.errors import ModelNotAvailableError
+from cdmelt.toolkit.groups import nusselt_to_h_nb, reynolds_nb
+from cdmelt.toolkit.materials import T_REF_K, wax_liquid_viscosity_Pa_s
 
 #: The liquid speed of a cell is evaluated at no less than this liquid fraction: the speed has a finite
 #: limit as the liquid vanishes (the terminal speed of a floor-sized droplet where no solid holds it), and

@@ -59,11 +59,11 @@ import numba as nb
 import numpy as np
 import scipy.sparse as sp
 
-from reduced.lumped import LAW_INERT
-from toolkit.liquid_solid_heat import wetted_h_W_m2K_nb
-from toolkit.materials import T_REF_K
-from toolkit.melting import sphere_diameter_m
-from toolkit.softening import flattened_diameter_m, layer_shrinkage_nb, packed_height_fraction_nb
+from cdmelt.reduced.lumped import LAW_INERT
+from cdmelt.toolkit.liquid_solid_heat import wetted_h_W_m2K_nb
+from cdmelt.toolkit.materials import T_REF_K
+from cdmelt.toolkit.melting import sphere_diameter_m
+from cdmelt.toolkit.softening import flattened_diameter_m, layer_shrinkage_nb, packed_height_fraction_nb
 
 from .gas import gas_liquid_K_nb, gas_solid_K_nb, heat_transfer_coefficient_nb, pressure_gradient_Pa_m_nb
 from .grid import Grid, LayerSpec

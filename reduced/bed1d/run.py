@@ -45,13 +45,13 @@ from pathlib import Path
 
 import numpy as np
 
-from reduced.lumped import LAWS, LAW_INERT, LAW_ISOTHERMAL
-from toolkit import checkpoint, derived, outdir, plan, results, softening
-from toolkit.convection import NU_CONSTANT
-from toolkit.correlations import DRAG_PAIR_ID, NUSSELT_ID
-from toolkit.errors import ConfigError, ModelNotAvailableError, ModelRangeError
-from toolkit.liquid_solid_heat import ONDA_RANGES, critical_surface_tension_N_m
-from toolkit.refdata import materials_table
+from cdmelt.reduced.lumped import LAWS, LAW_INERT, LAW_ISOTHERMAL
+from cdmelt.toolkit import checkpoint, derived, outdir, plan, results, softening
+from cdmelt.toolkit.convection import NU_CONSTANT
+from cdmelt.toolkit.correlations import DRAG_PAIR_ID, NUSSELT_ID
+from cdmelt.toolkit.errors import ConfigError, ModelNotAvailableError, ModelRangeError
+from cdmelt.toolkit.liquid_solid_heat import ONDA_RANGES, critical_surface_tension_N_m
+from cdmelt.toolkit.refdata import materials_table
 
 from . import model
 from .grid import bed_geometry, make_grid

@@ -79,9 +79,9 @@ import math
 
 import numba as nb
 
-from reduced.lumped import LAW_INERT, LAW_ISOTHERMAL
-from toolkit.materials import T_REF_K
-from toolkit.melting import sphere_diameter_m
+from cdmelt.reduced.lumped import LAW_INERT, LAW_ISOTHERMAL
+from cdmelt.toolkit.materials import T_REF_K
+from cdmelt.toolkit.melting import sphere_diameter_m
 
 #: Below this fraction of its initial mass a cell's solid counts as gone (no exchange, no diameter).
 EMPTY_MASS_FRACTION = 1e-12

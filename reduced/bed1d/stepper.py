@@ -26,7 +26,7 @@ import scipy.sparse as sp
 from scipy.integrate import BDF
 from scipy.integrate._ivp.ivp import MESSAGES, find_active_events, handle_events, prepare_events
 
-from toolkit.errors import SolverDivergedError
+from cdmelt.toolkit.errors import SolverDivergedError
 
 #: Solver attributes a snapshot holds (arrays and scalars), besides the Jacobian.
 _SOLVER_ARRAYS = ("y", "D", "atol")

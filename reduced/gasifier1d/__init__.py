@@ -8,9 +8,9 @@ hold-up and tap), :mod:`.conduction` (bed conduction), :mod:`.ledger` (balances)
 for that march), :mod:`.run` (scene entry point, results folder). Model notes: ``docs/notes/gasifier1d.md``.
 """
 
-from reduced.gasifier1d.params import GasifierParams, params_from_scene
-from reduced.gasifier1d.model import SteadyState, run_to_steady, solve_steady, starting_shaft
-from reduced.gasifier1d.transient import Shaft
+from cdmelt.reduced.gasifier1d.params import GasifierParams, params_from_scene
+from cdmelt.reduced.gasifier1d.model import SteadyState, run_to_steady, solve_steady, starting_shaft
+from cdmelt.reduced.gasifier1d.transient import Shaft
 
 __all__ = ["GasifierParams", "params_from_scene", "SteadyState", "run_to_steady", "solve_steady", "starting_shaft",
            "Shaft"]

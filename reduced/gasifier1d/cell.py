@@ -16,12 +16,12 @@ import numba as nb
 import numpy as np
 from scipy.optimize import brentq
 
-from toolkit import particle_laws as pl
-from toolkit.particle_laws import R_CHAR_CO2, R_CHAR_H2O, R_CHAR_O2
-from toolkit.errors import CdmeltError, SolverDivergedError
-from reduced.gasifier1d import gas as gasmod
-from reduced.gasifier1d.gas import N_SPECIES
-from reduced.gasifier1d.cohorts import char_conductance_nb, step_cohorts_nb, char_takers_nb
+from cdmelt.toolkit import particle_laws as pl
+from cdmelt.toolkit.particle_laws import R_CHAR_CO2, R_CHAR_H2O, R_CHAR_O2
+from cdmelt.toolkit.errors import CdmeltError, SolverDivergedError
+from cdmelt.reduced.gasifier1d import gas as gasmod
+from cdmelt.reduced.gasifier1d.gas import N_SPECIES
+from cdmelt.reduced.gasifier1d.cohorts import char_conductance_nb, step_cohorts_nb, char_takers_nb
 
 O2, CO2, CO, H2O, H2 = (gasmod.SPECIES.index(s) for s in ("O2", "CO2", "CO", "H2O", "H2"))
 

@@ -13,12 +13,12 @@ import math
 import numba as nb
 import numpy as np
 
-from toolkit import melting
-from toolkit import particle_laws as pl
-from toolkit.particle_laws import (WATER, VOLATILE, CHAR, ASH, N_MASSES, STATE_T_K, STATE_M_SOLIDUS_KG,
+from cdmelt.toolkit import melting
+from cdmelt.toolkit import particle_laws as pl
+from cdmelt.toolkit.particle_laws import (WATER, VOLATILE, CHAR, ASH, N_MASSES, STATE_T_K, STATE_M_SOLIDUS_KG,
     STATE_RHO_SOLIDUS_KG_M3)
-from toolkit.correlations import wakao_kaguei_nb
-from reduced.gasifier1d.gas import N_SPECIES
+from cdmelt.toolkit.correlations import wakao_kaguei_nb
+from cdmelt.reduced.gasifier1d.gas import N_SPECIES
 
 
 @nb.njit(cache=True)

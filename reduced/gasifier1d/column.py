@@ -14,12 +14,12 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from toolkit import particle_laws as pl
-from toolkit.particle_laws import (WATER, VOLATILE, CHAR, ASH, N_MASSES, STATE_T_K, STATE_ACCOUNT_J,
+from cdmelt.toolkit import particle_laws as pl
+from cdmelt.toolkit.particle_laws import (WATER, VOLATILE, CHAR, ASH, N_MASSES, STATE_T_K, STATE_ACCOUNT_J,
     STATE_D_SOLIDUS_M, STATE_M_SOLIDUS_KG, STATE_RHO_SOLIDUS_KG_M3, STATE_CP_SOLIDUS_J_KGK)
-from toolkit.errors import SolverDivergedError
-from toolkit import melting
-from reduced.gasifier1d.cohorts import particle_diameter_m_nb, particle_volume_m3_nb
+from cdmelt.toolkit.errors import SolverDivergedError
+from cdmelt.toolkit import melting
+from cdmelt.reduced.gasifier1d.cohorts import particle_diameter_m_nb, particle_volume_m3_nb
 
 CLASSES = ("msw", "coal", "slag")
 

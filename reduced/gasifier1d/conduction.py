@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import solve_banded
 
-from toolkit.correlations import breitbach_barthels_conductivity_W_mK
-from reduced.gasifier1d.grid import shaft_diameter_m
+from cdmelt.toolkit.correlations import breitbach_barthels_conductivity_W_mK
+from cdmelt.reduced.gasifier1d.grid import shaft_diameter_m
 
 
 def face_conductances_W_K(params, grid, T_K, diameter_m, holds):

@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from toolkit import particle_laws as pl
-from toolkit.particle_laws import N_MASSES
-from reduced.gasifier1d import gas as gasmod
+from cdmelt.toolkit import particle_laws as pl
+from cdmelt.toolkit.particle_laws import N_MASSES
+from cdmelt.reduced.gasifier1d import gas as gasmod
 
 T_REF_K = 298.15
 

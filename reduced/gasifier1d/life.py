@@ -11,9 +11,9 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from reduced.gasifier1d.cohorts import step_cohorts_nb, takes_char_gas_nb
-from reduced.gasifier1d.gas import PROP_CP, PROP_K, PROP_MU, PROP_RHO, PROP_U
-from reduced.gasifier1d.column import merge_pieces_nb, pieces_nb, volumes_nb
+from cdmelt.reduced.gasifier1d.cohorts import step_cohorts_nb, takes_char_gas_nb
+from cdmelt.reduced.gasifier1d.gas import PROP_CP, PROP_K, PROP_MU, PROP_RHO, PROP_U
+from cdmelt.reduced.gasifier1d.column import merge_pieces_nb, pieces_nb, volumes_nb
 
 LIFE_OK, LIFE_TOO_LONG, LIFE_OVERFLOW = 0, 1, 2
 """Status of :func:`march_life_nb`: done; still alive after ``max_ages`` steps; above the shaft top."""

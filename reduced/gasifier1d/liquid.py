@@ -14,11 +14,11 @@ from typing import NamedTuple
 import numpy as np
 from scipy.optimize import brentq
 
-from toolkit import particle_laws as pl
-from toolkit.correlations import DRAG_PAIR_ID, DROPLET_DIAMETER_MIN_M, droplet_diameter_nb
-from toolkit.errors import SolverDivergedError
-from reduced.bed1d.gas import gas_solid_K_nb
-from reduced.bed1d.liquid import ALPHA_L_MIN, liquid_speed_nb
+from cdmelt.toolkit import particle_laws as pl
+from cdmelt.toolkit.correlations import DRAG_PAIR_ID, DROPLET_DIAMETER_MIN_M, droplet_diameter_nb
+from cdmelt.toolkit.errors import SolverDivergedError
+from cdmelt.reduced.bed1d.gas import gas_solid_K_nb
+from cdmelt.reduced.bed1d.liquid import ALPHA_L_MIN, liquid_speed_nb
 
 GRAVITY_M_S2 = 9.80665
 DRAG_ID = DRAG_PAIR_ID["gidaspow"]     # the thesis's pair (§3.4.2)

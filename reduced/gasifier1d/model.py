@@ -15,11 +15,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-from toolkit.errors import ConfigError, SolverDivergedError
-from reduced.gasifier1d import steady
-from reduced.gasifier1d.ledger import steady_residual, window_residual
-from reduced.gasifier1d.params import GasifierParams
-from reduced.gasifier1d.transient import Shaft
+from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
+from cdmelt.reduced.gasifier1d import steady
+from cdmelt.reduced.gasifier1d.ledger import steady_residual, window_residual
+from cdmelt.reduced.gasifier1d.params import GasifierParams
+from cdmelt.reduced.gasifier1d.transient import Shaft
 
 SETTLE_STEPS = 10
 """Consecutive steps below the tolerance that make a steady state, criterion ``"consecutive"`` (200 s at the

@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-from toolkit.errors import ConfigError
+from cdmelt.toolkit.errors import ConfigError
 
 NORMAL_T_K = 273.15
 """Normal conditions of a normal cubic metre (DIN 1343): 273.15 K, 101325 Pa."""

@@ -24,17 +24,17 @@ from typing import NamedTuple
 
 import numpy as np
 
-from reduced.gasifier1d import gas as gasmod
-from reduced.gasifier1d.column import CLASSES
-from reduced.gasifier1d.grid import height_of_bulk_volume_m
-from reduced.gasifier1d.ledger import steady_residual, window_accumulation
-from reduced.gasifier1d.model import SteadyState, run_to_steady, starting_shaft
-from reduced.gasifier1d.params import GasifierParams, params_from_scene
-from reduced.gasifier1d.transient import REMOVAL_FIELDS, Shaft, branch
-from toolkit import outdir
-from toolkit import particle_laws as pl
-from toolkit.gasmix import SPECIES
-from toolkit.particle_laws import ASH, CHAR, STATE_T_K, VOLATILE, WATER
+from cdmelt.reduced.gasifier1d import gas as gasmod
+from cdmelt.reduced.gasifier1d.column import CLASSES
+from cdmelt.reduced.gasifier1d.grid import height_of_bulk_volume_m
+from cdmelt.reduced.gasifier1d.ledger import steady_residual, window_accumulation
+from cdmelt.reduced.gasifier1d.model import SteadyState, run_to_steady, starting_shaft
+from cdmelt.reduced.gasifier1d.params import GasifierParams, params_from_scene
+from cdmelt.reduced.gasifier1d.transient import REMOVAL_FIELDS, Shaft, branch
+from cdmelt.toolkit import outdir
+from cdmelt.toolkit import particle_laws as pl
+from cdmelt.toolkit.gasmix import SPECIES
+from cdmelt.toolkit.particle_laws import ASH, CHAR, STATE_T_K, VOLATILE, WATER
 
 LAW_NAMES = {v: k for k, v in pl.LAWS.items()}
 

@@ -14,14 +14,14 @@ from typing import NamedTuple
 
 import numpy as np
 
-from toolkit import particle_laws as pl
-from toolkit.particle_laws import N_MASSES
-from toolkit.errors import SolverDivergedError
-from reduced.gasifier1d.column import CLASSES
-from reduced.gasifier1d.ledger import Ledger
-from reduced.gasifier1d.life import LIFE_OK, LIFE_OVERFLOW, march_life_nb
-from reduced.gasifier1d.liquid import ClogError
-from reduced.gasifier1d.transient import Shaft
+from cdmelt.toolkit import particle_laws as pl
+from cdmelt.toolkit.particle_laws import N_MASSES
+from cdmelt.toolkit.errors import SolverDivergedError
+from cdmelt.reduced.gasifier1d.column import CLASSES
+from cdmelt.reduced.gasifier1d.ledger import Ledger
+from cdmelt.reduced.gasifier1d.life import LIFE_OK, LIFE_OVERFLOW, march_life_nb
+from cdmelt.reduced.gasifier1d.liquid import ClogError
+from cdmelt.reduced.gasifier1d.transient import Shaft
 
 LIQUID_STEADY_DT_S = 1e9
 """Liquid step of the gas half-sweep [s]: the old hold-up weighs 1e-9 s^-1 against the melt arriving."""

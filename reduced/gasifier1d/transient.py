@@ -14,18 +14,18 @@ from typing import NamedTuple
 
 import numpy as np
 
-from toolkit import melting
-from toolkit import particle_laws as pl
-from toolkit.particle_laws import N_MASSES, STATE_T_K
-from toolkit.errors import ConfigError, SolverDivergedError
-from reduced.gasifier1d import gas as gasmod
-from reduced.gasifier1d.gas import N_PROPS, N_SPECIES, PROP_MU, PROP_RHO, PROP_U
-from reduced.gasifier1d.cell import CellSolver
-from reduced.gasifier1d.column import CLASSES, Column, feed_states
-from reduced.gasifier1d.conduction import bed_conduction_W, face_conductances_W_K
-from reduced.gasifier1d.grid import build_grid, height_of_bulk_volume_m
-from reduced.gasifier1d.ledger import Ledger
-from reduced.gasifier1d.liquid import Holdup, Percolation
+from cdmelt.toolkit import melting
+from cdmelt.toolkit import particle_laws as pl
+from cdmelt.toolkit.particle_laws import N_MASSES, STATE_T_K
+from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
+from cdmelt.reduced.gasifier1d import gas as gasmod
+from cdmelt.reduced.gasifier1d.gas import N_PROPS, N_SPECIES, PROP_MU, PROP_RHO, PROP_U
+from cdmelt.reduced.gasifier1d.cell import CellSolver
+from cdmelt.reduced.gasifier1d.column import CLASSES, Column, feed_states
+from cdmelt.reduced.gasifier1d.conduction import bed_conduction_W, face_conductances_W_K
+from cdmelt.reduced.gasifier1d.grid import build_grid, height_of_bulk_volume_m
+from cdmelt.reduced.gasifier1d.ledger import Ledger
+from cdmelt.reduced.gasifier1d.liquid import Holdup, Percolation
 
 REMOVAL_FIELDS = ("t_s", "class", "T_K", "age_s", "z_m", "count")
 """Entries of each tuple of :attr:`Shaft.removals` (time, class index, temperature, age, height, count)."""
