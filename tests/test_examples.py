@@ -103,7 +103,7 @@ def test_tour_command_runs_as_written(command, newcomer_dir):
     assert res.returncode == 0, res.stderr[-3000:]
     if "--out" in words:
         out = newcomer_dir / words[words.index("--out") + 1]
-        assert (out / ("index.html" if words[1] == "validate" else "summary.json")).exists()
+        assert (out / {"validate": "index.html", "sweep": "sweep.csv"}.get(words[1], "summary.json")).exists()
     if "ice_bed_floating.toml" in command:
         assert (newcomer_dir / "results/ice_bed_small/fields/fluid.pvd").exists()
         assert (newcomer_dir / "results/ice_bed_small/particles/particles.pvd").exists()

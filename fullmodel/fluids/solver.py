@@ -227,6 +227,20 @@ class StepReport:
     sub_steps: int = 1
     """Steps the step was taken in (> 1 where it was halved: `SolverSettings.max_halvings`)."""
 
+    def book_phase(self, name: str, flows: PhaseFlows) -> None:
+        """Record one phase's flows under ``name`` and add them to the step's totals."""
+        self.phases[name] = flows
+        self.mass_in_kg += flows.mass_in_kg
+        self.mass_out_kg += flows.mass_out_kg
+        self.mass_source_kg += flows.mass_source_kg
+        self.energy_in_J += flows.energy_in_J
+        self.energy_out_J += flows.energy_out_J
+        self.energy_source_J += flows.energy_source_J + flows.energy_exchange_J
+        self.removed_mass_kg += flows.mass_removed_kg
+        self.removed_energy_J += flows.energy_removed_J
+        self.mass_defect_kg += flows.mass_defect_kg
+        self.energy_defect_J += flows.energy_defect_J
+
 
 @dataclass
 class _GasContext:
@@ -633,15 +647,7 @@ class FluidSolver:
         # the T at which the exchange H_pf (T_p - T) was booked: linearised about the last iterate (at
         # convergence T(h, Y) but for the square of the last change)
         report.mean_temperature_K = [terms.T_star + (f.h_J_kg - terms.h_star) / terms.cp_star]
-        report.phases[ph.name] = fl
-        report.mass_in_kg += fl.mass_in_kg
-        report.mass_out_kg += fl.mass_out_kg
-        report.mass_source_kg += fl.mass_source_kg
-        report.energy_in_J += fl.energy_in_J
-        report.energy_out_J += fl.energy_out_J
-        report.energy_source_J += fl.energy_source_J + fl.energy_exchange_J
-        report.mass_defect_kg += fl.mass_defect_kg
-        report.energy_defect_J += fl.energy_defect_J
+        report.book_phase(ph.name, fl)
 
     # -- the step ----------------------------------------------------------------------------------------
 
@@ -1060,17 +1066,7 @@ class FluidSolver:
             fl.mass_defect_kg = ph.rho_kg_m3 * float(np.sum(residual[q] + removed[q])) * dt
             fl.energy_defect_J = energy.floor_energy_J(g, ph, alpha=f.alpha, h=f.h_J_kg, h_old=fo.h_J_kg,
                                                        alpha_floor=s.alpha_floor)
-            report.phases[ph.name] = fl
-            report.mass_in_kg += fl.mass_in_kg
-            report.mass_out_kg += fl.mass_out_kg
-            report.mass_source_kg += fl.mass_source_kg
-            report.energy_in_J += fl.energy_in_J
-            report.energy_out_J += fl.energy_out_J
-            report.energy_source_J += fl.energy_source_J + fl.energy_exchange_J
-            report.removed_mass_kg += fl.mass_removed_kg
-            report.removed_energy_J += fl.energy_removed_J
-            report.mass_defect_kg += fl.mass_defect_kg
-            report.energy_defect_J += fl.energy_defect_J
+            report.book_phase(ph.name, fl)
 
 
 _SUMMED = tuple(f.name for f in dataclasses.fields(StepReport) if f.default == 0.0)
