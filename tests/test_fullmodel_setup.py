@@ -110,9 +110,11 @@ def test_liquid_outlet_is_the_bottom_cell_layer_below_3_cm():
     assert setup.liquid_outlet_cells(scene4, g)[:, :, 1].any() and not setup.liquid_outlet_cells(scene4, g)[:, :, 2].any()
 
 
-def test_liquid_solid_heat_is_refused_by_name():
-    with pytest.raises(ModelNotAvailableError, match="liquid-solid heat.*not in this version"):
-        setup.build_setup(load_scene(CASES / "wax_bed_full.toml", ["physics.liquid_solid_heat=true"]),
+def test_softening_is_refused_by_name():
+    # Softening has a law in the 1D bed only; the full model refuses it before building anything.
+    with pytest.raises(ModelNotAvailableError, match="physics.softening = true is not in the full model yet"):
+        setup.build_setup(load_scene(CASES / "wax_bed_full.toml",
+                                     ["physics.softening=true", "solids.wax.softening.onset_K=330"]),
                           packing_cache=None)
 
 
