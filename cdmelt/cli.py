@@ -1,7 +1,7 @@
 """The ``cdmelt`` command: plan, run, validate, sweep.
 
 The library raises; only this module turns a :class:`~toolkit.errors.CdmeltError`
-into a one-line message on stderr and a non-zero exit code (DESIGN.md §7).
+into a one-line message on stderr and a non-zero exit code (docs/design.md §5).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Three-fluid CFD-DEM solver (DESIGN.md §6): grid, fluids, DEM, coupling, melting, driver, outputs.
+"""Three-fluid CFD-DEM solver (docs/design.md): grid, fluids, DEM, coupling, melting, driver, outputs.
 
 - `grid`, `fluids`: the finite-volume fluid (N phases sharing one pressure);
 - `dem`: the particles; `coupling`: kernels and fluid-particle exchange;

@@ -1,5 +1,5 @@
 """The full CFD-DEM run: per fluid step, the coupling, the DEM sub-steps with melting, the fluid step
-and the ledger (thesis §3.2.3; DESIGN.md §6).
+and the ledger (thesis §3.2.3; docs/design.md).
 
 One fluid step of length dt (explicit in the particle-to-fluid exchange):
 
@@ -587,7 +587,7 @@ def run_scene(scene, out_dir, restart_from=None, progress=True, stop_when_melted
     ----------
     scene : toolkit.scene.Scene
     out_dir : path
-        Results folder (DESIGN.md §7).
+        Results folder (docs/design.md §5).
     restart_from : path, optional
         A results folder whose ``checkpoint.npz`` the run continues from (up to the scene's
         ``t_end_s``); the rows written before it are kept.

@@ -1,4 +1,4 @@
-"""The results folder of a full-model run (DESIGN.md §7) and its checkpoint.
+"""The results folder of a full-model run (docs/design.md §5) and its checkpoint.
 
 - ``summary.json``, ``timeseries.csv`` through `toolkit.results`;
 - ``fields/fluid.pvd`` with one ``fluid_NNNNN.vtr`` per output (cell fields of `vtk_fields`

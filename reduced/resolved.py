@@ -1,4 +1,4 @@
-"""Resolved single particle: radial conduction inside a melting sphere (DESIGN.md §5 b).
+"""Resolved single particle: radial conduction inside a melting sphere (docs/design.md).
 
 The thesis holds each particle at one temperature (§3.2 assumption iii) and
 lists the intra-particle temperature as future work; this model resolves it.

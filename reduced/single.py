@@ -296,7 +296,7 @@ def metrics(run: SingleRun) -> dict:
 
 
 def write_run(run: SingleRun, scene, out_dir: Path, plan_text: str = "") -> None:
-    """Write ``timeseries.csv`` and ``summary.json`` (DESIGN.md §7) of a single-particle run.
+    """Write ``timeseries.csv`` and ``summary.json`` (docs/design.md §5) of a single-particle run.
 
     Event times that did not happen are null ("not reached"); the checkpoint is written
     by :func:`run_with_checkpoints`.

@@ -24,7 +24,6 @@ NOT_YET_CLEANED = (
     "fullmodel/dem/forces.py",
     "fullmodel/dem/neighbours.py",
     "fullmodel/fluids/solver.py",
-    "reduced/bed1d/__init__.py",
     "reduced/resolved.py",
     "tests/test_bed1d.py",
     "tests/test_coupling_drag.py",
@@ -40,8 +39,6 @@ NOT_YET_CLEANED = (
     "tests/test_gasifier1d_root.py",
     "tests/test_gasifier1d_steady.py",
     "toolkit/plan.py",
-    "validation/cases_wax_full.py",
-    "validation/cases_wax_layer.py",
 )
 """Files (relative to the repository root) with flagged docstrings, comments or strings, not yet cleaned."""
 

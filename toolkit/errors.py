@@ -1,4 +1,4 @@
-"""Project exception hierarchy (DESIGN.md section 7).
+"""Project exception hierarchy (docs/design.md).
 
 The library raises these; only the command-line interface turns them into a
 one-line message and an exit code.

@@ -1,6 +1,6 @@
 """``cdmelt plan``: which physics a scene switches on, which model runs it, and why.
 
-"Model no more than a scene needs" (DESIGN.md §1): the plan reads a scene and
+"Model no more than a scene needs" (docs/design.md): the plan reads a scene and
 decides — melting law per solid class, whether the melt is its own Eulerian
 phase, whether DEM contacts or chemistry are needed, the drag and Nusselt
 closures, lumped or resolved particle (Biot number), with the numbers behind

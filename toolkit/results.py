@@ -1,4 +1,4 @@
-"""The results folder of a run (DESIGN.md §7): summary.json, timeseries.csv, checkpoint.
+"""The results folder of a run (docs/design.md §5): summary.json, timeseries.csv, checkpoint.
 
 Every model writes through these helpers, so that validation and users read
 one format: ``timeseries.csv`` opens in pandas with ``t_s`` as first column and

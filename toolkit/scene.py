@@ -1,4 +1,4 @@
-"""Scene files: TOML in, plain typed objects out (DESIGN.md §3).
+"""Scene files: TOML in, plain typed objects out (docs/design.md).
 
 A scene declares a situation — geometry, fluid, solid classes, physics
 switches, numerics — and nothing downstream reads TOML again: models receive

@@ -1,4 +1,4 @@
-"""Three-fluid full model, wax cases (thesis chapter 5, issue 7).
+"""Three-fluid full model, wax cases (thesis chapter 5).
 
 Coarse-graining equivalence (§5.3, Table 5.2): three 11 mm wax particles against one parcel of
 N_p = 3 (d_pa = 3^(1/3) 11 mm), in air at 363.15 K and 0.6 m/s, DEM (melting) steps 0.1 ms and

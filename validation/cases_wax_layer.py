@@ -1,4 +1,4 @@
-"""The wax layer case with the full three-fluid model (thesis §5.2, issue 7).
+"""The wax layer case with the full three-fluid model (thesis §5.2).
 
 Scene ``validation/cases/wax_bed_full.toml``: the S3 parcels of Table 5.3 (2074 glass of 0.028 m,
 937 wax of 0.018 m) poured layer by layer in the 0.3 m column and compacted for 70 s (§5.3), air
@@ -218,7 +218,7 @@ def full_wax_layer(out: Path) -> CaseResult:
     res.plots += ["wax_layer_maps.png", "wax_layer_history.png"]
     for q, v in r["ledger_max_relative_error"].items():
         res.checks.append(check_below(f"{q} ledger closure (worst step)", "full", v, 1e-6,
-                                      "stored change = inflow - outflow", "issue 7: 1e-6 relative"))
+                                      "stored change = inflow - outflow", "required closure: 1e-6 relative"))
     th = r["thesis"]
     res.checks.append(reported("wax 95 % melted [s]", "full", r["melted_95_s"], "thesis §5.2.2: about 500 s",
                                th["wax_bed_melting_time_s"]))

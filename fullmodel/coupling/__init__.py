@@ -1,4 +1,4 @@
-"""Particle–fluid coupling of the full model (DESIGN.md §6, thesis Eq. 1–5, 16).
+"""Particle–fluid coupling of the full model (docs/design.md, thesis Eq. 1–5, 16).
 
 kernel    particle-to-cell mapping (cell, Gaussian): matrix, deposit, sample
 exchange  fluid sampled at the particles; drag coefficient and heat conductance per particle

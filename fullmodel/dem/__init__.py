@@ -1,4 +1,4 @@
-"""DEM engine of the full model (DESIGN.md §6): numba kernels on plain arrays.
+"""DEM engine of the full model (docs/design.md): numba kernels on plain arrays.
 
 particles   struct-of-arrays particle (parcel) state
 walls       analytic planes and vertical frusta (cylinders, shafts) with open ends

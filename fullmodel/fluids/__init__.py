@@ -1,4 +1,4 @@
-"""Eulerian fluid phases on the staggered grid (DESIGN.md §6).
+"""Eulerian fluid phases on the staggered grid (docs/design.md).
 
 - `state`: phase properties, per-phase fields, the coupling fields the DEM fills, per-phase inlets and
   liquid outlets.

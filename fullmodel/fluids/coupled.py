@@ -1,4 +1,4 @@
-"""Implicit coupling of the fluid phases: drag in momentum and heat in energy (DESIGN.md §6).
+"""Implicit coupling of the fluid phases: drag in momentum and heat in energy (docs/design.md).
 
 Momentum: on every face the phases' velocities are linked by the interphase
 drag K_qr V (u_r - u_q). The predictor solves all phases of one component as

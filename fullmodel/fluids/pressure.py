@@ -1,4 +1,4 @@
-"""Phase-coupled pressure correction (SIMPLE family, DESIGN.md §6).
+"""Phase-coupled pressure correction (SIMPLE family, docs/design.md).
 
 All phases share one pressure. The correction p' makes the summed *volumetric*
 continuity of all phases hold,

@@ -50,8 +50,8 @@ carry the upwind face density (an entering one the inlet's state), the
 momentum's inertia the start-of-step density, and the pressure correction
 makes the gas's mass continuity hold, (rho alpha - rho^n alpha^n) V/dt +
 sum_f F_f = S V, divided by its reference density ``rho_kg_m3`` (so the
-residuals stay volume flows; secondary phases add their volumetric
-continuity as before). In every outer iteration, after the velocity
+residuals stay volume flows; secondary phases add their
+volumetric continuity unchanged). In every outer iteration, after the velocity
 correction, the species mass fractions and the enthalpy h(T, Y) are solved
 with the new mass fluxes (`transport`, `energy.assemble_gas_enthalpy`; with
 secondary phases all enthalpies in one block, the gas's T linearised about

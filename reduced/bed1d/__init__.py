@@ -1,4 +1,4 @@
-"""Reduced 1D packed-bed model (DESIGN.md §5, issue 4).
+"""Reduced 1D packed-bed model (docs/design.md).
 
 Axial cells along the flow; per cell the particles of one layer (temperature,
 size, count from the toolkit melting laws), the gas (quasi-steady Ergun /

@@ -1,4 +1,4 @@
-"""Scene -> setup -> result for the 1D bed, and the results folder (DESIGN.md §7).
+"""Scene -> setup -> result for the 1D bed, and the results folder (docs/design.md §5).
 
 :func:`build_setup` reads a scene (toolkit.scene) and the physics its plan
 switches on (toolkit.plan: melting law per class, liquid phase on or off);
@@ -514,7 +514,7 @@ def _metrics(setup: BedSetup, ts: dict, events: dict) -> dict:
 
 
 def write_results(result: Result, out_dir) -> Path:
-    """Write the results folder of a run (DESIGN.md §7).
+    """Write the results folder of a run (docs/design.md §5).
 
     Files: ``summary.json`` (scene echo, model "bed1d", wall_time_s, sim_time_s,
     ledger with its closure errors, events, headline metrics, warnings),
