@@ -53,11 +53,13 @@ def _case(shape, phase, heated: bool):
     return FluidSolver(grid, SolverSettings(max_outer=300, tol=1e-9)), state, c
 
 
-def _timed(solver, state, c, steps, dt):
+def timed_steps(step, state, c, steps, dt):
+    """Wall time [s] and outer iterations of ``steps`` calls of ``step(state, [c], dt)`` (a fluid step, or a
+    step whose report holds the fluid's as ``.fluid``)."""
     t0, it = time.perf_counter(), 0
     for _ in range(steps):
-        r = solver.step(state, [c], dt)
-        it += r.outer_iterations
+        r = step(state, [c], dt)
+        it += getattr(r, "fluid", r).outer_iterations
     return time.perf_counter() - t0, it
 
 
@@ -73,14 +75,14 @@ def main(argv=None):
     cases = {}
     for name, (phase, heated) in variants.items():
         solver, state, c = _case(tuple(args.shape), phase, heated)
-        _timed(solver, state, c, args.warm, args.dt)
+        timed_steps(solver.step, state, c, args.warm, args.dt)
         cases[name] = (solver, state, c)
     totals = {name: [0.0, 0] for name in variants}
     for rep in range(args.repeats):
         order = list(variants) if rep % 2 == 0 else list(reversed(variants))
         for name in order:
             solver, state, c = cases[name]
-            t, it = _timed(solver, state, c, args.steps, args.dt)
+            t, it = timed_steps(solver.step, state, c, args.steps, args.dt)
             totals[name][0] += t
             totals[name][1] += it
     steps = args.steps * args.repeats

@@ -38,6 +38,8 @@ from cdmelt.fullmodel.grid import Grid, Patch
 from cdmelt.fullmodel.reacting.gas_step import ReactingGasStep
 from cdmelt.fullmodel.reacting.mixture_viscosity import MixtureTransport
 
+from bench_gas_step import timed_steps  # the same timing loop (this folder is on the path of a script)
+
 RESULTS = Path(__file__).parent / "results"
 FEED = {"CO": 0.03, "H2": 0.002, "O2": 0.05, "H2O": 0.05, "N2": 0.868}
 T_IN_K, U_IN_M_S = 1300.0, 2.0
@@ -77,15 +79,6 @@ def _case(shape, phase, splitting, closure=None):
     return stepper.step, state, c, clock
 
 
-def _timed(step, state, c, steps, dt):
-    t0, it = time.perf_counter(), 0
-    for _ in range(steps):
-        r = step(state, [c], dt)
-        r = getattr(r, "fluid", r)
-        it += r.outer_iterations
-    return time.perf_counter() - t0, it
-
-
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--shape", type=int, nargs=3, default=(12, 6, 1))
@@ -99,14 +92,14 @@ def main(argv=None):
     cases = {}
     for name, (phase, splitting, closure) in variants.items():
         case = _case(tuple(args.shape), phase, splitting, closure)
-        _timed(*case[:3], args.warm, args.dt)
+        timed_steps(*case[:3], args.warm, args.dt)
         if case[3] is not None:
             case[3]["chemistry_s"] = 0.0
         cases[name] = case
     totals = {name: [0.0, 0] for name in variants}
     for rep in range(args.repeats):
         for name in (list(variants) if rep % 2 == 0 else list(reversed(variants))):
-            t, it = _timed(*cases[name][:3], args.steps, args.dt)
+            t, it = timed_steps(*cases[name][:3], args.steps, args.dt)
             totals[name][0] += t
             totals[name][1] += it
     steps = args.steps * args.repeats
