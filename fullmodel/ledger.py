@@ -31,11 +31,13 @@ class Ledger:
     initial: dict[str, float] = field(default_factory=dict)
     flows: dict[str, dict[str, float]] = field(default_factory=dict)
     steps: int = 0
+    quantities: tuple[str, ...] = QUANTITIES
+    """What the ledger balances (a reacting run adds its elements, e.g. 'C_kmol')."""
 
     def open(self, stores: dict[str, dict[str, float]]):
         """Stored amounts at the start: ``{account: {'mass_kg': .., 'energy_J': ..}}``."""
         self.stores = {k: dict(v) for k, v in stores.items()}
-        self.initial = {q: sum(v.get(q, 0.0) for v in stores.values()) for q in QUANTITIES}
+        self.initial = {q: sum(v.get(q, 0.0) for v in stores.values()) for q in self.quantities}
 
     def record(self, stores: dict[str, dict[str, float]], flows: dict[str, dict[str, float]]):
         """Stored amounts after a step, and the flows integrated over it (into the system positive)."""
@@ -43,9 +45,9 @@ class Ledger:
             raise ConfigError("ledger: call open() with the initial stores before record()")
         self.stores = {k: dict(v) for k, v in stores.items()}
         for name, amounts in flows.items():
-            acc = self.flows.setdefault(name, {q: 0.0 for q in QUANTITIES})
-            acc["gross"] = acc.get("gross", {q: 0.0 for q in QUANTITIES})
-            for q in QUANTITIES:
+            acc = self.flows.setdefault(name, {q: 0.0 for q in self.quantities})
+            acc["gross"] = acc.get("gross", {q: 0.0 for q in self.quantities})
+            for q in self.quantities:
                 acc[q] += amounts.get(q, 0.0)
                 acc["gross"][q] += abs(amounts.get(q, 0.0))
         self.steps += 1
@@ -54,9 +56,9 @@ class Ledger:
         return sum(v.get(quantity, 0.0) for v in self.stores.values())
 
     def closure(self, quantity: str) -> dict[str, float]:
-        """Absolute and relative closure error of 'mass_kg' or 'energy_J'."""
-        if quantity not in QUANTITIES:
-            raise ConfigError(f"ledger quantity = {quantity!r}; allowed: {QUANTITIES}")
+        """Absolute and relative closure error of one of ``quantities`` ('mass_kg', 'energy_J', ...)."""
+        if quantity not in self.quantities:
+            raise ConfigError(f"ledger quantity = {quantity!r}; allowed: {self.quantities}")
         change = self.stored(quantity) - self.initial[quantity]
         net = sum(acc[quantity] for acc in self.flows.values())
         gross = sum(acc["gross"][quantity] for acc in self.flows.values())
@@ -67,8 +69,8 @@ class Ledger:
     def summary(self) -> dict:
         """For summary.json: closure per quantity, the flows and the stores."""
         return {"steps": self.steps,
-                "closure": {q: self.closure(q) for q in QUANTITIES},
-                "flows": {k: {q: v[q] for q in QUANTITIES} for k, v in self.flows.items()},
+                "closure": {q: self.closure(q) for q in self.quantities},
+                "flows": {k: {q: v[q] for q in self.quantities} for k, v in self.flows.items()},
                 "stored": self.stores}
 
 

@@ -251,6 +251,35 @@ def _failing_parcel(classes, class_id, states, gas, settings, dt_s) -> str:
     return "parcel not found"
 
 
+@nb.njit(cache=True)
+def _parcel_enthalpies_nb(data, classes, class_id, n_p, states, out):
+    for i in range(states.shape[0]):
+        out[i] = n_p[i] * pl.particle_state_enthalpy_J_nb(data, _class_of(classes, class_id[i]), states[i])
+
+
+def parcel_enthalpy_J(class_id, n_p, states, classes: ParcelClasses | None = None) -> np.ndarray:
+    """Absolute enthalpy of each parcel, N_p (H + account) of its constituent [J], (n,) (formation included,
+    the ledger's measure of ``step_parcels``)."""
+    out = np.empty(states.shape[0])
+    _parcel_enthalpies_nb(pl.law_data(), classes or parcel_classes(), np.ascontiguousarray(class_id, np.int64),
+                          np.ascontiguousarray(n_p, float), np.ascontiguousarray(states, float), out)
+    return out
+
+
+@nb.njit(cache=True)
+def _parcel_diameters_nb(classes, class_id, states, out):
+    for i in range(states.shape[0]):
+        out[i] = pl.particle_diameter_m_nb(_class_of(classes, class_id[i]), states[i])
+
+
+def constituent_diameter_m(class_id, states, classes: ParcelClasses | None = None) -> np.ndarray:
+    """Diameter of each parcel's constituent particle as the laws take it [m], (n,) (0 once it has no mass)."""
+    out = np.empty(states.shape[0])
+    _parcel_diameters_nb(classes or parcel_classes(), np.ascontiguousarray(class_id, np.int64),
+                         np.ascontiguousarray(states, float), out)
+    return out
+
+
 class CellGasSources(NamedTuple):
     """Per-cell gas sources of the parcels over a step (grid shape fields)."""
 
@@ -294,4 +323,4 @@ def cell_sources(kernel, x_m, result: ParcelStepResult, dt_s: float) -> CellGasS
 
 
 __all__ = ["CLASS_NAMES", "ParcelGas", "ParcelLawSettings", "ParcelStepResult", "ParcelClasses", "parcel_classes",
-           "step_parcels", "CellGasSources", "cell_sources"]
+           "step_parcels", "parcel_enthalpy_J", "constituent_diameter_m", "CellGasSources", "cell_sources"]

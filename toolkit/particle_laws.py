@@ -738,6 +738,18 @@ def select_law_nb(state):
 
 
 @nb.njit(cache=True)
+def particle_diameter_m_nb(cls, state):
+    """Diameter of a particle state [m] as the laws take it: the volume-weighted density of its components
+    before the solidus, the recorded solidus density after; 0 once it has no mass."""
+    m = state[WATER] + state[VOLATILE] + state[CHAR] + state[ASH]
+    if m <= 0.0:
+        return 0.0
+    rho = state[STATE_RHO_SOLIDUS_KG_M3] if state[STATE_M_SOLIDUS_KG] > 0.0 else \
+        particle_density_kg_m3_nb(state[:N_MASSES], cls.component_density_kg_m3)
+    return melting.sphere_diameter_m(rho, m)
+
+
+@nb.njit(cache=True)
 def particle_state_enthalpy_J_nb(data, cls, state):
     """Enthalpy of a particle state [J], account included (the ledger's H + account)."""
     masses = state[:N_MASSES]

@@ -55,22 +55,27 @@ class FluidAtParticles:
         Solid (particle) volume fraction [-], 1 minus all fluid phases; None: 1 - alpha_f
         (one fluid). With a second fluid (the melt) the two differ, and the pairwise drag
         needs the solid's own fraction.
-    rho_kg_m3, mu_Pa_s, cp_J_kgK, k_W_mK : float
+    rho_kg_m3, mu_Pa_s, cp_J_kgK, k_W_mK : float or ndarray (n,)
         Density [kg/m3], viscosity [Pa s], specific heat [J/(kg K)] and
-        conductivity [W/(m K)] of the phase.
+        conductivity [W/(m K)] of the phase: one value for a constant-property phase, or the
+        values at each particle (a variable-density gas).
     """
 
     u_m_s: np.ndarray
     T_K: np.ndarray
     alpha_f: np.ndarray
-    rho_kg_m3: float
-    mu_Pa_s: float
-    cp_J_kgK: float
-    k_W_mK: float
+    rho_kg_m3: float | np.ndarray
+    mu_Pa_s: float | np.ndarray
+    cp_J_kgK: float | np.ndarray
+    k_W_mK: float | np.ndarray
     alpha_s: np.ndarray | None = None
 
     def solid_fraction(self) -> np.ndarray:
         return 1.0 - self.alpha_f if self.alpha_s is None else self.alpha_s
+
+    def per_particle(self, name: str) -> np.ndarray:
+        """Property ``name`` ('rho_kg_m3', 'mu_Pa_s', 'cp_J_kgK' or 'k_W_mK') at each particle, (n,)."""
+        return np.ascontiguousarray(np.broadcast_to(np.asarray(getattr(self, name), float), self.T_K.shape))
 
 
 def fluid_at_particles(kernel: Kernel, x_m, state, phase: int = 0) -> FluidAtParticles:
@@ -104,26 +109,29 @@ def drag_coefficients_nb(law, d_m, n_p, rho_p, v, u, alpha_f, alpha_s, rho_f, mu
     Eq. 46 (Stokes, c = 3 pi mu d_m n_p, at zero slip). Pairwise laws (the ids of
     DRAG_PAIR_ID): c = K(alpha_s, alpha_f, ...) V_p / alpha_s, the particle's share
     of the cell's exchange K (v_p - u_f) by volume; alpha_s is the solid's own fraction
-    (1 - alpha_f with one fluid, less where a second fluid shares the void).
+    (1 - alpha_f with one fluid, less where a second fluid shares the void). rho_f and mu_f are the
+    fluid's at each particle, (n,).
     """
     for i in range(d_m.shape[0]):
         slip = _slip(u, v, i)
         volume = n_p[i] * math.pi * d_m[i] ** 3 / 6.0
         if law == MORSI_ALEXANDER:
-            Re = reynolds_nb(rho_f, slip, d_m[i], mu_f)
+            Re = reynolds_nb(rho_f[i], slip, d_m[i], mu_f[i])
             Cd = drag_coefficient_morsi_alexander_nb(Re)
-            out[i] = rho_p[i] * volume / relaxation_time_s_nb(rho_p[i], d_m[i], mu_f, Re, Cd)
+            out[i] = rho_p[i] * volume / relaxation_time_s_nb(rho_p[i], d_m[i], mu_f[i], Re, Cd)
         else:
             a_s = max(alpha_s[i], ALPHA_P_FLOOR)
-            out[i] = drag_pair_K_nb(law, a_s, alpha_f[i], rho_f, mu_f, d_m[i], slip) * volume / a_s
+            out[i] = drag_pair_K_nb(law, a_s, alpha_f[i], rho_f[i], mu_f[i], d_m[i], slip) * volume / a_s
 
 
 @njit(cache=True)
 def conductances_nb(nusselt_id, nu_constant, nu_factor, d_m, n_p, v, u, rho_f, mu_f, cp_f, k_f, out):
-    """G_i = h pi d_m^2 n_p [W/K] into `out`; h = factor Nu k_f / d_m (`particle_h_W_m2K_nb`, Gr = 0)."""
-    Pr = cp_f * mu_f / k_f
+    """G_i = h pi d_m^2 n_p [W/K] into `out`; h = factor Nu k_f / d_m (`particle_h_W_m2K_nb`, Gr = 0); the
+    fluid's properties rho_f, mu_f, cp_f and k_f are those at each particle, (n,)."""
     for i in range(d_m.shape[0]):
-        h = particle_h_W_m2K_nb(d_m[i], _slip(u, v, i), rho_f, mu_f, k_f, Pr, nusselt_id, nu_constant, nu_factor, 0.0)
+        Pr = cp_f[i] * mu_f[i] / k_f[i]
+        h = particle_h_W_m2K_nb(d_m[i], _slip(u, v, i), rho_f[i], mu_f[i], k_f[i], Pr, nusselt_id, nu_constant,
+                                nu_factor, 0.0)
         out[i] = h * math.pi * d_m[i] ** 2 * n_p[i]
 
 
@@ -175,13 +183,14 @@ class ParticleExchange:
         out = np.empty(len(particles))
         drag_coefficients_nb(self._drag_id, particles.d_m, particles.n_p, particles.rho, particles.v,
                              np.ascontiguousarray(fa.u_m_s), np.ascontiguousarray(fa.alpha_f),
-                             np.ascontiguousarray(fa.solid_fraction()), fa.rho_kg_m3, fa.mu_Pa_s, out)
+                             np.ascontiguousarray(fa.solid_fraction()), fa.per_particle("rho_kg_m3"),
+                             fa.per_particle("mu_Pa_s"), out)
         return out
 
     def heat_conductance_W_K(self, particles, fa: FluidAtParticles) -> np.ndarray:
         """G_i = h pi d_m^2 n_p [W/K], h from the Nusselt law on the slip Reynolds number."""
         out = np.empty(len(particles))
         conductances_nb(self._nusselt_id, self.nusselt_constant, self.nusselt_factor, particles.d_m, particles.n_p,
-                        particles.v, np.ascontiguousarray(fa.u_m_s), fa.rho_kg_m3, fa.mu_Pa_s, fa.cp_J_kgK,
-                        fa.k_W_mK, out)
+                        particles.v, np.ascontiguousarray(fa.u_m_s), fa.per_particle("rho_kg_m3"),
+                        fa.per_particle("mu_Pa_s"), fa.per_particle("cp_J_kgK"), fa.per_particle("k_W_mK"), out)
         return out

@@ -1,0 +1,511 @@
+"""A reacting CFD-DEM bed: reactive parcels in a reacting ideal gas, their melt as the slag phase.
+
+One fluid step of length dt (the operator splitting; docs/theory/fullmodel_gasifier.md):
+
+1. the gas at the parcels (its local density, c_p and composition) gives each parcel's drag
+   coefficient and heat conductance G (`coupling.ParticleExchange`, per-particle properties);
+2. the DEM sub-steps move the parcels (implicit drag towards the sampled gas, buoyancy in it);
+   the feed inserts new parcels (`dem.feed`);
+3. the reacting gas step (`reacting.ReactingGasStep`: chemistry split around the fluid step) with the
+   parcels' fraction, drag and the heat exchange G (T_p - T_g) implicit at the new gas temperature, the
+   tuyere gas as sources in its cells, the wall loss, last step's pending heat and melt;
+4. the particle laws (`reactive_particles.step_parcels`) over dt on the new gas: the species they
+   release and take and the energy those carry enter the gas at once (`gas_exchange.apply_to_gas`),
+   with each parcel's uptake limited to what its cell holds (`gas_exchange.uptake_factors`: the laws
+   are re-run on scaled partial pressures); what their heat differs from the G (T_g - T_p) dt the gas
+   gave, and their melt, enter at the next step (pending stores); removed parcels leave the DEM;
+5. the ledger of mass, energy (formation included) and the elements C, H, O, N and ash: stores
+   (gas, liquid, particles, pending) and flows (inlets, outlets, tuyeres, feed, tap, wall loss,
+   discarded solids, the fluid scheme's defects); its closure is checked every step.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from cdmelt.toolkit import particle_laws as pl
+from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
+from cdmelt.toolkit.gasmix import SPECIES
+from cdmelt.toolkit.particle_laws import ASH, ELEMENTS, N_MASSES, STATE_M_SOLIDUS_KG, STATE_T_K
+
+from ..coupling import CellSources, ParticleExchange, build_coupling, make_kernel
+from ..coupling.exchange import FluidAtParticles
+from ..dem.feed import Feed, FeedBatch, feed_step
+from ..fluids.gas import composition_vector
+from ..fluids.solver import phase_inventory, species_inventory_kg
+from ..ledger import Ledger
+from ..reactive_particles import (CLASS_NAMES, ParcelGas, ParcelLawSettings, constituent_diameter_m, parcel_classes,
+                                  parcel_enthalpy_J, step_parcels)
+from ..reacting.gas_step import ReactingGasStep
+from .gas_exchange import GasExchange, apply_to_gas, uptake_factors
+
+ELEMENT_QUANTITIES = tuple(f"{e}_kmol" for e in ELEMENTS) + ("ash_kg",)
+"""Element amounts the ledger balances besides mass and energy."""
+QUANTITIES = ("mass_kg", "energy_J") + ELEMENT_QUANTITIES
+UPTAKE_ITERATIONS = 4
+"""Re-runs of the particle laws on scaled partial pressures before an overdrawn cell stops the run."""
+
+
+def _zero() -> dict:
+    return {q: 0.0 for q in QUANTITIES}
+
+
+def species_amounts(species_kg, energy_J: float = 0.0) -> dict:
+    """Ledger amounts of gas species masses (8,) [kg]: mass, energy, C/H/O/N [kmol], ash 0."""
+    species_kg = np.asarray(species_kg, float)
+    el = pl.species_elements_kmol(species_kg)
+    out = {"mass_kg": float(species_kg.sum()), "energy_J": float(energy_J), "ash_kg": 0.0}
+    out.update({f"{e}_kmol": float(el[i]) for i, e in enumerate(ELEMENTS)})
+    return out
+
+
+def component_amounts(components_kg, energy_J: float = 0.0) -> dict:
+    """Ledger amounts of particle component masses (4,) [kg] (water, volatile, char, ash)."""
+    components_kg = np.asarray(components_kg, float)
+    el = pl.component_elements_kmol(components_kg)
+    out = {"mass_kg": float(components_kg.sum()), "energy_J": float(energy_J), "ash_kg": float(components_kg[ASH])}
+    out.update({f"{e}_kmol": float(el[i]) for i, e in enumerate(ELEMENTS)})
+    return out
+
+
+def _add(a: dict, b: dict, sign: float = 1.0) -> dict:
+    return {q: a[q] + sign * b[q] for q in QUANTITIES}
+
+
+@dataclass(frozen=True)
+class GasSource:
+    """Gas entering through cells (a tuyere on a wall): a mass source in ``cells`` at ``T_K``.
+
+    ``mass_rate_kg_s`` >= 0 is spread over the cells by volume; ``mass_fractions`` species -> Y.
+    """
+
+    name: str
+    cells: np.ndarray
+    mass_rate_kg_s: float
+    mass_fractions: dict
+    T_K: float
+
+    def __post_init__(self):
+        if not (self.mass_rate_kg_s >= 0.0 and math.isfinite(self.mass_rate_kg_s)):
+            raise ConfigError(f"gas source {self.name}: mass_rate_kg_s = {self.mass_rate_kg_s!r} is outside the "
+                              f"allowed range [0, inf)")
+        if not np.any(self.cells):
+            raise ConfigError(f"gas source {self.name}: no cells")
+        composition_vector(self.mass_fractions, f"gas source {self.name}: mass_fractions")
+
+
+@dataclass(frozen=True)
+class WallLoss:
+    """Heat lost through the lateral walls to the ambient: q = U A (T_gas - T_ambient) per wall face."""
+
+    U_W_m2K: float
+    T_ambient_K: float = 300.0
+
+    def __post_init__(self):
+        if not self.U_W_m2K >= 0.0:
+            raise ConfigError(f"wall loss U_W_m2K = {self.U_W_m2K!r} is outside the allowed range [0, inf)")
+
+
+def lateral_wall_area_m2(grid) -> np.ndarray:
+    """Per fluid cell, the area of its x and y faces that are walls (a wall patch or a non-fluid neighbour) [m2]."""
+    area = np.zeros(grid.shape)
+    fluid = grid.fluid
+    for a in (0, 1):
+        face = grid.cell_volume_m3 / grid.h[a]
+        padded = np.pad(fluid, [(1, 1) if i == a else (0, 0) for i in range(3)], constant_values=False)
+        for hi, side in ((False, "-"), (True, "+")):
+            nb = np.take(padded, np.arange(2, fluid.shape[a] + 2) if hi else np.arange(0, fluid.shape[a]), axis=a)
+            wall_patch = grid.patches[f"{'xyz'[a]}{side}"].kind == "wall"
+            edge = np.zeros(fluid.shape, bool)
+            idx = [slice(None)] * 3
+            idx[a] = -1 if hi else 0
+            edge[tuple(idx)] = True
+            is_wall = fluid & ((~nb & ~edge) | (edge & wall_patch))
+            area += np.where(is_wall, face, 0.0)
+    return area
+
+
+@dataclass
+class ReactingBedParts:
+    """What a reacting bed is made of (the gasifier builder or a test assembles it).
+
+    ``state``'s phase 0 is an ideal gas; phase 1, if present, is the slag melt. The engine's particle
+    class index is the parcel class id (`reactive_particles.CLASS_NAMES`: 0 msw, 1 coal, 2 slag) and
+    ``law_states`` (n, N_STATE) holds the constituent state of each of its particles in the engine's order.
+    ``dem_substeps`` DEM steps make one fluid step ``dt_s``.
+    """
+
+    grid: object
+    solver: object
+    state: object
+    engine: object
+    law_states: np.ndarray
+    law_settings: ParcelLawSettings
+    dt_s: float
+    dem_substeps: int
+    kernel: str = "cell"
+    splitting: str = "strang"
+    drag: str = "gidaspow"
+    nusselt: str = "ranz_marshall"
+    feed: Feed | None = None
+    gas_sources: tuple = ()
+    wall_loss: WallLoss | None = None
+    chemistry_threads: int = 1
+
+
+@dataclass
+class PendingMelt:
+    """Melt of the last parcel step, entering the liquid at the next fluid step (per parcel rows)."""
+
+    x_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    v_m_s: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    components_kg: np.ndarray = field(default_factory=lambda: np.zeros((0, N_MASSES)))
+    enthalpy_J: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    def amounts(self) -> dict:
+        return component_amounts(self.components_kg.sum(axis=0), float(self.enthalpy_J.sum()))
+
+
+class ReactingBed:
+    """A reacting bed in memory: `step` advances it by one fluid step; `ledger` balances every step."""
+
+    def __init__(self, parts: ReactingBedParts, log=None):
+        self.parts = parts
+        self.log = log
+        g, st = parts.grid, parts.state
+        if st.phases[0].ideal_gas is None:
+            raise ConfigError(f"reacting bed: phase 0 {st.phases[0].name!r} must be an ideal gas")
+        if not (parts.dt_s > 0 and int(parts.dem_substeps) >= 1):
+            raise ConfigError(f"reacting bed: dt_s = {parts.dt_s!r} (> 0) and dem_substeps = {parts.dem_substeps!r} "
+                              f"(>= 1) required")
+        p = parts.engine.p
+        if parts.law_states.shape != (len(p), pl.N_STATE):
+            raise ConfigError(f"reacting bed: law_states shape {parts.law_states.shape}; need ({len(p)}, {pl.N_STATE})")
+        self.three = len(st.phases) > 1
+        self.classes = parcel_classes()
+        self.kernel = make_kernel(g, parts.kernel, particle_diameter_m=float(2.0 * p.radius_m.max()) if len(p) else None)
+        self.exchange = ParticleExchange(drag=parts.drag, nusselt=parts.nusselt)
+        self.reacting = ReactingGasStep(parts.solver, splitting=parts.splitting, n_threads=parts.chemistry_threads)
+        self.molar_mass = st.phases[0].ideal_gas.thermo.molar_mass_kg_mol
+        self.states = {int(pid): parts.law_states[i].copy() for i, pid in enumerate(p.pid)}
+        self.feed_state = parts.feed.start() if parts.feed is not None else None
+        self.wall_area_m2 = lateral_wall_area_m2(g) if parts.wall_loss is not None else None
+        self.liquid_offset_J_kg = self._liquid_offset() if self.three else 0.0
+        self.liquid_components_kg = np.zeros(N_MASSES)
+        self.pending_melt = PendingMelt()
+        self.pending_heat = (np.zeros((0, 3)), np.zeros(0))   # positions and energy for the gas [J]
+        self.heat_src = CellSources(g)
+        self.melt_src = CellSources(g)
+        self.ledger = Ledger(quantities=QUANTITIES)
+        self._sync_particles()
+        self.ledger.open(self.stores())
+        self.max_closure = {q: 0.0 for q in QUANTITIES}
+        self.timers = {k: 0.0 for k in ("coupling", "dem", "fluid", "chemistry", "particles", "ledger")}
+        self.counts = {"fed": 0, "removed": 0, "uptake_reruns": 0, "unconverged_steps": 0}
+        self.last_report = None
+        self.last_exchange = None
+
+    # ------------------------------------------------------------------ state helpers
+
+    @property
+    def particles(self):
+        return self.parts.engine.p
+
+    def law_state_array(self) -> np.ndarray:
+        """Constituent states in the engine's current particle order, (n, N_STATE)."""
+        p = self.particles
+        return np.array([self.states[int(i)] for i in p.pid]).reshape(len(p), pl.N_STATE)
+
+    def _class_id(self):
+        return self.particles.cls.astype(np.int64)
+
+    def _liquid_offset(self) -> float:
+        """Absolute enthalpy of the melt per kg less the liquid phase's own h, both at the slag solidus [J/kg]."""
+        T_s = self.classes.slag.T_solidus_K
+        h_ash = float(pl.component_enthalpy_J_kg(T_s)[ASH])
+        liquid = self.parts.state.phases[1]
+        return h_ash + self.parts.law_settings.latent_J_kg - float(liquid.enthalpy_J_kg(T_s))
+
+    def _sync_particles(self):
+        """DEM particle temperature, mass-loss fraction and diameter and density from the law states
+        (a diameter never grows in the DEM: the neighbour list assumes shrinking radii)."""
+        p = self.particles
+        if not len(p):
+            return
+        S = self.law_state_array()
+        p.T_K[:] = S[:, STATE_T_K]
+        m = S[:, :N_MASSES].sum(axis=1)
+        m_s = S[:, STATE_M_SOLIDUS_KG]
+        p.beta[:] = np.where(m_s > 0, 1.0 - m / np.where(m_s > 0, m_s, 1.0), 0.0)
+        d = np.minimum(constituent_diameter_m(self._class_id(), S, self.classes), p.d_m)
+        ok = d > 0
+        p.d_m[ok] = d[ok]
+        p.rho[ok] = m[ok] / (np.pi * d[ok] ** 3 / 6.0)
+        p._update_derived()
+
+    # ------------------------------------------------------------------ accounts
+
+    def stores(self) -> dict:
+        g, st = self.parts.grid, self.parts.state
+        m_g, e_g = phase_inventory(g, st, 0)
+        gas = species_amounts(species_inventory_kg(g, st), e_g)
+        gas["mass_kg"] = m_g
+        p = self.particles
+        S = self.law_state_array()
+        comps = (p.n_p[:, None] * S[:, :N_MASSES]).sum(axis=0) if len(p) else np.zeros(N_MASSES)
+        e_p = float(parcel_enthalpy_J(self._class_id(), p.n_p, S, self.classes).sum()) if len(p) else 0.0
+        out = {"gas": gas, "particles": component_amounts(comps, e_p),
+               "pending_melt": self.pending_melt.amounts(),
+               "pending_heat": dict(_zero(), energy_J=float(self.pending_heat[1].sum()))}
+        if self.three:
+            m_l, e_l = phase_inventory(g, st, 1)
+            liquid = component_amounts(self.liquid_components_kg, e_l + self.liquid_offset_J_kg * m_l)
+            liquid["mass_kg"] = m_l
+            out["liquid"] = liquid
+        return out
+
+    # ------------------------------------------------------------------ the step
+
+    def gas_at_particles(self, x_m) -> FluidAtParticles:
+        """The gas (phase 0) at the particle centres with its local density, c_p and the phase's mu and k."""
+        st, k = self.parts.state, self.kernel
+        ph, f = st.phases[0], st.fields[0]
+        alpha_fluids = sum(fq.alpha for fq in st.fields)
+        cp = ph.ideal_gas.thermo.cp_J_kgK(f.T_K, f.Y)
+        u = np.moveaxis(st.cell_velocity_m_s(0), 0, -1)
+        return FluidAtParticles(u_m_s=k.sample(x_m, u), T_K=k.sample(x_m, f.T_K), alpha_f=k.sample(x_m, f.alpha),
+                                rho_kg_m3=k.sample(x_m, f.rho_kg_m3), mu_Pa_s=ph.mu_Pa_s, cp_J_kgK=k.sample(x_m, cp),
+                                k_W_mK=ph.k_W_mK, alpha_s=k.sample(x_m, 1.0 - alpha_fluids))
+
+    def mole_fractions_at(self, x_m) -> np.ndarray:
+        """Gas mole fractions at the particle centres, (n, 8) in `SPECIES` order."""
+        Y = self.parts.state.fields[0].Y
+        n = Y / self.molar_mass.reshape(-1, 1, 1, 1)
+        X = n / n.sum(axis=0)
+        return self.kernel.sample(x_m, np.moveaxis(X, 0, -1))
+
+    def step(self):
+        """One fluid step (module docstring)."""
+        parts, st, dt = self.parts, self.parts.state, self.parts.dt_s
+        eng = parts.engine
+        flows = {}
+        clock = time.perf_counter()
+        p = self.particles
+        if len(p):
+            fa = self.gas_at_particles(p.x)
+            p.drag_coef_kg_s[:] = self.exchange.drag_coefficient_kg_s(p, fa)
+            p.u_fluid_m_s[:] = fa.u_m_s
+            p.rho_fluid_kg_m3[:] = fa.rho_kg_m3
+        t1 = time.perf_counter()
+        self.timers["coupling"] += t1 - clock
+        if len(p):
+            n_p_of = {int(i): float(n) for i, n in zip(p.pid, p.n_p)}
+            n_p_of.update({("cls", int(i)): int(c) for i, c in zip(p.pid, p.cls)})
+            eng.run(parts.dem_substeps)
+            lost = sorted(set(self.states) - set(int(i) for i in eng.p.pid))
+            if lost:
+                flows["left_domain"] = self._forget(lost, n_p_of)
+        if parts.feed is not None:
+            flows["feed"] = self._feed(dt)
+        t2 = time.perf_counter()
+        self.timers["dem"] += t2 - t1
+        p = self.particles
+        n = len(p)
+        fa = self.gas_at_particles(p.x) if n else None
+        G = self.exchange.heat_conductance_W_K(p, fa) if n else np.zeros(0)
+        couplings, external = self._couplings(p, G, dt)
+        flows.update(external)
+        t3 = time.perf_counter()
+        self.timers["coupling"] += t3 - t2
+        report = self.reacting.step(st, couplings, dt)
+        self.last_report = report
+        fr = report.fluid
+        if not fr.converged:
+            self.counts["unconverged_steps"] += 1
+        t4 = time.perf_counter()
+        self.timers["fluid"] += t4 - t3
+        flows.update(self._fluid_flows(fr))
+        if n:
+            flows.update(self._parcel_step(p, G, fr, dt))
+        t5 = time.perf_counter()
+        self.timers["particles"] += t5 - t4
+        self.ledger.record(self.stores(), flows)
+        for q in QUANTITIES:
+            self.max_closure[q] = max(self.max_closure[q], self.ledger.closure(q)["relative_error"])
+        self.timers["ledger"] += time.perf_counter() - t5
+
+    def _forget(self, pids, n_p_of: dict) -> dict:
+        """Ledger flow (negative: out) of the parcels ``pids`` that left the DEM's domain; their states dropped."""
+        states = np.array([self.states.pop(pid) for pid in pids])
+        n_p = np.array([n_p_of[pid] for pid in pids])
+        cid = np.array([n_p_of[("cls", pid)] for pid in pids], np.int64)
+        amounts = component_amounts((n_p[:, None] * states[:, :N_MASSES]).sum(axis=0),
+                                    float(parcel_enthalpy_J(cid, n_p, states, self.classes).sum()))
+        return {q: -v for q, v in amounts.items()}
+
+    def _feed(self, dt: float) -> dict:
+        p = self.particles
+        self.feed_state, batch = feed_step(self.parts.feed, self.feed_state, p.x, p.radius_m, dt)
+        if not len(batch.d_m):
+            return _zero()
+        return self._insert(batch)
+
+    def _insert(self, batch: FeedBatch) -> dict:
+        """Insert fed parcels with fresh law states of their class (density from their composition)."""
+        states = np.array([pl.new_particle_state(CLASS_NAMES[c], float(d), float(T))
+                           for c, d, T in zip(batch.cls, batch.d_m, batch.T_K)])
+        m = states[:, :N_MASSES].sum(axis=1)
+        rho = m / (np.pi * batch.d_m ** 3 / 6.0)
+        pids = self.parts.engine.add(batch.x_m, batch.d_m, rho, batch.cls, n_p=batch.n_p, T_K=batch.T_K)
+        for pid, s in zip(pids, states):
+            self.states[int(pid)] = s
+        self.counts["fed"] += len(pids)
+        comps = (batch.n_p[:, None] * states[:, :N_MASSES]).sum(axis=0)
+        energy = float(parcel_enthalpy_J(batch.cls.astype(np.int64), batch.n_p, states, self.classes).sum())
+        return component_amounts(comps, energy)
+
+    def _couplings(self, p, G, dt):
+        """The gas and liquid couplings of the fluid step, and the external flows they carry (tuyeres, wall loss)."""
+        parts, g, st = self.parts, self.parts.grid, self.parts.state
+        V = g.cell_volume_m3
+        self.heat_src.reset()
+        x_h, e_h = self.pending_heat
+        if len(e_h):
+            self.heat_src.add(self.kernel, x_h, enthalpy_J=e_h)
+        self.pending_heat = (np.zeros((0, 3)), np.zeros(0))
+        c = p.drag_coef_kg_s if len(p) else np.zeros(0)
+        gas_c = build_coupling(self.kernel, p, c, G, self.heat_src, dt)
+        flows = {}
+        S_species = np.zeros((len(SPECIES),) + g.shape)
+        S_heat = np.zeros(g.shape)
+        tuyere = _zero()
+        for src in parts.gas_sources:
+            Y = composition_vector(src.mass_fractions, f"gas source {src.name}")
+            vol = np.where(src.cells & g.fluid, V, 0.0)
+            rate = src.mass_rate_kg_s * vol / vol.sum() / V          # kg/(m3 s) in its cells
+            S_species += Y.reshape(-1, 1, 1, 1) * rate[None]
+            h = float(st.phases[0].enthalpy_J_kg(np.array(src.T_K), Y.copy()))
+            S_heat += rate * h
+            tuyere = _add(tuyere, species_amounts(Y * src.mass_rate_kg_s * dt, src.mass_rate_kg_s * h * dt))
+        if parts.gas_sources:
+            flows["tuyeres"] = tuyere
+        if parts.wall_loss is not None:
+            q = parts.wall_loss.U_W_m2K * self.wall_area_m2 * (parts.wall_loss.T_ambient_K - st.fields[0].T_K)
+            S_heat += q / V
+            flows["wall_loss"] = dict(_zero(), energy_J=float(q.sum() * dt))
+        gas_c = replace(gas_c, S_mass_kg_m3s=gas_c.S_mass_kg_m3s + S_species.sum(axis=0),
+                        S_heat_W_m3=gas_c.S_heat_W_m3 + S_heat,
+                        S_species_kg_m3s=S_species if parts.gas_sources else None)
+        couplings = [gas_c]
+        if self.three:
+            couplings.append(self._liquid_coupling(gas_c, p, dt))
+        return couplings, flows
+
+    def _liquid_coupling(self, gas_c, p, dt):
+        """The slag's coupling: the parcels' fraction, last step's melt as sources (absolute enthalpy less the
+        liquid's reference offset), no drag on the cells (the solver's face drag with the Sauter diameter)."""
+        g, V = self.parts.grid, self.parts.grid.cell_volume_m3
+        src = self.melt_src
+        src.reset()
+        pm = self.pending_melt
+        if len(pm.enthalpy_J):
+            m = pm.components_kg.sum(axis=1)
+            src.add(self.kernel, pm.x_m, mass_kg=m, momentum_kg_m_s=m[:, None] * pm.v_m_s,
+                    enthalpy_J=pm.enthalpy_J - self.liquid_offset_J_kg * m)
+            self.liquid_components_kg += pm.components_kg.sum(axis=0)
+        self.pending_melt = PendingMelt()
+        vol = self.kernel.deposit(p.x, p.volume_m3) if len(p) else np.zeros(g.shape)
+        per_d = self.kernel.deposit(p.x, p.volume_m3 / p.d_m) if len(p) else np.zeros(g.shape)
+        d32 = np.where(per_d > 0, vol / np.where(per_d > 0, per_d, 1.0), 0.0)
+        scale = 1.0 / (V * dt)
+        zero = np.zeros(g.shape)
+        return replace(gas_c, K_kg_m3s=zero, S_mass_kg_m3s=src.mass_kg * scale,
+                       S_momentum_N_m3=[mm * scale for mm in src.momentum_kg_m_s], S_heat_W_m3=src.enthalpy_J * scale,
+                       Q_pf_W_m3=zero, H_pf_W_m3K=zero, d_p_m=d32, S_species_kg_m3s=None)
+
+    def _fluid_flows(self, fr) -> dict:
+        """Ledger flows of the fluid step: the gas through its inlets and outlets, the tapped slag, the defects."""
+        sf = fr.species[self.parts.state.phases[0].name]
+        gas_name = self.parts.state.phases[0].name
+        gas_flows = fr.phases[gas_name]
+        flows = {"gas_in": species_amounts(sf.in_kg, gas_flows.energy_in_J),
+                 "gas_out": species_amounts(-np.asarray(sf.out_kg), -gas_flows.energy_out_J),
+                 "gas_defect": species_amounts(sf.defect_kg, gas_flows.energy_defect_J)}
+        flows["gas_in"]["mass_kg"] = gas_flows.mass_in_kg
+        flows["gas_out"]["mass_kg"] = -gas_flows.mass_out_kg
+        flows["gas_defect"]["mass_kg"] = gas_flows.mass_defect_kg
+        if self.three:
+            liq = fr.phases[self.parts.state.phases[1].name]
+            m_liquid = phase_inventory(self.parts.grid, self.parts.state, 1)[0] + liq.mass_out_kg
+            share = liq.mass_out_kg / m_liquid if m_liquid > 0 else 0.0
+            tapped = self.liquid_components_kg * share
+            self.liquid_components_kg = self.liquid_components_kg - tapped
+            tap = component_amounts(-tapped, -(liq.energy_out_J + self.liquid_offset_J_kg * liq.mass_out_kg))
+            tap["mass_kg"] = -liq.mass_out_kg
+            flows["slag_tap"] = tap
+            flows["liquid_defect"] = dict(_zero(), mass_kg=liq.mass_defect_kg,
+                                          energy_J=liq.energy_defect_J + self.liquid_offset_J_kg * liq.mass_defect_kg)
+        return flows
+
+    def _parcel_step(self, p, G, fr, dt) -> dict:
+        """Step 4 of the module docstring; returns the discarded solids' flow."""
+        g, st = self.parts.grid, self.parts.state
+        S = self.law_state_array()
+        cid = self._class_id()
+        n = len(p)
+        T_g = self.kernel.sample(p.x, st.fields[0].T_K)
+        T_mean = self.kernel.sample(p.x, fr.mean_temperature_K[0]) if fr.mean_temperature_K else T_g
+        given_J = G * (T_mean - p.T_K) * dt
+        h = G / (np.pi * p.d_m ** 2 * p.n_p)
+        X = self.mole_fractions_at(p.x)
+        gas_p = np.full(n, st.phases[0].ideal_gas.p_op_Pa)
+        film = np.full((n, 3), np.inf)
+        scale = np.ones((n, len(SPECIES)))
+        for attempt in range(UPTAKE_ITERATIONS + 1):
+            X_eff = X * scale
+            res = step_parcels(cid, p.n_p, S, ParcelGas(T_g, X_eff, gas_p, h, film), self.parts.law_settings, dt,
+                               self.classes)
+            release = np.moveaxis(self.kernel.deposit(p.x, np.maximum(res.dm_gas_kg, 0.0)), -1, 0)
+            uptake = np.moveaxis(self.kernel.deposit(p.x, np.maximum(-res.dm_gas_kg, 0.0)), -1, 0)
+            factor = uptake_factors(g, st, release, uptake)
+            if factor.min() >= 1.0:
+                break
+            if attempt == UPTAKE_ITERATIONS:
+                k, *cell = (int(i) for i in np.unravel_index(int(np.argmin(factor)), factor.shape))
+                raise SolverDivergedError(
+                    f"step {st.step} (t = {st.time_s:g} s): the parcels in cell {tuple(cell)} take more "
+                    f"{SPECIES[k]} than the gas there holds after {UPTAKE_ITERATIONS} reductions of their partial "
+                    f"pressure (term: char uptake of {SPECIES[k]}); shorten the fluid step")
+            self.counts["uptake_reruns"] += 1
+            scale = scale * self.kernel.sample(p.x, np.moveaxis(factor, 0, -1))
+        exchange = GasExchange(release - uptake, self.kernel.deposit(p.x, res.gas_enthalpy_J))
+        apply_to_gas(g, st, exchange)
+        self.last_exchange = exchange
+        owed = res.heat_from_gas_J - given_J
+        self.pending_heat = (p.x.copy(), -owed)
+        melted = res.melt_kg.sum(axis=1) > 0.0
+        self.pending_melt = PendingMelt(p.x[melted].copy(), p.v[melted].copy(), res.melt_kg[melted].copy(),
+                                        res.melt_enthalpy_J[melted].copy())
+        discarded = component_amounts(-res.discarded_kg.sum(axis=0), -float(res.discarded_enthalpy_J.sum()))
+        for i, pid in enumerate(p.pid):
+            self.states[int(pid)] = res.state[i]
+        if res.removed.any():
+            for pid in p.pid[res.removed]:
+                self.states.pop(int(pid))
+            self.counts["removed"] += int(res.removed.sum())
+            self.parts.engine.remove(res.removed)
+        self._sync_particles()
+        return {"discarded": discarded}
+
+    # ------------------------------------------------------------------ reporting
+
+    def closure(self) -> dict:
+        """Relative closure error of every ledger quantity at the current step."""
+        return {q: self.ledger.closure(q)["relative_error"] for q in QUANTITIES}
+
+
+__all__ = ["QUANTITIES", "ELEMENT_QUANTITIES", "GasSource", "WallLoss", "ReactingBedParts", "ReactingBed",
+           "species_amounts", "component_amounts", "lateral_wall_area_m2"]

@@ -1,0 +1,140 @@
+"""A small reacting CFD-DEM bed: coal, MSW and slag parcels in hot air with the slag melt as its own phase.
+
+Parcels dry, devolatilize, burn and melt, new ones are fed at the top, melt drains to a tap cell at the
+bottom; the gas reacts. Every step the ledger of mass, energy (formation included), C, H, O, N and ash
+closes to 1e-8 relative, the gas's mass fractions stay bounded and sum to 1, and the laws do act
+(the coal burns, the MSW dries, the slag melts, parcels are fed).
+"""
+import numpy as np
+import pytest
+
+from cdmelt.fullmodel.dem.engine import Engine
+from cdmelt.fullmodel.dem.feed import Feed, FeedClass, FeedRegion, RosinRammler
+from cdmelt.fullmodel.dem.forces import PairTable
+from cdmelt.fullmodel.dem.particles import Particles
+from cdmelt.fullmodel.dem.walls import Plane
+from cdmelt.fullmodel.fluids import FlowState, FluidPhase, FluidSolver, PhaseInlet, SolverSettings
+from cdmelt.fullmodel.fluids.gas import AIR, IdealGas
+from cdmelt.fullmodel.fluids.interphase import PhasePair, gas_liquid_drag, gas_liquid_heat
+from cdmelt.fullmodel.fluids.state import LiquidOutlet
+from cdmelt.fullmodel.gasifier.bed import QUANTITIES, GasSource, ReactingBed, ReactingBedParts, WallLoss
+from cdmelt.fullmodel.grid import Grid, Patch
+from cdmelt.fullmodel.reactive_particles import CLASS_NAMES, ParcelLawSettings
+from cdmelt.toolkit import melting
+from cdmelt.toolkit import particle_laws as pl
+from cdmelt.toolkit.particle_laws import N_MASSES, WATER
+
+L, H, NXY, NZ = 0.2, 0.4, 4, 8
+PARCEL_D = {"msw": (0.02, 0.01), "coal": (0.02, 0.01), "slag": (0.02, 0.005)}   # parcel, constituent [m]
+SPRING_N_M = 10.0   # soft springs: >= 15 DEM steps per collision of the lightest constituent (5 mm slag)
+
+
+def _bed(n_layers=3, T_gas=1700.0, feed=True, wall_loss=True, seed=3):
+    grid = Grid((NXY, NXY, NZ), (L, L, H), patches={"z-": Patch("inlet", T_K=T_gas), "z+": Patch("outlet", T_K=T_gas),
+                                                   **{s: Patch("wall") for s in ("x-", "x+", "y-", "y+")}})
+    gas = FluidPhase.gas("gas", mu_Pa_s=5e-5, k_W_mK=0.1, ideal_gas=IdealGas(101325.0, dict(AIR)))
+    slag = FluidPhase("slag", 2200.0, 5.0, 1200.0, 1.0)
+    tap = np.zeros(grid.shape, bool)
+    tap[0, 0, 0] = True
+    solver = FluidSolver(grid, SolverSettings(gravity_m_s2=(0.0, 0.0, -9.81), tol=1e-10, max_halvings=2),
+                         pairs=[PhasePair(0, 1, gas_liquid_drag(0, 1), gas_liquid_heat(0, 1))],
+                         inlets={"gas": {"z-": PhaseInlet(0.3, alpha=1.0, T_K=T_gas, mass_fractions=dict(AIR))}},
+                         outlets=[LiquidOutlet("slag", tap)], particle_drag={"slag": "gidaspow"})
+    rng = np.random.default_rng(seed)
+    xs, cls, d, npp, states = [], [], [], [], []
+    spacing = 0.025
+    lattice = np.arange(spacing / 2, L, spacing)
+    for layer in range(n_layers):
+        for i, x in enumerate(lattice):
+            for j, y in enumerate(lattice):
+                c = 1 + (i + j + layer) % 2 if layer < n_layers - 1 else 0   # coal and slag; MSW on top
+                name = CLASS_NAMES[c]
+                d_pa, d_m = PARCEL_D[name]
+                T0 = {"msw": 372.0, "coal": 1500.0, "slag": 1560.0}[name]
+                xs.append((x + rng.uniform(-1e-3, 1e-3), y, 0.0125 + layer * spacing))
+                cls.append(c)
+                d.append(d_m)
+                npp.append((d_pa / d_m) ** 3)
+                states.append(pl.new_particle_state(name, d_m, T0))
+    states = np.array(states)
+    m = states[:, :N_MASSES].sum(axis=1)
+    rho = m / (np.pi * np.array(d) ** 3 / 6.0)
+    p = Particles()
+    p.add(np.array(xs), np.array(d), rho, np.array(cls), n_p=np.array(npp), T_K=states[:, pl.STATE_T_K])
+    table = PairTable(3)
+    for a in range(3):
+        for b in range(a, 3):
+            table.set(a, b, SPRING_N_M, 0.5)
+        table.set(a, table.wall, 2.0 * SPRING_N_M, 0.5)
+    walls = [Plane((0, 0, 0), (0, 0, 1)), Plane((0, 0, 0), (1, 0, 0)), Plane((L, 0, 0), (-1, 0, 0)),
+             Plane((0, 0, 0), (0, 1, 0)), Plane((0, L, 0), (0, -1, 0))]
+    engine = Engine(p, table, 5e-4, walls, domain=((0, 0, 0), (L, L, H)))
+    alphas = [1.0, 0.0]
+    state = FlowState.at_rest(grid, [gas, slag], alphas, T_gas)
+    fed = None
+    if feed:
+        classes = []
+        for c, rate in ((0, 20.0), (1, 10.0)):
+            name = CLASS_NAMES[c]
+            d_pa, d_m = PARCEL_D[name]
+            s0 = pl.new_particle_state(name, d_m, 300.0)
+            rho0 = s0[:N_MASSES].sum() / (np.pi * d_m ** 3 / 6.0)
+            classes.append(FeedClass(name, c, rate, d_pa, RosinRammler(d_m, d_m * 1.0001, 3.0), rho0, 300.0))
+        fed = Feed(tuple(classes), FeedRegion.box((0.0, 0.0, 0.3), (L, L, 0.38)), seed=seed)
+    top = np.zeros(grid.shape, bool)
+    top[:, 0, 5] = True
+    sources = (GasSource("secondary", top, 2e-4, {"O2": 0.233, "N2": 0.767}, 300.0),)
+    parts = ReactingBedParts(grid=grid, solver=solver, state=state, engine=engine, law_states=states,
+                             law_settings=ParcelLawSettings(458e3, 0.3, melting.NONISO_CONSISTENT,
+                                                            pl.WATER_BOILING_POINT_K, False),
+                             dt_s=0.05, dem_substeps=20, feed=fed, gas_sources=sources,
+                             wall_loss=WallLoss(5.0, 300.0) if wall_loss else None)
+    return ReactingBed(parts)
+
+
+@pytest.fixture(scope="module")
+def run():
+    bed = _bed()
+    history = []
+    S0 = bed.law_state_array().copy()
+    cls0 = bed.particles.cls.copy()
+    for _ in range(30):
+        bed.step()
+        history.append(bed.closure())
+        Y = bed.parts.state.fields[0].Y
+        assert np.all(Y >= 0.0) and np.all(Y <= 1.0)
+        assert np.max(np.abs(Y.sum(axis=0) - 1.0)) < 1e-12
+    return bed, history, S0, cls0
+
+
+def test_every_ledger_closes_every_step(run):
+    bed, history, _, _ = run
+    worst = {q: max(h[q] for h in history) for q in QUANTITIES}
+    assert all(v < 1e-8 for v in worst.values()), worst
+    flows = bed.ledger.flows
+    for name in ("feed", "gas_in", "gas_out", "tuyeres", "wall_loss", "slag_tap"):
+        assert name in flows
+
+
+def test_the_laws_act_on_the_bed(run):
+    bed, _, S0, cls0 = run
+    flows = bed.ledger.flows
+    assert flows["feed"]["mass_kg"] > 0.0 and bed.counts["fed"] > 0
+    assert flows["gas_out"]["C_kmol"] < 0.0                     # carbon leaves with the gas: the coal burns
+    st = bed.parts.state
+    CO2 = st.fields[0].Y[list(pl.SPECIES).index("CO2")]
+    assert CO2.max() > 1e-3
+    water_then = S0[cls0 == 0, WATER].sum()
+    water_now = bed.law_state_array()[bed.particles.cls == 0, WATER].sum()   # the fed MSW added some
+    assert water_now < 0.99 * water_then                              # the MSW dries
+    stores = bed.ledger.stores
+    melt_seen = stores["liquid"]["mass_kg"] + stores["pending_melt"]["mass_kg"] - flows["slag_tap"]["mass_kg"]
+    assert melt_seen > 0.0                                    # the slag melts
+    assert stores["liquid"]["ash_kg"] > 0.0
+
+
+def test_every_step_converges_or_is_counted(run):
+    bed, _, _, _ = run
+    r = bed.last_report.fluid
+    assert np.isfinite(r.momentum_residual)
+    assert bed.counts["unconverged_steps"] <= 3
