@@ -69,9 +69,18 @@ def cmd_run(args) -> int:
 
 
 def _run_model(args, scene, plan, model, out) -> None:
-    from cdmelt.toolkit.errors import ModelNotAvailableError
+    from cdmelt.toolkit.errors import ConfigError, ModelNotAvailableError
 
-    if model == "full":
+    if model == "full" and scene.scene.kind == "gasifier":
+        from cdmelt.fullmodel.gasifier.run import run_scene as gasifier_full_run
+
+        if args.restart:
+            raise ConfigError("--restart: the full gasifier writes no checkpoint yet; run it again without --restart")
+        summary = gasifier_full_run(scene, out, progress=log.isEnabledFor(logging.INFO), log=log.info)
+        worst = max(summary["ledger"]["max_relative_error"].values())
+        log.info("full gasifier: %.4g s simulated in %.1f s; worst ledger closure over all steps and quantities "
+                 "(mass, energy, C, H, O, N, ash) %.2g (relative)", summary["sim_time_s"], summary["wall_time_s"], worst)
+    elif model == "full":
         from cdmelt.fullmodel.driver import run_scene as full_run
 
         summary = full_run(scene, out, restart_from=out if args.restart else None,
@@ -97,7 +106,6 @@ def _run_model(args, scene, plan, model, out) -> None:
         bed_run.write_results(result, out)
     elif model == "gasifier1d":
         from cdmelt.reduced.gasifier1d import run as gasifier_run
-        from cdmelt.toolkit.errors import ConfigError
 
         if args.restart:
             raise ConfigError("--restart: the 1D gasifier writes no checkpoint (a run from its start-up bed takes "

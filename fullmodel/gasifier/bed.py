@@ -40,12 +40,12 @@ from ..ledger import Ledger
 from ..reactive_particles import (CLASS_NAMES, ParcelGas, ParcelLawSettings, constituent_diameter_m, parcel_classes,
                                   parcel_enthalpy_J, step_parcels)
 from ..reacting.gas_step import ReactingGasStep
-from .gas_exchange import GasExchange, apply_to_gas, uptake_factors
+from .gas_exchange import GasExchange, apply_to_gas, parcel_factors, uptake_factors
 
 ELEMENT_QUANTITIES = tuple(f"{e}_kmol" for e in ELEMENTS) + ("ash_kg",)
 """Element amounts the ledger balances besides mass and energy."""
 QUANTITIES = ("mass_kg", "energy_J") + ELEMENT_QUANTITIES
-UPTAKE_ITERATIONS = 4
+UPTAKE_ITERATIONS = 6
 """Re-runs of the particle laws on scaled partial pressures before an overdrawn cell stops the run."""
 
 
@@ -201,6 +201,9 @@ class ReactingBed:
         self.melt_src = CellSources(g)
         self.ledger = Ledger(quantities=QUANTITIES)
         self._sync_particles()
+        if len(p):   # the gas starts around the parcels
+            alpha_s = self.kernel.deposit(p.x, p.volume_m3) / g.cell_volume_m3
+            st.fields[0].alpha = np.where(g.fluid, 1.0 - alpha_s - sum(fq.alpha for fq in st.fields[1:]), 0.0)
         self.ledger.open(self.stores())
         self.max_closure = {q: 0.0 for q in QUANTITIES}
         self.timers = {k: 0.0 for k in ("coupling", "dem", "fluid", "chemistry", "particles", "ledger")}
@@ -270,15 +273,22 @@ class ReactingBed:
     # ------------------------------------------------------------------ the step
 
     def gas_at_particles(self, x_m) -> FluidAtParticles:
-        """The gas (phase 0) at the particle centres with its local density, c_p and the phase's mu and k."""
-        st, k = self.parts.state, self.kernel
+        """The gas (phase 0) at the particle centres with its local density and c_p, and mu and k per cell
+        where the solver's closure gives them (`reacting.mixture_viscosity.MixtureTransport`), else the phase's."""
+        st, k, g = self.parts.state, self.kernel, self.parts.grid
         ph, f = st.phases[0], st.fields[0]
         alpha_fluids = sum(fq.alpha for fq in st.fields)
         cp = ph.ideal_gas.thermo.cp_J_kgK(f.T_K, f.Y)
         u = np.moveaxis(st.cell_velocity_m_s(0), 0, -1)
-        return FluidAtParticles(u_m_s=k.sample(x_m, u), T_K=k.sample(x_m, f.T_K), alpha_f=k.sample(x_m, f.alpha),
-                                rho_kg_m3=k.sample(x_m, f.rho_kg_m3), mu_Pa_s=ph.mu_Pa_s, cp_J_kgK=k.sample(x_m, cp),
-                                k_W_mK=ph.k_W_mK, alpha_s=k.sample(x_m, 1.0 - alpha_fluids))
+        closure = self.parts.solver.closure
+        mu, kf = ph.mu_Pa_s, ph.k_W_mK
+        if hasattr(closure, "effective_conductivity_W_mK"):
+            mu = k.sample(x_m, closure.effective_viscosity_Pa_s(ph, f, g))
+            kf = k.sample(x_m, closure.effective_conductivity_W_mK(ph, f.T_K, f.Y, g))
+        return FluidAtParticles(u_m_s=k.sample(x_m, u), T_K=k.sample(x_m, f.T_K),
+                                alpha_f=np.minimum(k.sample(x_m, f.alpha), 1.0),
+                                rho_kg_m3=k.sample(x_m, f.rho_kg_m3), mu_Pa_s=mu, cp_J_kgK=k.sample(x_m, cp),
+                                k_W_mK=kf, alpha_s=k.sample(x_m, 1.0 - alpha_fluids))
 
     def mole_fractions_at(self, x_m) -> np.ndarray:
         """Gas mole fractions at the particle centres, (n, 8) in `SPECIES` order."""
@@ -480,7 +490,7 @@ class ReactingBed:
                     f"{SPECIES[k]} than the gas there holds after {UPTAKE_ITERATIONS} reductions of their partial "
                     f"pressure (term: char uptake of {SPECIES[k]}); shorten the fluid step")
             self.counts["uptake_reruns"] += 1
-            scale = scale * self.kernel.sample(p.x, np.moveaxis(factor, 0, -1))
+            scale = scale * parcel_factors(self.kernel, p.x, factor)
         exchange = GasExchange(release - uptake, self.kernel.deposit(p.x, res.gas_enthalpy_J))
         apply_to_gas(g, st, exchange)
         self.last_exchange = exchange

@@ -45,6 +45,20 @@ def uptake_factors(grid, state, release_kg: np.ndarray, uptake_kg: np.ndarray,
     return np.where(uptake_kg > available, available / np.where(uptake_kg > 0.0, uptake_kg, 1.0), 1.0)
 
 
+def parcel_factors(kernel, x_m, cell_factors: np.ndarray) -> np.ndarray:
+    """Per parcel and species, the smallest of ``cell_factors`` ((8,) + grid shape) over the cells its
+    kernel row reaches, (n, 8): a parcel scaled so reduces its uptake in every cell it deposits into."""
+    W = kernel.matrix(x_m).tocsr()
+    W.eliminate_zeros()
+    flat = cell_factors.reshape(cell_factors.shape[0], -1)
+    out = np.ones((W.shape[0], flat.shape[0]))
+    rows = np.flatnonzero(np.diff(W.indptr) > 0)
+    if rows.size:
+        values = flat[:, W.indices].T                      # (nnz, 8)
+        out[rows] = np.minimum.reduceat(values, W.indptr[rows], axis=0)
+    return out
+
+
 def overdrawn(grid, state, exchange: GasExchange) -> tuple[int, tuple[int, ...], float] | None:
     """The first (species index, cell, deficit [kg]) where the exchange would leave a negative species mass."""
     held = state.fields[0].Y * cell_gas_mass_kg(grid, state)[None]
@@ -92,4 +106,5 @@ def apply_to_gas(grid, state, exchange: GasExchange) -> None:
     f.rho_kg_m3 = np.where(touched, safe_m / (np.where(touched, f.alpha, 1.0) * grid.cell_volume_m3), f.rho_kg_m3)
 
 
-__all__ = ["UPTAKE_LIMIT", "GasExchange", "cell_gas_mass_kg", "uptake_factors", "overdrawn", "apply_to_gas"]
+__all__ = ["UPTAKE_LIMIT", "GasExchange", "cell_gas_mass_kg", "uptake_factors", "parcel_factors", "overdrawn",
+           "apply_to_gas"]

@@ -1,0 +1,207 @@
+"""A reacting bed from a gasifier scene: the shaft, its gas and slag, tuyeres, tap, feed and start-up bed.
+
+Geometry: the scene's shaft [bottom diameter, top diameter, height] about the z axis (z up), a cell mask
+and the DEM's frustum wall; the grid is ``grid.cell_size_m`` cells over the box around it. Gas: an ideal
+gas of the eight species with Wilke viscosity and mixture conductivity per cell (`reacting.
+mixture_viscosity.MixtureTransport`), leaving through the top face. Tuyeres: the main and secondary
+flows [Nm3/h] as mass sources in the fluid cells along the wall at their heights (a ring: the cells
+stand for the tuyeres around the shaft). Slag: the melt phase with the scene's density and viscosity,
+leaving through one tap cell at the bottom of a side wall (`fullmodel.tap`). Feed: the scene's rates as
+parcels in a disc below the top (`dem.feed`). Start-up: a coal bed of ``initial_bed_height_m`` at
+``initial_bed_T_K`` on a lattice inside the shaft.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from cdmelt.toolkit import melting
+from cdmelt.toolkit import particle_laws as pl
+from cdmelt.toolkit.errors import ConfigError
+from cdmelt.toolkit.gas_thermo import MIXTURE_PROPERTY_FIELDS, mixture_properties
+from cdmelt.toolkit.gasmix import SPECIES
+
+from ..dem.engine import Engine
+from ..dem.feed import FeedRegion, feed_from_scene
+from ..dem.forces import pair_table_from_scene
+from ..dem.particles import Particles
+from ..fluids import FlowState, FluidPhase, FluidSolver, SolverSettings
+from ..fluids.gas import AIR, R_J_molK, IdealGas
+from ..fluids.interphase import PhasePair, gas_liquid_drag, gas_liquid_heat
+from ..grid import Grid, Patch
+from ..reactive_particles import CLASS_NAMES, ParcelLawSettings
+from ..reacting.mixture_viscosity import MixtureTransport
+from ..shaft import cone_mask, shaft_walls
+from ..tap import slag_tap
+from .bed import GasSource, ReactingBedParts, WallLoss, lateral_wall_area_m2
+
+NORMAL_T_K, NORMAL_P_PA = 273.15, 101325.0
+"""Normal conditions of a flow in Nm3/h (DIN 1343)."""
+GAS_REFERENCE_T_K = 1000.0
+"""Temperature of the gas phase's constant mu and k (used where no per-cell value is taken) [K]."""
+SLAG_CP_J_KGK = 1200.0
+"""c_p of the molten slag [J/(kg K)]: the ash c_p of Table 6.1 near its liquidus (``materials.csv``)."""
+SLAG_K_W_MK = 1.0
+"""Conductivity of the molten slag [W/(m K)] (order of silicate melts; the slag's heat moves by flow)."""
+FEED_LAYER_M = 0.1
+"""Thickness of the feed disc under the shaft's top [m]."""
+
+
+def enriched_air_mass_fractions(O2_mole_fraction: float) -> dict:
+    """O2 + N2 at the given O2 mole fraction, as mass fractions."""
+    M = {"O2": 31.998, "N2": 28.014}
+    x = float(O2_mole_fraction)
+    m_o2, m_n2 = x * M["O2"], (1.0 - x) * M["N2"]
+    return {"O2": m_o2 / (m_o2 + m_n2), "N2": m_n2 / (m_o2 + m_n2)}
+
+
+def normal_flow_kg_s(Nm3_h: float, mass_fractions: dict) -> float:
+    """Mass flow [kg/s] of a flow in Nm3/h of the given composition (ideal gas at 273.15 K, 101325 Pa)."""
+    M = sum(mass_fractions[s] / _molar_mass_kg_mol(s) for s in mass_fractions) ** -1
+    return Nm3_h / 3600.0 * NORMAL_P_PA * M / (R_J_molK * NORMAL_T_K)
+
+
+def _molar_mass_kg_mol(species: str) -> float:
+    from ..fluids.gas import nasa_thermo
+    return float(nasa_thermo().molar_mass_kg_mol[SPECIES.index(species)])
+
+
+def _shaft(scene):
+    g = scene.geometry
+    if g is None or g.shape != "shaft":
+        raise ConfigError(f"geometry.shape = {getattr(g, 'shape', None)!r}: the full gasifier needs shape = 'shaft' "
+                          f"[bottom diameter, top diameter, height]")
+    d0, d1, h = (float(v) for v in g.size_m)
+    return d0, d1, h
+
+
+def build_grid(scene) -> Grid:
+    d0, d1, h = _shaft(scene)
+    if scene.grid is None:
+        raise ConfigError("the full gasifier needs a [grid] section (grid.cell_size_m)")
+    dx = float(scene.grid.cell_size_m)
+    width = max(d0, d1)
+    n_xy, n_z = max(1, round(width / dx)), max(1, round(h / dx))
+    patches = {"z-": Patch("wall"), "z+": Patch("outlet", T_K=float(scene.gasifier.feed_T_K)),
+               **{s: Patch("wall") for s in ("x-", "x+", "y-", "y+")}}
+    box = Grid((n_xy, n_xy, n_z), (width, width, h), (-0.5 * width, -0.5 * width, 0.0), patches)
+    return Grid(box.shape, box.lengths_m, box.origin_m, patches, cone_mask(box, d0, d1, center_m=(0.0, 0.0)))
+
+
+def _ring(grid: Grid, height_m: float, key: str) -> np.ndarray:
+    if not 0.0 <= height_m < grid.lengths_m[2]:
+        raise ConfigError(f"gasifier.{key} = {height_m!r} m is outside the shaft's allowed range "
+                          f"[0, {grid.lengths_m[2]!r}) m")
+    k = min(int(height_m / grid.h[2]), grid.shape[2] - 1)
+    ring = lateral_wall_area_m2(grid) > 0.0
+    layer = np.zeros(grid.shape, bool)
+    layer[:, :, k] = True
+    return ring & layer
+
+
+def tuyere_sources(scene, grid: Grid) -> tuple[GasSource, ...]:
+    """The main (O2-enriched) and secondary (air) tuyere gas as sources in the wall cells at their heights."""
+    gz = scene.gasifier
+    main_Y = enriched_air_mass_fractions(gz.main_tuyere_O2_mole_fraction)
+    out = [GasSource("main_tuyeres", _ring(grid, gz.main_tuyere_height_m, "main_tuyere_height_m"),
+                     normal_flow_kg_s(gz.main_tuyere_Nm3_h, main_Y), main_Y, float(gz.tuyere_gas_T_K))]
+    if gz.secondary_tuyere_Nm3_h > 0:
+        out.append(GasSource("secondary_tuyeres", _ring(grid, gz.secondary_tuyere_height_m,
+                                                         "secondary_tuyere_height_m"),
+                             normal_flow_kg_s(gz.secondary_tuyere_Nm3_h, AIR), dict(AIR), float(gz.tuyere_gas_T_K)))
+    return tuple(out)
+
+
+def _law_density_kg_m3(name: str) -> float:
+    s = pl.new_particle_state(name, 0.01, 300.0)
+    return float(s[:pl.N_MASSES].sum() / (math.pi * 0.01 ** 3 / 6.0))
+
+
+def _check_classes(scene):
+    names = tuple(s.name for s in scene.solids)
+    if names != CLASS_NAMES:
+        raise ConfigError(f"solids = {names}: the full gasifier needs the classes {CLASS_NAMES} in this order")
+
+
+def build_feed(scene, seed: int = 0):
+    """The scene's feed in a disc just below the top, each class at the density of its fresh composition."""
+    d0, d1, h = _shaft(scene)
+    r_parcel = max(0.5 * float(s.parcel_diameter_m or s.diameter_m) for s in scene.solids)
+    radius = 0.5 * min(d0, d1) - r_parcel
+    region = FeedRegion.disc((0.0, 0.0), radius, h - FEED_LAYER_M, h - 1e-3)
+    feed = feed_from_scene(scene, region, seed=seed)
+    classes = tuple(replace(c, density_kg_m3=_law_density_kg_m3(c.name)) for c in feed.classes if c.rate_kg_h > 0)
+    return replace(feed, classes=classes) if classes else None
+
+
+def start_up_bed(scene, grid: Grid):
+    """Coal parcels of the scene's parcel size on a lattice up to ``initial_bed_height_m`` inside the shaft,
+    at ``initial_bed_T_K``: (positions (n, 3), constituent diameter, N_p, law states)."""
+    gz = scene.gasifier
+    coal = scene.solids[CLASS_NAMES.index("coal")]
+    d_pa = float(coal.parcel_diameter_m or coal.diameter_m)
+    d_m = float(coal.diameter_m)
+    d0, d1, h = _shaft(scene)
+    spacing = 1.02 * d_pa
+    xs = []
+    z = 0.5 * spacing
+    while z < gz.initial_bed_height_m:
+        r = 0.5 * (d0 + (d1 - d0) * z / h) - 0.5 * spacing
+        line = np.arange(-r, r + 1e-12, spacing)
+        for x in line:
+            for y in line:
+                if x * x + y * y <= r * r:
+                    xs.append((x, y, z))
+        z += spacing
+    if not xs:
+        raise ConfigError(f"gasifier.initial_bed_height_m = {gz.initial_bed_height_m!r} m holds no coal parcel of "
+                          f"{d_pa!r} m; allowed: >= {spacing!r} m")
+    state = pl.new_particle_state("coal", d_m, float(gz.initial_bed_T_K))
+    n = len(xs)
+    return np.array(xs), d_m, (d_pa / d_m) ** 3, np.tile(state, (n, 1))
+
+
+def build_parts(scene, seed: int = 0) -> ReactingBedParts:
+    """Everything a full gasifier run starts from (module docstring)."""
+    _check_classes(scene)
+    if scene.dem is None:
+        raise ConfigError("the full gasifier needs a [dem] section (dem.dt_s) and [[contacts]] for msw, coal, slag")
+    gz = scene.gasifier
+    grid = build_grid(scene)
+    gas_Y = dict(AIR)
+    ideal = IdealGas(101325.0, gas_Y)
+    props = mixture_properties(GAS_REFERENCE_T_K, gas_Y)[0]
+    gas = FluidPhase.gas("gas", mu_Pa_s=float(props[MIXTURE_PROPERTY_FIELDS.index("viscosity_Pa_s")]),
+                         k_W_mK=float(props[MIXTURE_PROPERTY_FIELDS.index("conductivity_W_mK")]), ideal_gas=ideal)
+    slag = FluidPhase("slag", float(gz.liquid_slag_density_kg_m3), float(gz.liquid_slag_viscosity_Pa_s),
+                      SLAG_CP_J_KGK, SLAG_K_W_MK)
+    tap = slag_tap(grid, "x+", 0.0, phase="slag")
+    n = scene.numerics
+    solver = FluidSolver(grid, SolverSettings(gravity_m_s2=(0.0, 0.0, -scene.physics.gravity_m_s2), tol=n.fluid_tol,
+                                              max_halvings=max(n.fluid_max_halvings, 2)),
+                         MixtureTransport(), pairs=[PhasePair(0, 1, gas_liquid_drag(0, 1), gas_liquid_heat(0, 1))],
+                         outlets=[tap], particle_drag={"slag": "gidaspow"})
+    x, d_m, n_p, states = start_up_bed(scene, grid)
+    m = states[:, :pl.N_MASSES].sum(axis=1)
+    particles = Particles()
+    particles.add(x, d_m, m / (math.pi * d_m ** 3 / 6.0), CLASS_NAMES.index("coal"), n_p=n_p,
+                  T_K=states[:, pl.STATE_T_K])
+    d0, d1, h = _shaft(scene)
+    walls = shaft_walls(d0, d1, h, top_m=h)
+    engine = Engine(particles, pair_table_from_scene(scene), scene.dem.dt_s, walls, tangential=scene.dem.tangential,
+                    gravity_m_s2=(0.0, 0.0, -scene.physics.gravity_m_s2),
+                    domain=((grid.origin_m[0], grid.origin_m[1], 0.0), (-grid.origin_m[0], -grid.origin_m[1], h)))
+    state = FlowState.at_rest(grid, [gas, slag], [1.0, 0.0], float(gz.initial_bed_T_K))
+    n_sub = max(1, round(n.dt_s / scene.dem.dt_s))
+    settings = ParcelLawSettings(float(gz.slag_latent_J_kg), float(gz.f_h), melting.NONISO_CONSISTENT,
+                                 pl.WATER_BOILING_POINT_K, False)
+    return ReactingBedParts(grid=grid, solver=solver, state=state, engine=engine, law_states=states,
+                            law_settings=settings, dt_s=float(n.dt_s), dem_substeps=n_sub,
+                            kernel=scene.grid.kernel, feed=build_feed(scene, seed), gas_sources=tuyere_sources(scene, grid),
+                            wall_loss=WallLoss(float(gz.wall_htc_W_m2K), 300.0))
+
+
+__all__ = ["build_parts", "build_grid", "build_feed", "start_up_bed", "tuyere_sources", "normal_flow_kg_s",
+           "enriched_air_mass_fractions"]
