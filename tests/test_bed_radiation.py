@@ -12,13 +12,15 @@ import pytest
 from cdmelt.fullmodel.coupling import make_kernel
 from cdmelt.fullmodel.dem import radiation
 from cdmelt.fullmodel.dem.radiation import (VOIDAGE_DENSEST, bed_cells, bed_radiation_J, cell_conductivity_W_mK,
-                                            face_conductances_W_K, mapping_matrix, radiation_data)
+                                            face_conductances_W_K, mapping_matrix, radiation_data,
+                                            radiation_data_from_scene)
 from cdmelt.fullmodel.grid import Grid, Patch, cylinder_mask
 from cdmelt.reduced.gasifier1d.conduction import bed_conduction_W
 from cdmelt.reduced.gasifier1d.conduction import face_conductances_W_K as gasifier1d_faces
 from cdmelt.reduced.gasifier1d.grid import Grid as Grid1D
 from cdmelt.toolkit.correlations import breitbach_barthels_conductivity_W_mK as k_rad
 from cdmelt.toolkit.errors import ConfigError
+from cdmelt.toolkit.scene import load_scene
 
 E, K_S, RHO_CP = 0.9, 1.0, 2.0e6           # emissivity, particle conductivity [W/(m K)], rho c_p [J/(m^3 K)]
 DATA = radiation_data(E, K_S)
@@ -199,3 +201,28 @@ def test_bad_particle_arrays_and_steps_are_refused_by_key():
     masked = Grid((1, 1, 3), (0.1, 0.1, 0.3), solid_mask=np.array([[[False, True, False]]]))
     with pytest.raises(ConfigError, match=r"mapping\[1\] = 1 is a masked"):
         bed_radiation_J(masked, cells, x, d, n_p, T, C, DATA, 1.0)
+
+
+def test_the_scene_gives_the_1d_gasifiers_bed_data():
+    import cdmelt
+
+    scene = load_scene(cdmelt.example_scene("gasifier.toml"))
+    data = radiation_data_from_scene(scene, wall_T_K=900.0)
+    assert (data.emissivity, data.particle_conductivity_W_mK, data.wall_T_K) == (
+        scene.gasifier.bed_emissivity, scene.gasifier.bed_particle_conductivity_W_mK, 900.0)
+    with pytest.raises(ConfigError, match=r"gasifier.bed_emissivity: .*lacks"):
+        radiation_data_from_scene(load_scene(cdmelt.example_scene("wax_bed_full.toml")))
+
+
+def test_the_iterative_solve_of_a_large_bed_meets_the_direct_one(monkeypatch):
+    g = Grid((9, 9, 9), (0.45, 0.45, 0.45))
+    rng = np.random.default_rng(11)
+    cells, x, d, n_p, T, C = _one_per_cell(g, 0.6, 0.02, rng.uniform(1200.0, 1800.0, g.shape))
+    dt = 100.0 * bed_radiation_J(g, cells, x, d, n_p, T, C, DATA, 1.0).dt_explicit_max_s
+    direct = bed_radiation_J(g, cells, x, d, n_p, T, C, DATA, dt)
+    monkeypatch.setattr(radiation, "DIRECT_MAX_CELLS", 0)
+    iterative = bed_radiation_J(g, cells, x, d, n_p, T, C, DATA, dt)
+    np.testing.assert_allclose(iterative.T_cell_K, direct.T_cell_K, rtol=0.0, atol=1e-8)
+    assert abs(iterative.heat_J.sum()) <= 1e-12 * np.abs(iterative.heat_J).sum()
+    T1 = T + iterative.heat_J / C
+    assert T1.min() >= T.min() - 1e-8 and T1.max() <= T.max() + 1e-8

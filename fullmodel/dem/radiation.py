@@ -32,8 +32,9 @@ Step. k is taken at the step's start (lagged); the cell temperatures take backwa
 
     C_c (T_c' - T_c) / dt = sum_faces G (T_n' - T_c') + G_w (T_w - T_c'),
 
-one sparse solve over the bed cells. The matrix is a symmetric M-matrix, so the step is stable for
-any dt and monotone: no cell leaves the range of the old cell temperatures (and the wall's). The heat
+one sparse solve over the bed cells (direct, or conjugate gradients on a large bed). The matrix is a
+symmetric M-matrix, so the step is stable for any dt and monotone: no cell leaves the range of the old
+cell temperatures (and the wall's), to the solve's round-off. The heat
 cell c receives, Q_c = dt [sum_faces G (T_n' - T_c') + G_w (T_w - T_c')], is summed face by face, so
 what a cell gives its neighbour the neighbour receives and sum_c Q_c is the walls' heat to round-off.
 Q_c goes to the particles by heat capacity, Q_p = C_p sum_c W_pc Q_c / C_c: every particle of a cell
@@ -73,7 +74,7 @@ from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.linalg import spsolve
+from scipy.sparse.linalg import cg, spsolve
 
 from cdmelt.toolkit.correlations import breitbach_barthels_conductivity_W_mK
 from cdmelt.toolkit.errors import ConfigError
@@ -89,6 +90,12 @@ six others: the default ``voidage_max`` (ASSUMED: looser cells are a partial bed
 VOIDAGE_MAX_RANGE = (VOIDAGE_DENSEST, 0.8)
 """Allowed ``voidage_max``: from the densest packing to a loose bed (ASSUMED upper end)."""
 METHODS = ("implicit", "explicit")
+DIRECT_MAX_CELLS = 4096
+"""Bed cells up to which the implicit step is solved directly (SuperLU); above, conjugate gradients."""
+CG_RTOL = 1e-13
+"""Relative residual at which the conjugate gradients stop: the cell temperatures to about 1e-10 of their
+scale, so the step's range holds to that; the ledger is exact whatever the solve's error (module docstring)."""
+CG_MAXITER = 2000
 
 
 class RadiationData(NamedTuple):
@@ -115,6 +122,17 @@ def radiation_data(emissivity, particle_conductivity_W_mK, voidage_max=VOIDAGE_S
     v = _in_range("voidage_max", voidage_max, *VOIDAGE_MAX_RANGE, lo_open=False)
     T_w = math.nan if wall_T_K is None else _in_range("wall_T_K", wall_T_K, 0.0, 5000.0)
     return RadiationData(e, k_s, v, T_w)
+
+
+def radiation_data_from_scene(scene, wall_T_K=None):
+    """RadiationData of a scene: ``gasifier.bed_emissivity`` and ``gasifier.bed_particle_conductivity_W_mK``
+    (the 1D gasifier's values), ``voidage_max`` the default; ConfigError without a gasifier section."""
+    g = scene.gasifier
+    if g is None:
+        raise ConfigError("gasifier.bed_emissivity: the bed radiation takes the bed's emissivity and particle "
+                          "conductivity from the scene's gasifier section, which this scene lacks; allowed: a "
+                          "scene with [gasifier], or radiation_data(emissivity, particle_conductivity_W_mK)")
+    return radiation_data(g.bed_emissivity, g.bed_particle_conductivity_W_mK, wall_T_K=wall_T_K)
 
 
 class BedCells(NamedTuple):
@@ -284,11 +302,23 @@ def _backward_euler(cells: BedCells, faces: Faces, T_wall, dt_s):
     rows = np.concatenate([np.arange(bed.size), i, j])
     cols = np.concatenate([np.arange(bed.size), j, i])
     vals = np.concatenate([diag, -G, -G])
-    A = sp.csc_matrix((vals, (rows, cols)), shape=(bed.size, bed.size))
+    A = sp.csr_matrix((vals, (rows, cols)), shape=(bed.size, bed.size))
     rhs = C[bed] / dt_s * T[bed] + (Gw * T_wall if np.isfinite(T_wall) else 0.0)
     T_new = T.copy()
-    T_new[bed] = spsolve(A, rhs) if bed.size > 1 else rhs / A.diagonal()
+    T_new[bed] = _solve_spd(A, rhs, T[bed], diag)
     return T_new
+
+
+def _solve_spd(A, b, x0, diag):
+    """A x = b for the symmetric positive definite step matrix: SuperLU up to DIRECT_MAX_CELLS unknowns,
+    else Jacobi-preconditioned conjugate gradients to CG_RTOL (SuperLU where they do not converge)."""
+    if b.size == 1:
+        return b / diag
+    if b.size > DIRECT_MAX_CELLS:
+        x, info = cg(A, b, x0=x0, rtol=CG_RTOL, atol=0.0, M=sp.diags(1.0 / diag), maxiter=CG_MAXITER)
+        if info == 0:
+            return x
+    return spsolve(A.tocsc(), b)
 
 
 def bed_radiation_J(grid: Grid, mapping, x_m, d_m, n_p, T_K, heat_capacity_J_K, data: RadiationData, dt_s,
@@ -348,6 +378,6 @@ def bed_radiation_J(grid: Grid, mapping, x_m, d_m, n_p, T_K, heat_capacity_J_K, 
     return BedRadiationStep(heat, wall_W * dt, T_end.reshape(grid.shape), dt_max)
 
 
-__all__ = ["VOIDAGE_DENSEST", "VOIDAGE_SIMPLE_CUBIC", "RadiationData", "radiation_data", "BedCells", "mapping_matrix",
-           "bed_cells", "cell_conductivity_W_mK", "Faces", "face_conductances_W_K", "explicit_step_limit_s",
-           "BedRadiationStep", "bed_radiation_J"]
+__all__ = ["VOIDAGE_DENSEST", "VOIDAGE_SIMPLE_CUBIC", "RadiationData", "radiation_data", "radiation_data_from_scene",
+           "BedCells", "mapping_matrix", "bed_cells", "cell_conductivity_W_mK", "Faces", "face_conductances_W_K",
+           "explicit_step_limit_s", "BedRadiationStep", "bed_radiation_J"]
