@@ -34,14 +34,15 @@ Step. k is taken at the step's start (lagged); the cell temperatures take backwa
 
 one sparse solve over the bed cells (direct, or conjugate gradients on a large bed). The matrix is a
 symmetric M-matrix, so the step is stable for any dt and monotone: no cell leaves the range of the old
-cell temperatures (and the wall's), to the solve's round-off. The heat
-cell c receives, Q_c = dt [sum_faces G (T_n' - T_c') + G_w (T_w - T_c')], is summed face by face, so
-what a cell gives its neighbour the neighbour receives and sum_c Q_c is the walls' heat to round-off.
-Q_c goes to the particles by heat capacity, Q_p = C_p sum_c W_pc Q_c / C_c: every particle of a cell
-takes the cell's temperature change (the lumped cell temperature the solve is on), whatever its
-material; sharing by volume would heat a low-rho c_p particle more per joule than the cell. The sum over
-the particles is sum_c Q_c. ``method='explicit'`` takes the rates at the old temperatures instead and
-refuses (ConfigError naming the cell) a dt at or above the monotone bound dt sum G / C_c < 1.
+cell temperatures (and the wall's), to the solve's round-off. The heat cell c receives,
+Q_c = dt [sum_faces G (T_n' - T_c') + G_w (T_w - T_c')], is summed face by face, so what a cell gives
+its neighbour the neighbour receives and sum_c Q_c is the walls' heat to round-off. Q_c goes to the
+particles by heat capacity, Q_p = C_p sum_c W_pc Q_c / C_c: every particle of a cell takes the cell's
+temperature change (the lumped cell temperature the solve is on), whatever its material. Sharing by
+volume would give the particles of one cell changes Q_c V_p / (V_s rho c_p) that differ with rho c_p,
+taking those of low rho c_p past the cell's new temperature. The sum over the particles is sum_c Q_c.
+``method='explicit'`` takes the rates at the old temperatures instead and refuses (ConfigError naming
+the cell) a dt at or above the monotone bound dt sum G / C_c < 1.
 
 Validity. The correlation holds for packed beds of spheres that are optically thick on the scale of the
 exchange (cells of several particle diameters, eps ~ 0.4, up to about 2000 K). One emissivity and one
