@@ -12,6 +12,7 @@ from cdmelt.fullmodel.dem.engine import Engine
 from cdmelt.fullmodel.dem.feed import Feed, FeedClass, FeedRegion, RosinRammler
 from cdmelt.fullmodel.dem.forces import PairTable
 from cdmelt.fullmodel.dem.particles import Particles
+from cdmelt.fullmodel.dem.radiation import radiation_data
 from cdmelt.fullmodel.dem.walls import Plane
 from cdmelt.fullmodel.fluids import FlowState, FluidPhase, FluidSolver, PhaseInlet, SolverSettings
 from cdmelt.fullmodel.fluids.gas import AIR, IdealGas
@@ -29,7 +30,7 @@ PARCEL_D = {"msw": (0.02, 0.01), "coal": (0.02, 0.01), "slag": (0.02, 0.005)}   
 SPRING_N_M = 10.0   # soft springs: >= 15 DEM steps per collision of the lightest constituent (5 mm slag)
 
 
-def _bed(n_layers=3, T_gas=1700.0, feed=True, wall_loss=True, seed=3):
+def _bed(n_layers=3, T_gas=1700.0, feed=True, wall_loss=True, seed=3, radiation=True):
     grid = Grid((NXY, NXY, NZ), (L, L, H), patches={"z-": Patch("inlet", T_K=T_gas), "z+": Patch("outlet", T_K=T_gas),
                                                    **{s: Patch("wall") for s in ("x-", "x+", "y-", "y+")}})
     gas = FluidPhase.gas("gas", mu_Pa_s=5e-5, k_W_mK=0.1, ideal_gas=IdealGas(101325.0, dict(AIR)))
@@ -88,7 +89,8 @@ def _bed(n_layers=3, T_gas=1700.0, feed=True, wall_loss=True, seed=3):
                              law_settings=ParcelLawSettings(458e3, 0.3, melting.NONISO_CONSISTENT,
                                                             pl.WATER_BOILING_POINT_K, False),
                              dt_s=0.05, dem_substeps=20, feed=fed, gas_sources=sources,
-                             wall_loss=WallLoss(5.0, 300.0) if wall_loss else None)
+                             wall_loss=WallLoss(5.0, 300.0) if wall_loss else None,
+                             radiation=radiation_data(0.9, 1.0) if radiation else None)
     return ReactingBed(parts)
 
 

@@ -153,6 +153,8 @@ class ReactingBedParts:
     feed: Feed | None = None
     gas_sources: tuple = ()
     wall_loss: WallLoss | None = None
+    radiation: object | None = None
+    """`dem.radiation.RadiationData` of the bed's particle-particle radiation between cells (None: off)."""
     chemistry_threads: int = 1
 
 
@@ -470,14 +472,16 @@ class ReactingBed:
         T_mean = self.kernel.sample(p.x, fr.mean_temperature_K[0]) if fr.mean_temperature_K else T_g
         given_J = G * (T_mean - p.T_K) * dt
         h = G / (np.pi * p.d_m ** 2 * p.n_p)
+        radiation_J = self._radiation_J(p, S, cid, dt)
+        T_laws = T_g + radiation_J / (G * dt) if radiation_J is not None else T_g
         X = self.mole_fractions_at(p.x)
         gas_p = np.full(n, st.phases[0].ideal_gas.p_op_Pa)
         film = np.full((n, 3), np.inf)
         scale = np.ones((n, len(SPECIES)))
         for attempt in range(UPTAKE_ITERATIONS + 1):
             X_eff = X * scale
-            res = step_parcels(cid, p.n_p, S, ParcelGas(T_g, X_eff, gas_p, h, film), self.parts.law_settings, dt,
-                               self.classes)
+            res = step_parcels(cid, p.n_p, S, ParcelGas(T_laws, X_eff, gas_p, h, film), self.parts.law_settings,
+                               dt, self.classes)
             release = np.moveaxis(self.kernel.deposit(p.x, np.maximum(res.dm_gas_kg, 0.0)), -1, 0)
             uptake = np.moveaxis(self.kernel.deposit(p.x, np.maximum(-res.dm_gas_kg, 0.0)), -1, 0)
             factor = uptake_factors(g, st, release, uptake)
@@ -494,7 +498,7 @@ class ReactingBed:
         exchange = GasExchange(release - uptake, self.kernel.deposit(p.x, res.gas_enthalpy_J))
         apply_to_gas(g, st, exchange)
         self.last_exchange = exchange
-        owed = res.heat_from_gas_J - given_J
+        owed = res.heat_from_gas_J - given_J - (radiation_J if radiation_J is not None else 0.0)
         self.pending_heat = (p.x.copy(), -owed)
         melted = res.melt_kg.sum(axis=1) > 0.0
         self.pending_melt = PendingMelt(p.x[melted].copy(), p.v[melted].copy(), res.melt_kg[melted].copy(),
@@ -509,6 +513,22 @@ class ReactingBed:
             self.parts.engine.remove(res.removed)
         self._sync_particles()
         return {"discarded": discarded}
+
+    def _radiation_J(self, p, S, cid, dt):
+        """Heat each parcel receives by radiation from its neighbours' cells over dt [J] (zero-sum; None: off).
+
+        It enters the particle laws as a raised gas temperature T_g + Q / G, so that with the laws' own
+        particle temperature the heat they take is the gas's G (T_g - T_p) dt plus exactly Q; the gas is
+        charged only its part.
+        """
+        data = self.parts.radiation
+        if data is None:
+            return None
+        from ..dem.radiation import bed_radiation_J
+        cp = np.array([pl.particle_cp_J_kgK(s[:N_MASSES], s[STATE_T_K]) for s in S])
+        cp = np.where(S[:, STATE_M_SOLIDUS_KG] > 0, S[:, pl.STATE_CP_SOLIDUS_J_KGK], cp)
+        C = p.n_p * S[:, :N_MASSES].sum(axis=1) * cp
+        return bed_radiation_J(self.parts.grid, self.kernel, p.x, p.d_m, p.n_p, p.T_K, C, data, dt).heat_J
 
     # ------------------------------------------------------------------ reporting
 

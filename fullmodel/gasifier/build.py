@@ -8,7 +8,8 @@ flows [Nm3/h] as mass sources in the fluid cells along the wall at their heights
 stand for the tuyeres around the shaft). Slag: the melt phase with the scene's density and viscosity,
 leaving through one tap cell at the bottom of a side wall (`fullmodel.tap`). Feed: the scene's rates as
 parcels in a disc below the top (`dem.feed`). Start-up: a coal bed of ``initial_bed_height_m`` at
-``initial_bed_T_K`` on a lattice inside the shaft.
+``initial_bed_T_K`` on a lattice inside the shaft. Radiation between the particles of neighbouring cells:
+the 1D model's effective conductivity with the scene's emissivity (`dem.radiation`).
 """
 from __future__ import annotations
 
@@ -27,6 +28,7 @@ from ..dem.engine import Engine
 from ..dem.feed import FeedRegion, feed_from_scene
 from ..dem.forces import pair_table_from_scene
 from ..dem.particles import Particles
+from ..dem.radiation import radiation_data_from_scene
 from ..fluids import FlowState, FluidPhase, FluidSolver, SolverSettings
 from ..fluids.gas import AIR, R_J_molK, IdealGas
 from ..fluids.interphase import PhasePair, gas_liquid_drag, gas_liquid_heat
@@ -200,7 +202,8 @@ def build_parts(scene, seed: int = 0) -> ReactingBedParts:
     return ReactingBedParts(grid=grid, solver=solver, state=state, engine=engine, law_states=states,
                             law_settings=settings, dt_s=float(n.dt_s), dem_substeps=n_sub,
                             kernel=scene.grid.kernel, feed=build_feed(scene, seed), gas_sources=tuyere_sources(scene, grid),
-                            wall_loss=WallLoss(float(gz.wall_htc_W_m2K), 300.0))
+                            wall_loss=WallLoss(float(gz.wall_htc_W_m2K), 300.0),
+                            radiation=radiation_data_from_scene(scene))
 
 
 __all__ = ["build_parts", "build_grid", "build_feed", "start_up_bed", "tuyere_sources", "normal_flow_kg_s",
