@@ -156,6 +156,31 @@ def mixture_properties(T_K, p_Pa, mass_fractions):
     return MixtureProperties(state, gas.enthalpy_mass)
 
 
+CHAR_REACTANTS = ("O2", "CO2", "H2O")
+"""The gas reactants of the three char reactions, in ``particle_laws.CHAR_REACTIONS`` order."""
+
+
+def char_reactant_diffusivities_m2_s(T_K, p_Pa, Y) -> np.ndarray:
+    """Mixture-averaged diffusivities of O2, CO2 and H2O [m2/s] in n gas states, (n, 3).
+
+    ``T_K`` (n,) in the NASA range, ``p_Pa`` > 0, ``Y`` (n, 8) mass fractions in `SPECIES` order
+    (each state's sum 1 within ``MASS_FRACTION_SUM_TOLERANCE``). Cantera's ``mix_diff_coeffs`` (the
+    film-diffusion conductance of the char reactions, ``particle_laws.film_conductance_kg_m2sPa``).
+    """
+    gas = gas_mixture()
+    T = np.atleast_1d(np.asarray(T_K, float))
+    Y = np.atleast_2d(np.asarray(Y, float))
+    index = [gas.species_index(s) for s in CHAR_REACTANTS]
+    order = [gas.species_index(s) for s in SPECIES]
+    out = np.empty((T.size, len(CHAR_REACTANTS)))
+    for i in range(T.size):
+        y = np.zeros(gas.n_species)
+        y[order] = Y[i]
+        _set_state(gas, T[i], p_Pa, y)
+        out[i] = gas.mix_diff_coeffs[index]
+    return out
+
+
 def gas_property_table(mass_fractions, T_min_K, T_max_K, p_Pa=101325.0, n_points=1001):
     """Tabulate the gasifier gas of one fixed composition over temperature.
 

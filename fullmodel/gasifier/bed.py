@@ -2,8 +2,9 @@
 
 One fluid step of length dt (the operator splitting; docs/theory/fullmodel_gasifier.md):
 
-1. the gas at the parcels (its local density, c_p and composition) gives each parcel's drag
-   coefficient and heat conductance G (`coupling.ParticleExchange`, per-particle properties);
+1. the gas at the parcels (its local density, c_p, viscosity, conductivity and composition) gives each
+   parcel's drag coefficient (`coupling.ParticleExchange`, Gidaspow), and its heat conductance G and char
+   film conductances as the 1D gasifier's cohorts take them (`ReactingBed.transfer`);
 2. the DEM sub-steps move the parcels (implicit drag towards the sampled gas, buoyancy in it);
    the feed inserts new parcels (`dem.feed`);
 3. the reacting gas step (`reacting.ReactingGasStep`: chemistry split around the fluid step) with the
@@ -28,7 +29,8 @@ import numpy as np
 
 from cdmelt.toolkit import particle_laws as pl
 from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
-from cdmelt.toolkit.gasmix import SPECIES
+from cdmelt.toolkit.correlations import wakao_kaguei
+from cdmelt.toolkit.gasmix import SPECIES, char_reactant_diffusivities_m2_s
 from cdmelt.toolkit.particle_laws import ASH, ELEMENTS, N_MASSES, STATE_M_SOLIDUS_KG, STATE_T_K
 
 from ..coupling import CellSources, ParticleExchange, build_coupling, make_kernel
@@ -149,10 +151,12 @@ class ReactingBedParts:
     kernel: str = "cell"
     splitting: str = "strang"
     drag: str = "gidaspow"
-    nusselt: str = "ranz_marshall"
     feed: Feed | None = None
     gas_sources: tuple = ()
     wall_loss: WallLoss | None = None
+    film_diffusion: bool = True
+    """Char reactions limited by film diffusion in series with the kinetics, as the 1D gasifier (not in the
+    thesis, which states kinetics alone)."""
     radiation: object | None = None
     """`dem.radiation.RadiationData` of the bed's particle-particle radiation between cells (None: off)."""
     chemistry_threads: int = 1
@@ -189,7 +193,8 @@ class ReactingBed:
         self.three = len(st.phases) > 1
         self.classes = parcel_classes()
         self.kernel = make_kernel(g, parts.kernel, particle_diameter_m=float(2.0 * p.radius_m.max()) if len(p) else None)
-        self.exchange = ParticleExchange(drag=parts.drag, nusselt=parts.nusselt)
+        self.exchange = ParticleExchange(drag=parts.drag)
+        self.film = np.zeros((0, 3))
         self.reacting = ReactingGasStep(parts.solver, splitting=parts.splitting, n_threads=parts.chemistry_threads)
         self.molar_mass = st.phases[0].ideal_gas.thermo.molar_mass_kg_mol
         self.states = {int(pid): parts.law_states[i].copy() for i, pid in enumerate(p.pid)}
@@ -292,6 +297,29 @@ class ReactingBed:
                                 rho_kg_m3=k.sample(x_m, f.rho_kg_m3), mu_Pa_s=mu, cp_J_kgK=k.sample(x_m, cp),
                                 k_W_mK=kf, alpha_s=k.sample(x_m, 1.0 - alpha_fluids))
 
+    def transfer(self, p, fa: FluidAtParticles) -> tuple[np.ndarray, np.ndarray]:
+        """Heat conductance G = h pi d^2 N_p [W/K] and char film conductances (n, 3) [kg/(m2 s Pa)] of each
+        parcel, as the 1D gasifier's cohorts take them: Wakao–Kaguei for Nu and Sh on the superficial
+        slip alpha_f |u_g - v| and the constituent diameter, film temperature the mean of gas and particle,
+        diffusivities of O2, CO2, H2O in the cell's gas (``inf``: kinetics alone, ``film_diffusion`` off)."""
+        rho, mu = fa.per_particle("rho_kg_m3"), fa.per_particle("mu_Pa_s")
+        k, cp = fa.per_particle("k_W_mK"), fa.per_particle("cp_J_kgK")
+        U = fa.alpha_f * np.linalg.norm(fa.u_m_s - p.v, axis=1)
+        Re = rho * U * p.d_m / mu
+        G = wakao_kaguei(Re, mu * cp / k) * k / p.d_m * np.pi * p.d_m ** 2 * p.n_p
+        if not self.parts.film_diffusion:
+            return G, np.full((len(p), 3), np.inf)
+        g, st = self.parts.grid, self.parts.state
+        f = st.fields[0]
+        cells = np.flatnonzero(g.fluid.ravel())
+        D_cell = np.zeros(g.shape + (3,))
+        D_cell.reshape(-1, 3)[cells] = char_reactant_diffusivities_m2_s(
+            f.T_K.ravel()[cells], st.phases[0].ideal_gas.p_op_Pa, f.Y.reshape(f.Y.shape[0], -1)[:, cells].T)
+        D = self.kernel.sample(p.x, D_cell)
+        Sh = wakao_kaguei(Re[:, None], (mu / rho)[:, None] / D)
+        film = pl.film_conductance_kg_m2sPa(Sh, D, p.d_m[:, None], (0.5 * (p.T_K + fa.T_K))[:, None])
+        return G, film
+
     def mole_fractions_at(self, x_m) -> np.ndarray:
         """Gas mole fractions at the particle centres, (n, 8) in `SPECIES` order."""
         Y = self.parts.state.fields[0].Y
@@ -327,7 +355,7 @@ class ReactingBed:
         p = self.particles
         n = len(p)
         fa = self.gas_at_particles(p.x) if n else None
-        G = self.exchange.heat_conductance_W_K(p, fa) if n else np.zeros(0)
+        G, self.film = self.transfer(p, fa) if n else (np.zeros(0), np.zeros((0, 3)))
         couplings, external = self._couplings(p, G, dt)
         flows.update(external)
         t3 = time.perf_counter()
@@ -476,7 +504,7 @@ class ReactingBed:
         T_laws = T_g + radiation_J / (G * dt) if radiation_J is not None else T_g
         X = self.mole_fractions_at(p.x)
         gas_p = np.full(n, st.phases[0].ideal_gas.p_op_Pa)
-        film = np.full((n, 3), np.inf)
+        film = self.film
         scale = np.ones((n, len(SPECIES)))
         for attempt in range(UPTAKE_ITERATIONS + 1):
             X_eff = X * scale
