@@ -22,6 +22,7 @@ from cdmelt.fullmodel.gasifier.bed import QUANTITIES, GasSource, ReactingBed, Re
 from cdmelt.fullmodel.grid import Grid, Patch
 from cdmelt.fullmodel.reactive_particles import CLASS_NAMES, ParcelLawSettings
 from cdmelt.toolkit import melting
+from cdmelt.toolkit.errors import SolverDivergedError
 from cdmelt.toolkit import particle_laws as pl
 from cdmelt.toolkit.particle_laws import N_MASSES, WATER
 
@@ -30,7 +31,7 @@ PARCEL_D = {"msw": (0.02, 0.01), "coal": (0.02, 0.01), "slag": (0.02, 0.005)}   
 SPRING_N_M = 10.0   # soft springs: >= 15 DEM steps per collision of the lightest constituent (5 mm slag)
 
 
-def _bed(n_layers=3, T_gas=1700.0, feed=True, wall_loss=True, seed=3, radiation=True):
+def _bed(n_layers=3, T_gas=1700.0, feed=True, wall_loss=True, seed=3, radiation=True, dt_s=0.02):
     grid = Grid((NXY, NXY, NZ), (L, L, H), patches={"z-": Patch("inlet", T_K=T_gas), "z+": Patch("outlet", T_K=T_gas),
                                                    **{s: Patch("wall") for s in ("x-", "x+", "y-", "y+")}})
     gas = FluidPhase.gas("gas", mu_Pa_s=5e-5, k_W_mK=0.1, ideal_gas=IdealGas(101325.0, dict(AIR)))
@@ -75,7 +76,7 @@ def _bed(n_layers=3, T_gas=1700.0, feed=True, wall_loss=True, seed=3, radiation=
     fed = None
     if feed:
         classes = []
-        for c, rate in ((0, 20.0), (1, 10.0)):
+        for c, rate in ((0, 60.0), (1, 20.0)):
             name = CLASS_NAMES[c]
             d_pa, d_m = PARCEL_D[name]
             s0 = pl.new_particle_state(name, d_m, 300.0)
@@ -88,7 +89,7 @@ def _bed(n_layers=3, T_gas=1700.0, feed=True, wall_loss=True, seed=3, radiation=
     parts = ReactingBedParts(grid=grid, solver=solver, state=state, engine=engine, law_states=states,
                              law_settings=ParcelLawSettings(458e3, 0.3, melting.NONISO_CONSISTENT,
                                                             pl.WATER_BOILING_POINT_K, False),
-                             dt_s=0.05, dem_substeps=20, feed=fed, gas_sources=sources,
+                             dt_s=dt_s, dem_substeps=int(round(dt_s / 5e-4)), feed=fed, gas_sources=sources,
                              wall_loss=WallLoss(5.0, 300.0) if wall_loss else None,
                              radiation=radiation_data(0.9, 1.0) if radiation else None)
     return ReactingBed(parts)
@@ -100,17 +101,18 @@ def run():
     history = []
     S0 = bed.law_state_array().copy()
     cls0 = bed.particles.cls.copy()
-    for _ in range(30):
+    pid0 = bed.particles.pid.copy()
+    for _ in range(15):
         bed.step()
         history.append(bed.closure())
         Y = bed.parts.state.fields[0].Y
         assert np.all(Y >= 0.0) and np.all(Y <= 1.0)
         assert np.max(np.abs(Y.sum(axis=0) - 1.0)) < 1e-12
-    return bed, history, S0, cls0
+    return bed, history, (S0, cls0, pid0)
 
 
 def test_every_ledger_closes_every_step(run):
-    bed, history, _, _ = run
+    bed, history, _ = run
     worst = {q: max(h[q] for h in history) for q in QUANTITIES}
     assert all(v < 1e-8 for v in worst.values()), worst
     flows = bed.ledger.flows
@@ -119,16 +121,19 @@ def test_every_ledger_closes_every_step(run):
 
 
 def test_the_laws_act_on_the_bed(run):
-    bed, _, S0, cls0 = run
+    bed, _, (S0, cls0, pid0) = run
     flows = bed.ledger.flows
     assert flows["feed"]["mass_kg"] > 0.0 and bed.counts["fed"] > 0
     assert flows["gas_out"]["C_kmol"] < 0.0                     # carbon leaves with the gas: the coal burns
     st = bed.parts.state
     CO2 = st.fields[0].Y[list(pl.SPECIES).index("CO2")]
     assert CO2.max() > 1e-3
-    water_then = S0[cls0 == 0, WATER].sum()
-    water_now = bed.law_state_array()[bed.particles.cls == 0, WATER].sum()   # the fed MSW added some
-    assert water_now < 0.99 * water_then                              # the MSW dries
+    msw0 = {int(pid): s for pid, s, c in zip(pid0, S0, cls0) if c == 0}
+    kept = [pid for pid in msw0 if pid in bed.states]
+    assert kept
+    water_then = sum(msw0[pid][WATER] for pid in kept)
+    water_now = sum(bed.states[pid][WATER] for pid in kept)
+    assert water_now < 0.99 * water_then                              # the MSW of the start-up bed dries
     stores = bed.ledger.stores
     melt_seen = stores["liquid"]["mass_kg"] + stores["pending_melt"]["mass_kg"] - flows["slag_tap"]["mass_kg"]
     assert melt_seen > 0.0                                    # the slag melts
@@ -136,7 +141,40 @@ def test_the_laws_act_on_the_bed(run):
 
 
 def test_every_step_converges_or_is_counted(run):
-    bed, _, _, _ = run
+    bed, _, _ = run
+    assert bed.worst["particle heat left to the next step"] < 1.0
     r = bed.last_report.fluid
     assert np.isfinite(r.momentum_residual)
     assert bed.counts["unconverged_steps"] <= 3
+
+
+def test_a_step_longer_than_the_gas_residence_stops_naming_the_cell_and_term():
+    """At a fluid step of 0.2 s the parcels exchange more gas in a step than a cell holds: the run stops with
+    the cell and the term instead of letting the explicit exchange set the gas."""
+    bed = _bed(dt_s=0.2, feed=False)
+    with pytest.raises(SolverDivergedError, match=r"in cell \(\d+, \d+, \d+\) the particle \w+ .* in one step is "
+                                                   r".* times what the cell holds, allowed <= 1.0 \(term: particle"):
+        for _ in range(5):
+            bed.step()
+    assert max(bed.worst.values()) > 1.0
+    Y = bed.parts.state.fields[0].Y
+    assert np.all(np.isfinite(Y)) and np.all(Y >= 0.0)
+
+
+def test_a_cell_the_char_would_empty_of_O2_gets_what_it_holds():
+    """The gas around hot coal holds almost no O2 (1e-5 by mass) over a 0.1 s step: the char's uptake is limited to
+    what each cell holds (the laws re-run on scaled partial pressures), no mass fraction goes negative, and
+    the ledgers still close."""
+    bed = _bed(feed=False, radiation=False, dt_s=0.1)
+    bed.parts.film_diffusion = False   # the thesis's kinetics alone: the char takes O2 fastest
+    st = bed.parts.state
+    f, gas = st.fields[0], st.phases[0].ideal_gas
+    Y = np.zeros_like(f.Y)
+    Y[pl.SPECIES.index("O2")] = 1e-5
+    Y[pl.SPECIES.index("N2")] = 1.0 - 1e-5
+    f.Y, f.h_J_kg, f.rho_kg_m3 = Y, gas.thermo.enthalpy_J_kg(f.T_K, Y), gas.density_kg_m3(f.T_K, Y)
+    bed.ledger.open(bed.stores())
+    bed.step()
+    assert bed.counts["uptake_reruns"] > 0
+    assert np.all(f.Y >= 0.0) and np.all(st.fields[0].Y >= 0.0)
+    assert max(bed.closure().values()) < 1e-8

@@ -42,13 +42,16 @@ from ..ledger import Ledger
 from ..reactive_particles import (CLASS_NAMES, ParcelGas, ParcelLawSettings, constituent_diameter_m, parcel_classes,
                                   parcel_enthalpy_J, step_parcels)
 from ..reacting.gas_step import ReactingGasStep
-from .gas_exchange import GasExchange, apply_to_gas, parcel_factors, uptake_factors
+from .gas_exchange import GasExchange, apply_to_gas, cell_gas_mass_kg, parcel_factors, uptake_factors
 
 ELEMENT_QUANTITIES = tuple(f"{e}_kmol" for e in ELEMENTS) + ("ash_kg",)
 """Element amounts the ledger balances besides mass and energy."""
 QUANTITIES = ("mass_kg", "energy_J") + ELEMENT_QUANTITIES
 UPTAKE_ITERATIONS = 6
 """Re-runs of the particle laws on scaled partial pressures before an overdrawn cell stops the run."""
+EXPLICIT_LIMIT = 1.0
+"""Largest explicit particle exchange in one step over what a cell holds [-]: the species mass over the gas
+mass, the heat left to the next step over the heat content it meets (`ReactingBed._check_explicit_exchange`)."""
 
 
 def _zero() -> dict:
@@ -105,6 +108,8 @@ class WallLoss:
 
     U_W_m2K: float
     T_ambient_K: float = 300.0
+    area_m2: np.ndarray | None = field(default=None, compare=False)
+    """Wall area of each cell [m2] (grid shape); None: the cells' lateral wall faces (`lateral_wall_area_m2`)."""
 
     def __post_init__(self):
         if not self.U_W_m2K >= 0.0:
@@ -199,7 +204,10 @@ class ReactingBed:
         self.molar_mass = st.phases[0].ideal_gas.thermo.molar_mass_kg_mol
         self.states = {int(pid): parts.law_states[i].copy() for i, pid in enumerate(p.pid)}
         self.feed_state = parts.feed.start() if parts.feed is not None else None
-        self.wall_area_m2 = lateral_wall_area_m2(g) if parts.wall_loss is not None else None
+        self.wall_area_m2 = None
+        if parts.wall_loss is not None:
+            given = parts.wall_loss.area_m2
+            self.wall_area_m2 = lateral_wall_area_m2(g) if given is None else np.asarray(given, float).reshape(g.shape)
         self.liquid_offset_J_kg = self._liquid_offset() if self.three else 0.0
         self.liquid_components_kg = np.zeros(N_MASSES)
         self.pending_melt = PendingMelt()
@@ -217,6 +225,7 @@ class ReactingBed:
         self.counts = {"fed": 0, "removed": 0, "uptake_reruns": 0, "unconverged_steps": 0}
         self.last_report = None
         self.last_exchange = None
+        self.worst = {}   # largest explicit exchange ratios so far (`_check_explicit_exchange`)
 
     # ------------------------------------------------------------------ state helpers
 
@@ -524,9 +533,11 @@ class ReactingBed:
             self.counts["uptake_reruns"] += 1
             scale = scale * parcel_factors(self.kernel, p.x, factor)
         exchange = GasExchange(release - uptake, self.kernel.deposit(p.x, res.gas_enthalpy_J))
+        owed = res.heat_from_gas_J - given_J - (radiation_J if radiation_J is not None else 0.0)
+        self._check_explicit_exchange(np.abs(release - uptake), self.kernel.deposit(p.x, owed),
+                                      self.kernel.deposit(p.x, G) * dt)
         apply_to_gas(g, st, exchange)
         self.last_exchange = exchange
-        owed = res.heat_from_gas_J - given_J - (radiation_J if radiation_J is not None else 0.0)
         self.pending_heat = (p.x.copy(), -owed)
         melted = res.melt_kg.sum(axis=1) > 0.0
         self.pending_melt = PendingMelt(p.x[melted].copy(), p.v[melted].copy(), res.melt_kg[melted].copy(),
@@ -541,6 +552,31 @@ class ReactingBed:
             self.parts.engine.remove(res.removed)
         self._sync_particles()
         return {"discarded": discarded}
+
+    def _check_explicit_exchange(self, exchanged_kg, owed_J, coupled_J_K):
+        """The explicit parts of the coupling against what a cell holds, tracked in ``worst``: the net species
+        masses the parcels exchange in the step (``exchanged_kg``, |dm_i| per species) over the cell's gas
+        mass, and the heat left to the next step
+        over the heat content (m c_p + G dt) T it meets there (the gas's, and the particles' through the
+        implicit exchange, ``coupled_J_K`` = G dt per cell). Either above ``EXPLICIT_LIMIT`` means the
+        explicit exchange, not the flow, sets the cell's gas within one step (the step is longer than
+        the gas's residence in the cell): the run stops naming the cell and term."""
+        g, st = self.parts.grid, self.parts.state
+        f = st.fields[0]
+        m = cell_gas_mass_kg(g, st)
+        heat = (m * st.phases[0].ideal_gas.thermo.cp_J_kgK(f.T_K, f.Y) + coupled_J_K) * f.T_K
+        for name, amount, held in (("particle mass exchange", exchanged_kg.sum(axis=0), m),
+                                   ("particle heat left to the next step", np.abs(owed_J), heat)):
+            ratio = np.where(g.fluid & (held > 0), amount / np.where(held > 0, held, 1.0), 0.0)
+            worst = float(ratio.max()) if ratio.size else 0.0
+            self.worst[name] = max(self.worst.get(name, 0.0), worst)
+            if worst > EXPLICIT_LIMIT:
+                cell = tuple(int(i) for i in np.unravel_index(int(np.argmax(ratio)), ratio.shape))
+                raise SolverDivergedError(
+                    f"step {st.step} (t = {st.time_s:g} s): in cell {cell} the {name} in one step is {worst:.3g} "
+                    f"times what the cell holds, allowed <= {EXPLICIT_LIMIT} (term: {name}); the fluid step "
+                    f"{self.parts.dt_s:g} s is longer than the gas's residence in the cell: shorten it to about "
+                    f"{self.parts.dt_s * EXPLICIT_LIMIT / worst / 2:.2g} s")
 
     def _radiation_J(self, p, S, cid, dt):
         """Heat each parcel receives by radiation from its neighbours' cells over dt [J] (zero-sum; None: off).

@@ -70,6 +70,15 @@ def _molar_mass_kg_mol(species: str) -> float:
     return float(nasa_thermo().molar_mass_kg_mol[SPECIES.index(species)])
 
 
+def gas_phase(p_op_Pa: float, composition: dict) -> FluidPhase:
+    """The ideal-gas phase of the eight species at ``p_op_Pa`` starting at ``composition``; its constant mu and k
+    (where no per-cell value is taken) are the mixture's at ``GAS_REFERENCE_T_K``."""
+    props = mixture_properties(GAS_REFERENCE_T_K, composition)[0]
+    return FluidPhase.gas("gas", mu_Pa_s=float(props[MIXTURE_PROPERTY_FIELDS.index("viscosity_Pa_s")]),
+                          k_W_mK=float(props[MIXTURE_PROPERTY_FIELDS.index("conductivity_W_mK")]),
+                          ideal_gas=IdealGas(p_op_Pa, composition))
+
+
 def _shaft(scene):
     g = scene.geometry
     if g is None or g.shape != "shaft":
@@ -172,11 +181,7 @@ def build_parts(scene, seed: int = 0) -> ReactingBedParts:
         raise ConfigError("the full gasifier needs a [dem] section (dem.dt_s) and [[contacts]] for msw, coal, slag")
     gz = scene.gasifier
     grid = build_grid(scene)
-    gas_Y = dict(AIR)
-    ideal = IdealGas(101325.0, gas_Y)
-    props = mixture_properties(GAS_REFERENCE_T_K, gas_Y)[0]
-    gas = FluidPhase.gas("gas", mu_Pa_s=float(props[MIXTURE_PROPERTY_FIELDS.index("viscosity_Pa_s")]),
-                         k_W_mK=float(props[MIXTURE_PROPERTY_FIELDS.index("conductivity_W_mK")]), ideal_gas=ideal)
+    gas = gas_phase(101325.0, dict(AIR))
     slag = FluidPhase("slag", float(gz.liquid_slag_density_kg_m3), float(gz.liquid_slag_viscosity_Pa_s),
                       SLAG_CP_J_KGK, SLAG_K_W_MK)
     tap = slag_tap(grid, "x+", 0.0, phase="slag")
@@ -206,5 +211,5 @@ def build_parts(scene, seed: int = 0) -> ReactingBedParts:
                             radiation=radiation_data_from_scene(scene))
 
 
-__all__ = ["build_parts", "build_grid", "build_feed", "start_up_bed", "tuyere_sources", "normal_flow_kg_s",
+__all__ = ["gas_phase", "build_parts", "build_grid", "build_feed", "start_up_bed", "tuyere_sources", "normal_flow_kg_s",
            "enriched_air_mass_fractions"]

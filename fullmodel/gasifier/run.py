@@ -88,7 +88,8 @@ def run_scene(scene, out: Path, progress: bool = False, log=None) -> dict:
         metrics={"slag_tapped_kg": float(rows[-1][COLUMNS.index("slag_tapped_kg")]),
                  "gas_exit_T_K": float(rows[-1][COLUMNS.index("gas_exit_T_K")])},
         extra={"stopped": None if failure is None else str(failure), "counts": bed.counts, "timers_s": bed.timers,
-               "cells": int(bed.parts.grid.fluid.sum()), "dem_substeps": bed.parts.dem_substeps})
+               "explicit_exchange_worst": bed.worst, "cells": int(bed.parts.grid.fluid.sum()),
+               "dem_substeps": bed.parts.dem_substeps})
     if failure is not None:
         raise failure
     return results.read_summary(summary.parent)

@@ -1,0 +1,141 @@
+"""A one-cell-wide column of the full model built from a 1D gasifier state, for the full-against-reduced check.
+
+The column has the 1D shaft's cells (heights from the main tuyeres to the top) and its cross-section
+as one square cell per height; its gas starts from the 1D gas (T and composition per cell), its
+solids are the 1D layers spread into the cells (`reduced.gasifier1d.column.Column.spread`): every
+piece of a layer in a cell becomes one parcel of that class holding the piece's particles (N_p = its
+count) at the cell's centre height. The main and secondary tuyere gas enter in the cells where the
+1D model injects them (`GasSource`). The solids are held in place (no DEM: the parcels overlap; the
+bed is the 1D bed by construction), so the check isolates what the full model adds on the same bed:
+its gas (transport, variable density, finite-rate chemistry by splitting), the parcels' laws in
+that gas, the melt as a phase. Valid for a cylindrical shaft (one cross-section for all heights).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from cdmelt.toolkit import melting
+from cdmelt.toolkit import particle_laws as pl
+from cdmelt.toolkit.errors import ConfigError
+from cdmelt.toolkit.gasmix import SPECIES
+
+from ..dem.particles import Particles
+from ..dem.radiation import radiation_data
+from ..fluids import FlowState, FluidPhase, FluidSolver, SolverSettings
+from ..fluids.gas import nasa_thermo
+from ..fluids.interphase import PhasePair, gas_liquid_drag, gas_liquid_heat
+from ..fluids.state import LiquidOutlet
+from ..grid import Grid, Patch
+from ..reactive_particles import CLASS_NAMES, ParcelLawSettings
+from ..reacting.mixture_viscosity import MixtureTransport
+from .bed import GasSource, ReactingBedParts, WallLoss
+from .build import SLAG_CP_J_KGK, SLAG_K_W_MK, enriched_air_mass_fractions, gas_phase, normal_flow_kg_s
+
+MIN_PARCEL_PARTICLES = 1.0
+"""Pieces of a layer holding fewer particles than this are left out (a DEM parcel holds at least one)."""
+
+
+class FixedParcels:
+    """The parcels of a held bed in the engine's place: they neither move nor collide."""
+
+    def __init__(self, particles: Particles):
+        self.p = particles
+
+    def run(self, n_steps: int) -> None:
+        """The parcels stay where they are."""
+
+    def add(self, x_m, diameter_m, density_kg_m3, cls, n_p=1.0, v_m_s=None, T_K=0.0):
+        return self.p.add(x_m, diameter_m, density_kg_m3, cls, n_p, v_m_s, T_K)
+
+    def remove(self, mask) -> None:
+        self.p.permute(np.flatnonzero(~np.asarray(mask, bool)))
+
+
+def _mass_fractions(X: np.ndarray) -> np.ndarray:
+    M = nasa_thermo().molar_mass_kg_mol
+    y = np.maximum(X, 0.0) * M
+    return y / y.sum(axis=-1, keepdims=True)
+
+
+def column_from_shaft(shaft, dt_s: float = 0.1) -> tuple[ReactingBedParts, dict]:
+    """The full model's column of a 1D ``shaft`` (`reduced.gasifier1d.transient.Shaft`) and what was left
+    out building it ({'left_out_mass_kg', 'bed_mass_kg', 'parcels'})."""
+    prm, g1 = shaft.params, shaft.grid
+    if not math.isclose(prm.bottom_diameter_m, prm.top_diameter_m):
+        raise ConfigError(f"bottom_diameter_m = {prm.bottom_diameter_m!r} and top_diameter_m = {prm.top_diameter_m!r}: "
+                          f"the one-cell column stands for a cylindrical shaft (allowed: equal diameters)")
+    if shaft.gas is None or not np.all(np.isfinite(shaft.gas.T_K)):
+        raise ConfigError("the 1D shaft has no gas state yet: step it (or solve its steady state) first")
+    n = g1.n
+    side = math.sqrt(float(g1.area_m2[0]))
+    z0, z1 = float(g1.z_lo_m[0]), float(g1.z_hi_m[-1])
+    patches = {"z-": Patch("wall"), "z+": Patch("outlet", T_K=float(shaft.gas.T_K[-1])),
+               **{s: Patch("symmetry") for s in ("x-", "x+", "y-", "y+")}}
+    grid = Grid((1, 1, n), (side, side, z1 - z0), (-0.5 * side, -0.5 * side, z0), patches)
+    if not np.allclose(grid.h[2], g1.z_hi_m - g1.z_lo_m):
+        raise ConfigError("the 1D shaft's cells are not uniform: the column needs uniform cells")
+    Y = _mass_fractions(shaft.gas.X)
+    gas = gas_phase(prm.pressure_Pa, {sp: float(y) for sp, y in zip(SPECIES, Y[0]) if y > 0.0})
+    slag = FluidPhase("slag", prm.liquid_slag_density_kg_m3, prm.liquid_slag_viscosity_Pa_s, SLAG_CP_J_KGK, SLAG_K_W_MK)
+    tap = np.zeros(grid.shape, bool)
+    tap[0, 0, 0] = True
+    solver = FluidSolver(grid, SolverSettings(gravity_m_s2=(0.0, 0.0, -9.81), tol=1e-9, max_halvings=3),
+                         MixtureTransport(), pairs=[PhasePair(0, 1, gas_liquid_drag(0, 1), gas_liquid_heat(0, 1))],
+                         outlets=[LiquidOutlet("slag", tap)], particle_drag={"slag": "gidaspow"})
+    spread, _solid, _bulk = shaft.column.spread(g1, prm.bed_voidage)
+    x, d, n_p, cls, states = [], [], [], [], []
+    left_out = bed = 0.0
+    for q in range(spread.layer.size):
+        layer, cell, w = int(spread.layer[q]), int(spread.cell[q]), float(spread.weight[q])
+        for c in range(len(CLASS_NAMES)):
+            count = float(shaft.column.counts[layer, c]) * w
+            s = shaft.column.states[c][layer]
+            m = float(s[:pl.N_MASSES].sum())
+            if count <= 0.0 or m <= 0.0:
+                continue
+            bed += count * m
+            if count < MIN_PARCEL_PARTICLES:
+                left_out += count * m
+                continue
+            x.append((0.0, 0.0, float(g1.z_m[cell])))
+            d.append(float(pl.particle_diameter_m_nb(shaft.classes[c], s)))
+            n_p.append(count)
+            cls.append(c)
+            states.append(s)
+    states = np.array(states).reshape(-1, pl.N_STATE)
+    d = np.array(d)
+    mass = states[:, :pl.N_MASSES].sum(axis=1)
+    particles = Particles()
+    if len(d):
+        particles.add(np.array(x), d, mass / (math.pi * d ** 3 / 6.0), np.array(cls), n_p=np.array(n_p),
+                      T_K=states[:, pl.STATE_T_K])
+    state = FlowState.at_rest(grid, [gas, slag], [1.0, 0.0], float(shaft.gas.T_K[0]))
+    f = state.fields[0]
+    f.T_K = np.asarray(shaft.gas.T_K, float).reshape(grid.shape)
+    f.Y = np.moveaxis(Y, -1, 0).reshape((len(SPECIES),) + grid.shape).copy()
+    f.h_J_kg = gas.ideal_gas.thermo.enthalpy_J_kg(f.T_K, f.Y)
+    f.rho_kg_m3 = gas.ideal_gas.density_kg_m3(f.T_K, f.Y)
+    cells = [np.zeros(grid.shape, bool) for _ in range(2)]
+    cells[0][0, 0, g1.main_cell] = True
+    cells[1][0, 0, g1.secondary_cell] = True
+    main_Y = enriched_air_mass_fractions(prm.main_tuyere_O2_mole_fraction)
+    air_Y = enriched_air_mass_fractions(prm.secondary_air_O2_mole_fraction)
+    sources = (GasSource("main_tuyeres", cells[0], normal_flow_kg_s(prm.main_tuyere_Nm3_h, main_Y), main_Y,
+                         prm.tuyere_gas_T_K),
+               GasSource("secondary_tuyeres", cells[1], normal_flow_kg_s(prm.secondary_tuyere_Nm3_h, air_Y), air_Y,
+                         prm.tuyere_gas_T_K))
+    settings = ParcelLawSettings(prm.slag_latent_J_kg, prm.f_h, melting.NONISOTHERMAL_MODES[prm.melting_mode],
+                                 pl.WATER_BOILING_POINT_K, False)
+    parts = ReactingBedParts(grid=grid, solver=solver, state=state, engine=FixedParcels(particles), law_states=states,
+                             law_settings=settings, dt_s=dt_s, dem_substeps=1, kernel="cell", gas_sources=sources,
+                             wall_loss=WallLoss(prm.wall_htc_W_m2K, prm.ambient_T_K,
+                                                np.asarray(g1.wall_area_m2, float).reshape(grid.shape)),
+                             film_diffusion=prm.film_diffusion,
+                             radiation=(radiation_data(prm.bed_emissivity, prm.bed_particle_conductivity_W_mK)
+                                        if prm.bed_conduction else None))
+    return parts, {"left_out_mass_kg": left_out, "bed_mass_kg": bed, "parcels": len(d)}
+
+
+__all__ = ["FixedParcels", "column_from_shaft"]
