@@ -83,7 +83,8 @@ class NasaThermo:
         bad = ~(np.isfinite(T) & (T >= lo) & (T <= hi))
         if np.any(bad):
             i = int(np.flatnonzero(bad)[0])
-            raise ModelRangeError(f"gas temperature {T.flat[i]:g} K at cell {np.unravel_index(i, T.shape)} is "
+            cell = tuple(int(k) for k in np.unravel_index(i, T.shape))
+            raise ModelRangeError(f"gas temperature {T.flat[i]:g} K at cell {cell} is "
                                   f"outside the NASA-polynomial range [{lo}, {hi}] K")
 
     def _poly(self, T):

@@ -23,6 +23,7 @@ import numpy as np
 
 from cdmelt.toolkit.errors import ConfigError, ModelRangeError, SolverDivergedError
 from cdmelt.toolkit.gas_kinetics import STATUS_MESSAGES, STATUS_OK, ChemistrySettings, react_cells
+from cdmelt.toolkit.gas_thermo import checked_mass_fractions, checked_temperature
 
 from ..fluids.solver import FluidSolver, StepReport, merged_report
 from ..fluids.state import Coupling, FlowState
@@ -139,7 +140,7 @@ class ReactingGasStep:
                               raise_on_failure=False, n_threads=self.n_threads)
         except (ConfigError, ModelRangeError) as err:
             raise SolverDivergedError(f"step {state.step + 1} (t = {state.time_s:g} s): chemistry of "
-                                      f"{ph.name}: {err}") from None
+                                      f"{ph.name} {self._refused(Y0, T0, cells, err)}") from None
         failed = np.flatnonzero(res.status != STATUS_OK)
         if failed.size:
             i = int(failed[0])
@@ -167,6 +168,17 @@ class ReactingGasStep:
         report.largest_dT_K = max(report.largest_dT_K, float(np.max(np.abs(T_new - f.T_K))))
         f.Y, f.T_K = Y_new, T_new
         return report
+
+    def _refused(self, Y0: np.ndarray, T0: np.ndarray, cells: np.ndarray, err: Exception) -> str:
+        """Why `react_cells` refused the start state, naming the first refused cell by its grid index
+        (react_cells counts only the fluid cells it was given)."""
+        for i in range(cells.size):
+            try:
+                checked_mass_fractions(Y0[i], "Y")
+                checked_temperature(T0[i], "T_K")
+            except (ConfigError, ModelRangeError) as cell_err:
+                return f"cannot start at cell {self._cell(cells[i])}: {cell_err}"
+        return f"refused its input: {err}"
 
     def _cell(self, flat: int) -> tuple:
         return tuple(int(i) for i in np.unravel_index(int(flat), self.solver.grid.shape))
