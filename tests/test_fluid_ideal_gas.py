@@ -22,7 +22,7 @@ from cdmelt.fullmodel.fluids import (
 from cdmelt.fullmodel.fluids.gas import AIR, IdealGas, R_J_molK, nasa_thermo, uniform_Y
 from cdmelt.fullmodel.fluids.solver import phase_inventory
 from cdmelt.fullmodel.grid import Grid, Patch
-from cdmelt.toolkit.errors import ConfigError
+from cdmelt.toolkit.errors import ConfigError, ModelRangeError
 from cdmelt.toolkit.gasmix import SPECIES, mixture_properties
 
 P_OP = 101325.0
@@ -48,6 +48,25 @@ def test_thermo_matches_cantera():
         assert th.cp_J_kgK(Tv, Yv)[0] == pytest.approx(ref.state.cp_J_kgK, rel=1e-12)
         assert gas.density_kg_m3(Tv, Yv)[0] == pytest.approx(ref.state.density_kg_m3, rel=1e-12)
         assert th.temperature_K(np.array([h]), Yv, np.array([600.0]))[0] == pytest.approx(T, rel=1e-12)
+
+
+def test_temperature_from_enthalpy_converges_from_any_guess_in_range():
+    # a cold cell whose enthalpy is that of a hot gas (a strong source, hot gas swept in by a long step): plain
+    # Newton from 200-300 K overshot past 6000 K, where the extrapolated polynomials have c_p < 0, and stopped
+    # at its clip (12000 K) for ~1 in 10 of these mixtures
+    th = nasa_thermo()
+    rng = np.random.default_rng(1)
+    Y = rng.dirichlet(np.full(len(SPECIES), 0.3), 4000).T
+    T = rng.uniform(200.0, 6000.0, 4000)
+    h = th.enthalpy_J_kg(T, Y)
+    for guess in (200.0, 300.0, 1000.0, 6000.0):
+        np.testing.assert_allclose(th.temperature_K(h, Y, np.full(T.shape, guess)), T, rtol=1e-12)
+    ends = np.array([200.0, 6000.0])
+    Y2 = Y[:, :2]
+    assert np.array_equal(th.temperature_K(th.enthalpy_J_kg(ends, Y2), Y2, np.array([3000.0, 300.0])), ends)
+    above = th.enthalpy_J_kg(ends, Y2) + np.array([0.0, 1e5])  # 100 kJ/kg more than at 6000 K
+    with pytest.raises(ModelRangeError, match=r"gas temperature 60\d\d(\.\d+)? K at cell \(1,\) is outside"):
+        th.temperature_K(above, Y2, np.array([300.0, 300.0]))
 
 
 def _channel(n, heated_cells, T_in=300.0, T_out_target=1800.0, u_in=0.5, k=0.0):

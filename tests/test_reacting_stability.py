@@ -290,6 +290,26 @@ def test_gas_heated_past_the_nasa_range_stops_naming_the_cell():
             solver.step(state, [Coupling.none(grid, S_heat_W_m3=heat)], 0.2)
 
 
+def test_a_cold_cell_heated_in_one_long_step_finds_its_temperature():
+    # pyrolysis gas (the devolatilisation split: CO, CH4, C6H6) at 300 K, heated in cell 2 to 4500 K within one
+    # 10 s step: the first iterate's T(h) starts from 300 K (it used to stop, naming 11660 K, a Newton artefact)
+    y = pl.law_data().devol_gas_yield
+    phase = FluidPhase.gas("gas", mu_Pa_s=1.8e-5, k_W_mK=0.0,
+                           ideal_gas=IdealGas(P_OP, {s: float(v / y.sum()) for s, v in zip(SPECIES, y) if v > 0}))
+    grid = Grid((8, 1, 1), (1.0, 0.1, 0.1), patches={"x-": Patch("inlet", velocity_m_s=0.5, T_K=300.0),
+                                                    "x+": Patch("outlet", T_K=300.0), **SYM})
+    Y = uniform_Y(phase.ideal_gas.Y, (1,))
+    mdot = float(phase.ideal_gas.density_kg_m3(np.array([300.0]), Y)[0]) * 0.5 * grid.face_area_m2(0)
+    heat = np.zeros(grid.shape)
+    heat[2] = mdot * float(phase.enthalpy_J_kg(4500.0) - phase.enthalpy_J_kg(300.0)) / grid.cell_volume_m3
+    state = FlowState.at_rest(grid, [phase], [1.0], 300.0)
+    solver = FluidSolver(grid, SolverSettings(max_outer=300, tol=1e-10))
+    for _ in range(8):
+        assert solver.step(state, [Coupling.none(grid, S_heat_W_m3=heat)], 10.0).converged
+        _assert_bounded(state)
+    np.testing.assert_allclose(state.fields[0].T_K[2:, 0, 0], 4500.0, rtol=1e-9)
+
+
 def test_chemistry_that_would_leave_the_nasa_range_stops_naming_the_cell():
     # H2 and O2 without dissociation from 2500 K: the adiabatic end state lies above 6000 K
     grid, phase, solver = _reacting_channel(feed={"H2": 0.1, "O2": 0.8, "N2": 0.1}, T_K=2500.0)

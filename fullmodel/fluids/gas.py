@@ -59,7 +59,7 @@ class NasaThermo:
     CO2 is -8.94e6 J/kg (its formation enthalpy).
     """
 
-    NEWTON_ITERATIONS = 50
+    NEWTON_ITERATIONS = 100
     NEWTON_RTOL = 1e-13
 
     def __init__(self):
@@ -112,19 +112,39 @@ class NasaThermo:
         return np.sum(self._weights(Y, T.ndim) * self._poly(T)[1], axis=0)
 
     def temperature_K(self, h_J_kg, Y, T_guess_K):
-        """T [K] with h(T, Y) = h, by Newton's method from ``T_guess_K`` (h rises with T: c_p > 0)."""
+        """T [K] with h(T, Y) = h per cell, by Newton's method from ``T_guess_K`` kept inside a bracket.
+
+        h rises strictly with T over ``T_range_K`` (c_p > 0), so the root there is unique. Each cell's bracket
+        starts as the range and shrinks to the iterates on either side of the root; a Newton step that would
+        leave it is replaced by bisection, so every guess converges (plain Newton from a cold guess can
+        overshoot past the range, where the extrapolated polynomials have c_p < 0, and not come back). A root
+        within ``NEWTON_RTOL`` of an end is that end. A cell whose h lies outside [h(T_lo), h(T_hi)] stays
+        at the nearer end and raises ModelRangeError naming it, with T extrapolated there at that end's c_p.
+        """
         h_target = np.asarray(h_J_kg, float)
-        T = np.clip(np.broadcast_to(np.asarray(T_guess_K, float), h_target.shape).copy(), *self.T_range_K)
         lo, hi = self.T_range_K
+        T = np.clip(np.broadcast_to(np.asarray(T_guess_K, float), h_target.shape), lo, hi)
+        below, above = np.full(h_target.shape, lo), np.full(h_target.shape, hi)
         w = self._weights(Y, T.ndim)
-        for _ in range(self.NEWTON_ITERATIONS):
+
+        def residual_and_step(T):
             hp, cpp = self._poly(T)
             f = np.sum(w * hp, axis=0) * T - h_target
-            cp = np.sum(w * cpp, axis=0)
-            dT = f / cp
-            T = np.clip(T - dT, 0.5 * lo, 2.0 * hi)
+            return f, -f / np.sum(w * cpp, axis=0)
+
+        for _ in range(self.NEWTON_ITERATIONS):
+            f, dT = residual_and_step(T)
             if np.all(np.abs(dT) <= self.NEWTON_RTOL * T):
                 break
+            high = f > 0.0
+            above, below = np.where(high, T, above), np.where(high, below, T)
+            T_new = T + dT
+            T = np.where((T_new > below) & (T_new < above), T_new, 0.5 * (below + above))
+        else:
+            f, dT = residual_and_step(T)
+        T = T + dT  # the last Newton step: converged, or the extrapolation from an end for h out of range
+        near_end = (np.abs(T - lo) <= self.NEWTON_RTOL * lo) | (np.abs(T - hi) <= self.NEWTON_RTOL * hi)
+        T = np.where(near_end, np.where(T < 0.5 * (lo + hi), lo, hi), T)
         self._check(T)
         return T
 
