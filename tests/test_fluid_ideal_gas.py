@@ -52,7 +52,7 @@ def test_thermo_matches_cantera():
 
 def test_temperature_from_enthalpy_converges_from_any_guess_in_range():
     # a cold cell whose enthalpy is that of a hot gas (a strong source, hot gas swept in by a long step): plain
-    # Newton from 200-300 K overshot past 6000 K, where the extrapolated polynomials have c_p < 0, and stopped
+    # Newton from 200-300 K overshoots past 6000 K, where the extrapolated polynomials have c_p < 0, and stalls
     # at its clip (12000 K) for ~1 in 10 of these mixtures
     th = nasa_thermo()
     rng = np.random.default_rng(1)

@@ -292,7 +292,7 @@ def test_gas_heated_past_the_nasa_range_stops_naming_the_cell():
 
 def test_a_cold_cell_heated_in_one_long_step_finds_its_temperature():
     # pyrolysis gas (the devolatilisation split: CO, CH4, C6H6) at 300 K, heated in cell 2 to 4500 K within one
-    # 10 s step: the first iterate's T(h) starts from 300 K (it used to stop, naming 11660 K, a Newton artefact)
+    # 10 s step: the first iterate's T(h) starts from 300 K, from where plain Newton overshoots past 6000 K
     y = pl.law_data().devol_gas_yield
     phase = FluidPhase.gas("gas", mu_Pa_s=1.8e-5, k_W_mK=0.0,
                            ideal_gas=IdealGas(P_OP, {s: float(v / y.sum()) for s, v in zip(SPECIES, y) if v > 0}))
