@@ -114,3 +114,12 @@ def test_run_scene_returns_the_summary_it_writes(tmp_path):
     summary = run_scene(scene, tmp_path / "out")
     assert summary["sim_time_s"] == pytest.approx(0.2)
     assert np.isfinite(summary["ledger"]["max_relative_error"]["energy_J"])
+
+
+def test_plan_says_which_kinetics_and_radiation_the_full_gasifier_uses():
+    proc = subprocess.run([sys.executable, "-m", "cdmelt.cli", "plan", str(CASES / "gasifier.toml"), "--set",
+                           "scene.model=full"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    for line in ("gas kinetics    laminar finite rate", "eddy dissipation off", "bed radiation   effective "
+                 "conductivity", "Strang-split"):
+        assert line in proc.stdout

@@ -178,3 +178,19 @@ def test_a_cell_the_char_would_empty_of_O2_gets_what_it_holds():
     assert bed.counts["uptake_reruns"] > 0
     assert np.all(f.Y >= 0.0) and np.all(st.fields[0].Y >= 0.0)
     assert max(bed.closure().values()) < 1e-8
+
+
+def test_a_held_bed_keeps_its_states_and_books_what_its_laws_used():
+    """Held solids (a steady bed's cells renewed by the solids coming down): the states do not change, the gas
+    still gets the laws' products, and the ledger closes with the renewal as a flow."""
+    bed = _bed(feed=False)
+    bed.parts.hold_solids = True
+    S0 = {int(pid): s.copy() for pid, s in zip(bed.particles.pid, bed.law_state_array())}
+    for _ in range(3):
+        bed.step()
+    assert sorted(int(i) for i in bed.particles.pid) == sorted(S0)
+    for pid, s in S0.items():
+        np.testing.assert_array_equal(bed.states[pid], s)
+    renewed = bed.ledger.flows["solids_renewed"]
+    assert renewed["mass_kg"] > 0.0 and renewed["C_kmol"] > 0.0
+    assert max(bed.closure().values()) < 1e-8

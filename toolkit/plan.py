@@ -204,6 +204,8 @@ def make_plan(scene) -> Plan:
 
     plan.model = _choose_model(scene, plan, Bi)
     plan.model_available = plan.model in AVAILABLE_MODELS
+    if plan.model == "full" and scene.scene.kind == "gasifier":
+        _full_gasifier_lines(plan)
     plan.steps.update(_steps(scene, plan.model))
     if plan.model in COST_S_PER_STEP:
         plan.numbers["estimated_wall_s"] = (COST_S_PER_STEP[plan.model] * plan.steps["n_steps"]
@@ -211,6 +213,21 @@ def make_plan(scene) -> Plan:
     elif plan.model == "bed1d":
         plan.numbers["estimated_wall_s"] = BED1D_S_PER_CELL_SECOND * scene.numerics.bed_cells * scene.numerics.t_end_s
     return plan
+
+
+def _full_gasifier_lines(plan: Plan) -> None:
+    """What the full CFD-DEM gasifier switches on beyond the melting scenes (fullmodel.gasifier)."""
+    plan.add("gas", "ideal gas, 8 species", "variable density p M(Y) / (R T) at the operating pressure, enthalpy "
+             "sensible + formation (NASA-7), Wilke viscosity and mixture conductivity per cell")
+    plan.add("gas kinetics", "laminar finite rate", "Table 6.2 in every cell, Strang-split around the fluid step "
+             "(first order in dt: the fluid step is backward Euler); eddy dissipation off: the scene has no "
+             "turbulence quantity")
+    plan.add("particle heat and film", "wakao_kaguei", "Nu and Sh on the superficial slip, as the 1D gasifier's "
+             "cohorts (the Nusselt line above is the scene's estimate); char rates kinetics + film diffusion in "
+             "series (the thesis states kinetics alone)")
+    plan.add("bed radiation", "effective conductivity", "Breitbach-Barthels between the particles of neighbouring "
+             "cells, implicit (fullmodel.dem.radiation): the bed is optically thick on the grid, so a P1 field "
+             "would solve the same diffusion with one more equation")
 
 
 def _choose_model(scene, plan: Plan, Bi: float) -> str:

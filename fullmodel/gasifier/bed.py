@@ -162,6 +162,10 @@ class ReactingBedParts:
     film_diffusion: bool = True
     """Char reactions limited by film diffusion in series with the kinetics, as the 1D gasifier (not in the
     thesis, which states kinetics alone)."""
+    hold_solids: bool = False
+    """Hold every parcel at its state (a steady bed whose descending solids renew each cell, as a 1D steady
+    state's): the laws' products still enter the gas and the melt, and what they used is booked as the flow
+    'solids_renewed'; no parcel is removed."""
     radiation: object | None = None
     """`dem.radiation.RadiationData` of the bed's particle-particle radiation between cells (None: off)."""
     chemistry_threads: int = 1
@@ -222,7 +226,7 @@ class ReactingBed:
         self.ledger.open(self.stores())
         self.max_closure = {q: 0.0 for q in QUANTITIES}
         self.timers = {k: 0.0 for k in ("coupling", "dem", "fluid", "chemistry", "particles", "ledger")}
-        self.counts = {"fed": 0, "removed": 0, "uptake_reruns": 0, "unconverged_steps": 0}
+        self.counts = {"fed": 0, "removed": 0, "uptake_reruns": 0, "unconverged_steps": 0, "steps_beyond_residence": 0}
         self.last_report = None
         self.last_exchange = None
         self.worst = {}   # largest explicit exchange ratios so far (`_check_explicit_exchange`)
@@ -377,6 +381,7 @@ class ReactingBed:
         t4 = time.perf_counter()
         self.timers["fluid"] += t4 - t3
         flows.update(self._fluid_flows(fr))
+        self._check_residence(dt)
         if n:
             flows.update(self._parcel_step(p, G, fr, dt))
         t5 = time.perf_counter()
@@ -543,6 +548,11 @@ class ReactingBed:
         self.pending_melt = PendingMelt(p.x[melted].copy(), p.v[melted].copy(), res.melt_kg[melted].copy(),
                                         res.melt_enthalpy_J[melted].copy())
         discarded = component_amounts(-res.discarded_kg.sum(axis=0), -float(res.discarded_enthalpy_J.sum()))
+        if self.parts.hold_solids:
+            used = (p.n_p[:, None] * (S[:, :N_MASSES] - res.state[:, :N_MASSES])).sum(axis=0)
+            energy = float((parcel_enthalpy_J(cid, p.n_p, S, self.classes)
+                            - parcel_enthalpy_J(cid, p.n_p, res.state, self.classes)).sum())
+            return {"discarded": discarded, "solids_renewed": component_amounts(used, energy)}
         for i, pid in enumerate(p.pid):
             self.states[int(pid)] = res.state[i]
         if res.removed.any():
@@ -552,6 +562,33 @@ class ReactingBed:
             self.parts.engine.remove(res.removed)
         self._sync_particles()
         return {"discarded": discarded}
+
+    def _check_residence(self, dt: float):
+        """The gas that leaves each cell over the step over the gas the cell holds, tracked in ``worst`` and
+        counted in ``counts['steps_beyond_residence']``: above 1 the gas crosses a cell within the step and
+        the chemistry split around the step reacts only what stays (CO burnt in what leaves a channel of
+        cells falls from 0.9998 at 0.1 to 0.90 at 1 and 0.29 at 10 residence times,
+        tests/test_reacting_stability.py). The step stays stable; the first such step is logged."""
+        g, st = self.parts.grid, self.parts.state
+        f = st.fields[0]
+        out = np.zeros(g.shape)
+        for a in range(3):
+            F = f.mass_flux_kg_s[a]
+            lo = [slice(None)] * 3
+            hi = [slice(None)] * 3
+            lo[a], hi[a] = slice(0, -1), slice(1, None)
+            out += np.maximum(F[tuple(hi)], 0.0) + np.maximum(-F[tuple(lo)], 0.0)
+        m = cell_gas_mass_kg(g, st)
+        ratio = np.where(g.fluid & (m > 0), out * dt / np.where(m > 0, m, 1.0), 0.0)
+        worst = float(ratio.max()) if ratio.size else 0.0
+        self.worst["gas leaving a cell"] = max(self.worst.get("gas leaving a cell", 0.0), worst)
+        if worst > 1.0:
+            self.counts["steps_beyond_residence"] += 1
+            if self.counts["steps_beyond_residence"] == 1 and self.log:
+                cell = tuple(int(i) for i in np.unravel_index(int(np.argmax(ratio)), ratio.shape))
+                self.log(f"warning: step {st.step} (t = {st.time_s:g} s): the gas leaving cell {cell} in one step is "
+                         f"{worst:.3g} times the gas it holds: the chemistry split reacts only what stays; further "
+                         f"such steps are counted in summary.json (a step below {dt / worst:.2g} s avoids it)")
 
     def _check_explicit_exchange(self, exchanged_kg, owed_J, coupled_J_K):
         """The explicit parts of the coupling against what a cell holds, tracked in ``worst``: the net species

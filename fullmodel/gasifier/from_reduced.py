@@ -6,7 +6,8 @@ solids are the 1D layers spread into the cells (`reduced.gasifier1d.column.Colum
 piece of a layer in a cell becomes one parcel of that class holding the piece's particles (N_p = its
 count) at the cell's centre height. The main and secondary tuyere gas enter in the cells where the
 1D model injects them (`GasSource`). The solids are held in place (no DEM: the parcels overlap; the
-bed is the 1D bed by construction), so the check isolates what the full model adds on the same bed:
+bed is the 1D bed by construction) and, by default, at their 1D states (the steady bed's cells are
+renewed by the solids coming down), so the check isolates what the full model adds on the same bed:
 its gas (transport, variable density, finite-rate chemistry by splitting), the parcels' laws in
 that gas, the melt as a phase. Valid for a cylindrical shaft (one cross-section for all heights).
 """
@@ -59,9 +60,11 @@ def _mass_fractions(X: np.ndarray) -> np.ndarray:
     return y / y.sum(axis=-1, keepdims=True)
 
 
-def column_from_shaft(shaft, dt_s: float = 0.1) -> tuple[ReactingBedParts, dict]:
+def column_from_shaft(shaft, dt_s: float = 0.1, hold_solids: bool = True) -> tuple[ReactingBedParts, dict]:
     """The full model's column of a 1D ``shaft`` (`reduced.gasifier1d.transient.Shaft`) and what was left
-    out building it ({'left_out_mass_kg', 'bed_mass_kg', 'parcels'})."""
+    out building it ({'left_out_mass_kg', 'bed_mass_kg', 'parcels'}). ``hold_solids`` (default): every
+    parcel keeps the 1D state, as the cohorts of a 1D steady state are renewed by the solids coming down
+    (`ReactingBedParts.hold_solids`), so the gas meets the 1D's steady sources."""
     prm, g1 = shaft.params, shaft.grid
     if not math.isclose(prm.bottom_diameter_m, prm.top_diameter_m):
         raise ConfigError(f"bottom_diameter_m = {prm.bottom_diameter_m!r} and top_diameter_m = {prm.top_diameter_m!r}: "
@@ -132,7 +135,7 @@ def column_from_shaft(shaft, dt_s: float = 0.1) -> tuple[ReactingBedParts, dict]
                              law_settings=settings, dt_s=dt_s, dem_substeps=1, kernel="cell", gas_sources=sources,
                              wall_loss=WallLoss(prm.wall_htc_W_m2K, prm.ambient_T_K,
                                                 np.asarray(g1.wall_area_m2, float).reshape(grid.shape)),
-                             film_diffusion=prm.film_diffusion,
+                             film_diffusion=prm.film_diffusion, hold_solids=hold_solids,
                              radiation=(radiation_data(prm.bed_emissivity, prm.bed_particle_conductivity_W_mK)
                                         if prm.bed_conduction else None))
     return parts, {"left_out_mass_kg": left_out, "bed_mass_kg": bed, "parcels": len(d)}
