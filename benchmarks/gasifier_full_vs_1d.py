@@ -70,14 +70,16 @@ def main(argv=None):
         "reduced_steady_converged": bool(steady.converged), "reduced_wall_s": wall_1d, "full_wall_s": wall_full,
         "full_parcels": info["parcels"], "bed_mass_kg": info["bed_mass_kg"], "left_out_mass_kg": info["left_out_mass_kg"],
         "worst_ledger_closure": max(bed.max_closure.values()),
-        "gas_T_main_tuyeres_K": {"full": float(T_full[0]), "reduced": float(sh.gas.T_K[0])},
+        "gas_T_main_tuyeres_K": {"full": float(T_full[0]), "reduced": float(sh.gas.T_out_K[0]),
+                                 "reduced_seen_by_solids": float(sh.gas.T_K[0])},
         "gas_T_exit_K": {"full": T_exit_full, "reduced": float(sh.gas.T_out_K[-1])},
         "exit_X": {s: {"full": float(X_exit_full[i]), "reduced": float(X_exit_1d[i])} for i, s in enumerate(SPECIES)},
         "bed_surface_m": float(sh.bed_surface_m),
     }
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    profile = np.column_stack([sh.grid.z_m, sh.gas.T_K, T_full])
-    np.savetxt(args.out.with_suffix(".csv"), profile, delimiter=",", header="z_m,gas_T_reduced_K,gas_T_full_K",
+    profile = np.column_stack([sh.grid.z_m, sh.gas.T_K, sh.gas.T_out_K, T_full])
+    np.savetxt(args.out.with_suffix(".csv"), profile, delimiter=",",
+               header="z_m,gas_T_reduced_seen_by_solids_K,gas_T_reduced_leaving_K,gas_T_full_K",
                comments="", fmt="%.6g")
     np.savetxt(args.out.with_name(args.out.name + "_history.csv"), np.array(rows), delimiter=",",
                header="t_s," + ",".join(f"gas_T_cell{i}_K" for i in WATCH), comments="", fmt="%.6g")

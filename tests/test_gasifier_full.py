@@ -120,6 +120,6 @@ def test_plan_says_which_kinetics_and_radiation_the_full_gasifier_uses():
     proc = subprocess.run([sys.executable, "-m", "cdmelt.cli", "plan", str(CASES / "gasifier.toml"), "--set",
                            "scene.model=full"], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
-    for line in ("gas kinetics    laminar finite rate", "eddy dissipation off", "bed radiation   effective "
-                 "conductivity", "Strang-split"):
-        assert line in proc.stdout
+    for line in (r"gas kinetics\s+laminar finite rate", "eddy dissipation off", r"bed radiation\s+effective conductivity",
+                 "Strang-split"):
+        assert re.search(line, proc.stdout), line

@@ -1,13 +1,13 @@
 """A one-cell-wide column of the full model built from a 1D gasifier state, for the full-against-reduced check.
 
 The column has the 1D shaft's cells (heights from the main tuyeres to the top) and its cross-section
-as one square cell per height; its gas starts from the 1D gas (T and composition per cell), its
+as one square cell per height; its gas starts from the 1D gas leaving each cell (after the cell's
+kinetics: a well-mixed cell holds what leaves it), its
 solids are the 1D layers spread into the cells (`reduced.gasifier1d.column.Column.spread`): every
 piece of a layer in a cell becomes one parcel of that class holding the piece's particles (N_p = its
 count) at the cell's centre height. The main and secondary tuyere gas enter in the cells where the
 1D model injects them (`GasSource`). The solids are held in place (no DEM: the parcels overlap; the
-bed is the 1D bed by construction) and, by default, at their 1D states (the steady bed's cells are
-renewed by the solids coming down), so the check isolates what the full model adds on the same bed:
+bed is the 1D bed by construction), so the check isolates what the full model adds on the same bed:
 its gas (transport, variable density, finite-rate chemistry by splitting), the parcels' laws in
 that gas, the melt as a phase. Valid for a cylindrical shaft (one cross-section for all heights).
 """
@@ -60,11 +60,12 @@ def _mass_fractions(X: np.ndarray) -> np.ndarray:
     return y / y.sum(axis=-1, keepdims=True)
 
 
-def column_from_shaft(shaft, dt_s: float = 0.1, hold_solids: bool = True) -> tuple[ReactingBedParts, dict]:
+def column_from_shaft(shaft, dt_s: float = 0.01, hold_solids: bool = False) -> tuple[ReactingBedParts, dict]:
     """The full model's column of a 1D ``shaft`` (`reduced.gasifier1d.transient.Shaft`) and what was left
-    out building it ({'left_out_mass_kg', 'bed_mass_kg', 'parcels'}). ``hold_solids`` (default): every
-    parcel keeps the 1D state, as the cohorts of a 1D steady state are renewed by the solids coming down
-    (`ReactingBedParts.hold_solids`), so the gas meets the 1D's steady sources."""
+    out building it ({'left_out_mass_kg', 'bed_mass_kg', 'parcels'}). ``hold_solids``: every parcel keeps
+    its 1D state (`ReactingBedParts.hold_solids`); off by default, since a snapshot's cohort whose law acts
+    within one 1D step (a devolatilizing MSW layer) would then release at its instantaneous rate for ever,
+    far above the steady bed's average."""
     prm, g1 = shaft.params, shaft.grid
     if not math.isclose(prm.bottom_diameter_m, prm.top_diameter_m):
         raise ConfigError(f"bottom_diameter_m = {prm.bottom_diameter_m!r} and top_diameter_m = {prm.top_diameter_m!r}: "
@@ -74,12 +75,12 @@ def column_from_shaft(shaft, dt_s: float = 0.1, hold_solids: bool = True) -> tup
     n = g1.n
     side = math.sqrt(float(g1.area_m2[0]))
     z0, z1 = float(g1.z_lo_m[0]), float(g1.z_hi_m[-1])
-    patches = {"z-": Patch("wall"), "z+": Patch("outlet", T_K=float(shaft.gas.T_K[-1])),
+    patches = {"z-": Patch("wall"), "z+": Patch("outlet", T_K=float(shaft.gas.T_out_K[-1])),
                **{s: Patch("symmetry") for s in ("x-", "x+", "y-", "y+")}}
     grid = Grid((1, 1, n), (side, side, z1 - z0), (-0.5 * side, -0.5 * side, z0), patches)
     if not np.allclose(grid.h[2], g1.z_hi_m - g1.z_lo_m):
         raise ConfigError("the 1D shaft's cells are not uniform: the column needs uniform cells")
-    Y = _mass_fractions(shaft.gas.X)
+    Y = _mass_fractions(shaft.gas.X_out)
     gas = gas_phase(prm.pressure_Pa, {sp: float(y) for sp, y in zip(SPECIES, Y[0]) if y > 0.0})
     slag = FluidPhase("slag", prm.liquid_slag_density_kg_m3, prm.liquid_slag_viscosity_Pa_s, SLAG_CP_J_KGK, SLAG_K_W_MK)
     tap = np.zeros(grid.shape, bool)
@@ -114,9 +115,9 @@ def column_from_shaft(shaft, dt_s: float = 0.1, hold_solids: bool = True) -> tup
     if len(d):
         particles.add(np.array(x), d, mass / (math.pi * d ** 3 / 6.0), np.array(cls), n_p=np.array(n_p),
                       T_K=states[:, pl.STATE_T_K])
-    state = FlowState.at_rest(grid, [gas, slag], [1.0, 0.0], float(shaft.gas.T_K[0]))
+    state = FlowState.at_rest(grid, [gas, slag], [1.0, 0.0], float(shaft.gas.T_out_K[0]))
     f = state.fields[0]
-    f.T_K = np.asarray(shaft.gas.T_K, float).reshape(grid.shape)
+    f.T_K = np.asarray(shaft.gas.T_out_K, float).reshape(grid.shape)
     f.Y = np.moveaxis(Y, -1, 0).reshape((len(SPECIES),) + grid.shape).copy()
     f.h_J_kg = gas.ideal_gas.thermo.enthalpy_J_kg(f.T_K, f.Y)
     f.rho_kg_m3 = gas.ideal_gas.density_kg_m3(f.T_K, f.Y)
