@@ -78,6 +78,6 @@ def test_doc_links_resolve_inside_the_repository(page):
 
 
 def test_every_model_has_a_theory_page_with_its_assumptions():
-    for name in ("single_particle", "bed1d", "gasifier1d", "fullmodel"):
+    for name in ("single_particle", "bed1d", "gasifier1d", "fullmodel", "fullmodel_gasifier"):
         text = (REPO / "docs" / "theory" / f"{name}.md").read_text(encoding="utf-8")
         assert "## Assumptions" in text and "Eq. " in text, name
