@@ -50,8 +50,8 @@ QUANTITIES = ("mass_kg", "energy_J") + ELEMENT_QUANTITIES
 UPTAKE_ITERATIONS = 6
 """Re-runs of the particle laws on scaled partial pressures before an overdrawn cell stops the run."""
 EXPLICIT_LIMIT = 1.0
-"""Largest explicit particle exchange in one step over what a cell holds [-]: the species mass over the gas
-mass, the heat left to the next step over the heat content it meets (`ReactingBed._check_explicit_exchange`)."""
+"""Largest heat left to the next step over the heat content (m c_p + G dt) T it meets in a cell [-]: beyond it
+the deferred heat could take the cell below 0 K (`ReactingBed._check_explicit_exchange`)."""
 
 
 def _zero() -> dict:
@@ -226,7 +226,8 @@ class ReactingBed:
         self.ledger.open(self.stores())
         self.max_closure = {q: 0.0 for q in QUANTITIES}
         self.timers = {k: 0.0 for k in ("coupling", "dem", "fluid", "chemistry", "particles", "ledger")}
-        self.counts = {"fed": 0, "removed": 0, "uptake_reruns": 0, "unconverged_steps": 0, "steps_beyond_residence": 0}
+        self.counts = {"fed": 0, "removed": 0, "uptake_reruns": 0, "unconverged_steps": 0, "steps_beyond_residence": 0,
+                       "steps_gas_replaced": 0}
         self.last_report = None
         self.last_exchange = None
         self.worst = {}   # largest explicit exchange ratios so far (`_check_explicit_exchange`)
@@ -593,27 +594,36 @@ class ReactingBed:
     def _check_explicit_exchange(self, exchanged_kg, owed_J, coupled_J_K):
         """The explicit parts of the coupling against what a cell holds, tracked in ``worst``: the net species
         masses the parcels exchange in the step (``exchanged_kg``, |dm_i| per species) over the cell's gas
-        mass, and the heat left to the next step
-        over the heat content (m c_p + G dt) T it meets there (the gas's, and the particles' through the
-        implicit exchange, ``coupled_J_K`` = G dt per cell). Either above ``EXPLICIT_LIMIT`` means the
-        explicit exchange, not the flow, sets the cell's gas within one step (the step is longer than
-        the gas's residence in the cell): the run stops naming the cell and term."""
+        mass, and the heat left to the next step over the heat content (m c_p + G dt) T it meets there (the
+        gas's, and the particles' through the implicit exchange, ``coupled_J_K`` = G dt per cell). Mass above
+        1 replaces the cell's gas within the step (applied conservatively, the uptake limited: counted in
+        ``counts['steps_gas_replaced']`` and warned once); deferred heat above ``EXPLICIT_LIMIT`` could take the
+        cell below 0 K: the run stops naming the cell and term (the step is longer than the gas's residence)."""
         g, st = self.parts.grid, self.parts.state
         f = st.fields[0]
         m = cell_gas_mass_kg(g, st)
         heat = (m * st.phases[0].ideal_gas.thermo.cp_J_kgK(f.T_K, f.Y) + coupled_J_K) * f.T_K
+        ratios = {}
         for name, amount, held in (("particle mass exchange", exchanged_kg.sum(axis=0), m),
                                    ("particle heat left to the next step", np.abs(owed_J), heat)):
             ratio = np.where(g.fluid & (held > 0), amount / np.where(held > 0, held, 1.0), 0.0)
-            worst = float(ratio.max()) if ratio.size else 0.0
-            self.worst[name] = max(self.worst.get(name, 0.0), worst)
-            if worst > EXPLICIT_LIMIT:
-                cell = tuple(int(i) for i in np.unravel_index(int(np.argmax(ratio)), ratio.shape))
-                raise SolverDivergedError(
-                    f"step {st.step} (t = {st.time_s:g} s): in cell {cell} the {name} in one step is {worst:.3g} "
-                    f"times what the cell holds, allowed <= {EXPLICIT_LIMIT} (term: {name}); the fluid step "
-                    f"{self.parts.dt_s:g} s is longer than the gas's residence in the cell: shorten it to about "
-                    f"{self.parts.dt_s * EXPLICIT_LIMIT / worst / 2:.2g} s")
+            ratios[name] = (float(ratio.max()) if ratio.size else 0.0,
+                            tuple(int(i) for i in np.unravel_index(int(np.argmax(ratio)), ratio.shape)))
+            self.worst[name] = max(self.worst.get(name, 0.0), ratios[name][0])
+        worst, cell = ratios["particle mass exchange"]
+        if worst > 1.0:
+            self.counts["steps_gas_replaced"] += 1
+            if self.counts["steps_gas_replaced"] == 1 and self.log:
+                self.log(f"warning: step {st.step} (t = {st.time_s:g} s): the parcels in cell {cell} exchange "
+                         f"{worst:.3g} times the cell's gas in one step; further such steps are counted in summary.json")
+        name = "particle heat left to the next step"
+        worst, cell = ratios[name]
+        if worst > EXPLICIT_LIMIT:
+            raise SolverDivergedError(
+                f"step {st.step} (t = {st.time_s:g} s): in cell {cell} the {name} is {worst:.3g} times the heat "
+                f"content (m c_p + G dt) T of the gas and its coupled particles, allowed <= {EXPLICIT_LIMIT} "
+                f"(term: {name}); the fluid step {self.parts.dt_s:g} s is longer than the gas's residence in the "
+                f"cell: shorten it to about {self.parts.dt_s * EXPLICIT_LIMIT / worst / 2:.2g} s")
 
     def _radiation_J(self, p, S, cid, dt):
         """Heat each parcel receives by radiation from its neighbours' cells over dt [J] (zero-sum; None: off).
