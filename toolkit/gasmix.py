@@ -1,5 +1,7 @@
 """Ideal-gas mixture of the 8 gasifier species (H2O, CO2, CO, H2, N2, CH4, C6H6, O2), backed by Cantera.
 
+The species, their order and the fraction checks are those of ``toolkit.composition``.
+
 Thermo: NASA 7-coefficient polynomials, 200-6000 K (McBride, Gordon & Reno, NASA TM-4513, 1993),
 absolute enthalpies (elements at 298.15 K have h = 0). Transport: mixture-averaged, Lennard-Jones
 parameters of GRI-Mech 3.0 and, for C6H6, of Svehla (NASA TR R-132, 1962). No reactions. Sources and
@@ -13,14 +15,10 @@ from typing import NamedTuple
 import cantera as ct
 import numpy as np
 
+from cdmelt.toolkit.composition import MASS_FRACTION_SUM_TOLERANCE, SPECIES, fraction_vector  # noqa: F401 (re-exported)
 from cdmelt.toolkit.errors import ConfigError, ModelRangeError
 from cdmelt.toolkit.fluidprops import FluidState, PropertyTable
 
-SPECIES = ("H2O", "CO2", "CO", "H2", "N2", "CH4", "C6H6", "O2")
-"""The gasifier gas species, in the order of the mixture's species arrays."""
-
-MASS_FRACTION_SUM_TOLERANCE = 1e-6
-"""Mass fractions may miss 1 by at most this much (they are then used as given, normalised)."""
 
 _BENZENE_TRANSPORT = dict(
     geometry="nonlinear",
@@ -84,22 +82,10 @@ def mass_fraction_vector(mass_fractions):
     ------
     ConfigError
         A species not in ``SPECIES``, a negative or non-finite fraction, or a
-        sum further than ``MASS_FRACTION_SUM_TOLERANCE`` from 1.
+        sum further than ``MASS_FRACTION_SUM_TOLERANCE`` from 1
+        (:func:`toolkit.composition.fraction_vector`).
     """
-    Y = np.zeros(len(SPECIES))
-    for name, value in mass_fractions.items():
-        if name not in SPECIES:
-            raise ConfigError(f"species {name!r} is not in the gasifier gas; choose from {SPECIES}")
-        value = float(value)
-        if not (np.isfinite(value) and value >= 0.0):
-            raise ConfigError(f"mass fraction of {name} = {value}, must be finite and >= 0")
-        Y[SPECIES.index(name)] = value
-    total = Y.sum()
-    if abs(total - 1.0) > MASS_FRACTION_SUM_TOLERANCE:
-        raise ConfigError(
-            f"mass fractions sum to {total:.10g}, must be 1 within {MASS_FRACTION_SUM_TOLERANCE}"
-        )
-    return Y
+    return fraction_vector(mass_fractions, "gas composition", "mass")
 
 
 def _set_state(gas, T_K, p_Pa, Y):

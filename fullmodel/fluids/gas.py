@@ -18,13 +18,9 @@ from typing import Protocol
 
 import numpy as np
 
+from cdmelt.toolkit.composition import fraction_vector
 from cdmelt.toolkit.errors import ConfigError, ModelRangeError
-from cdmelt.toolkit.gasmix import (
-    MASS_FRACTION_SUM_TOLERANCE,
-    SPECIES,
-    gas_mixture,
-    mass_fraction_vector,
-)
+from cdmelt.toolkit.gasmix import SPECIES, gas_mixture
 
 R_J_molK = 8.31446261815324
 """Molar gas constant [J/(mol K)] (N_A k_B of the 2019 SI, exact)."""
@@ -159,16 +155,10 @@ def composition_vector(mass_fractions: dict, key: str) -> np.ndarray:
     """Mass fractions in `SPECIES` order from a mapping, normalised; bad input refused naming ``key``.
 
     Species not named are 0. Raises ConfigError for an unknown species, a negative or non-finite
-    fraction, or a sum further than ``toolkit.gasmix.MASS_FRACTION_SUM_TOLERANCE`` from 1.
+    fraction, or a sum further than ``toolkit.gasmix.MASS_FRACTION_SUM_TOLERANCE`` from 1
+    (the checks of `toolkit.composition.fraction_vector`).
     """
-    if not isinstance(mass_fractions, dict) or not mass_fractions:
-        raise ConfigError(f"{key} = {mass_fractions!r}; must be a non-empty mapping species -> mass fraction "
-                          f"over {SPECIES}")
-    try:
-        Y = mass_fraction_vector(mass_fractions)
-    except ConfigError as err:
-        raise ConfigError(f"{key}: {err} (species {SPECIES}, each in [0, 1], sum 1 within "
-                          f"{MASS_FRACTION_SUM_TOLERANCE})") from None
+    Y = fraction_vector(mass_fractions, key, "mass")
     return Y / Y.sum()
 
 
