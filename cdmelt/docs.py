@@ -65,6 +65,8 @@ def _unwrap_optional(tp):
 
 def _type_name(tp) -> str:
     origin = typing.get_origin(tp)
+    if origin is dict:
+        return f"table of {_type_name(typing.get_args(tp)[1])}"
     if origin is tuple:
         args = typing.get_args(tp)
         if len(args) == 2 and args[1] is Ellipsis:
@@ -82,6 +84,8 @@ def _toml(value) -> str:
         return f'"{value}"'
     if isinstance(value, tuple):
         return "[" + ", ".join(_toml(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{k} = {_toml(v)}" for k, v in value.items()) + " }"
     return repr(value)
 
 

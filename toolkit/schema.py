@@ -5,7 +5,9 @@ A schema is a frozen dataclass whose fields carry ``metadata`` made by
 dict (parsed TOML) into instances, rejecting unknown keys with their full key
 path and out-of-range values with the key, the value and the allowed range.
 Nested dataclasses are sub-tables; ``tuple[SomeDataclass, ...]`` fields are
-arrays of tables (``[[solids]]``).
+arrays of tables (``[[solids]]``); ``dict[str, float]`` fields are tables of
+free keys (``{ N2 = 0.79, O2 = 0.21 }``), each value checked as the value type
+(the keys themselves are checked by the scene's cross-checks).
 """
 
 from __future__ import annotations
@@ -77,6 +79,11 @@ def _convert(value, tp, path: str, meta: dict):
         if not isinstance(value, dict):
             raise ConfigError(f"{path}: expected a table, got {value!r}")
         return build(tp, value, path)
+    if origin is dict:
+        key_tp, value_tp = typing.get_args(tp)
+        if not isinstance(value, dict):
+            raise ConfigError(f"{path}: expected a table, got {value!r}")
+        return {_convert(k, key_tp, path, {}): _convert(v, value_tp, f"{path}.{k}", meta) for k, v in value.items()}
     if origin is tuple:
         args = typing.get_args(tp)
         inner = args[0]
