@@ -13,11 +13,12 @@ import math
 import numpy as np
 
 from cdmelt.toolkit.errors import ConfigError
+from cdmelt.toolkit.scene import LATERAL_SIDES
 
 from .fluids.state import LiquidOutlet
 from .grid import Grid
 
-SIDE_WALLS = ("x-", "x+", "y-", "y+")
+SIDE_WALLS = LATERAL_SIDES
 
 
 def _layer_index(grid: Grid, height_m: float) -> int:

@@ -62,3 +62,49 @@ def particle_reynolds_prandtl(fluid: FluidState, diameter_m: float, slip_m_s: fl
     Re = float(reynolds(fluid.density_kg_m3, slip_m_s, diameter_m, fluid.viscosity_Pa_s))
     Pr = float(prandtl(fluid.cp_J_kgK, fluid.viscosity_Pa_s, fluid.conductivity_W_mK))
     return Re, Pr
+
+
+def feed_region_height_m(scene) -> tuple[float, float]:
+    """Heights [z_min, z_max] of a gasifier's feed layer [m]: ``gasifier.feed_region_height_m``, or when unset
+    the top ``scene.FEED_LAYER_DEPTH_M`` of the domain (ASSUMED), z up from the bottom at 0."""
+    from .errors import ConfigError
+    from .scene import FEED_LAYER_DEPTH_M, domain_height_m
+
+    g = scene.gasifier
+    if g is None:
+        raise ConfigError("a feed region needs a [gasifier] section")
+    if g.feed_region_height_m is not None:
+        return tuple(float(z) for z in g.feed_region_height_m)
+    height = domain_height_m(scene.geometry)
+    if height is None:
+        raise ConfigError("gasifier.feed_region_height_m is unset and there is no geometry.size_m to place the default "
+                          f"(the top {FEED_LAYER_DEPTH_M} m of the domain); give either")
+    return max(0.0, height - FEED_LAYER_DEPTH_M), height
+
+
+def gasifier_gas_mass_fractions(scene, which: str) -> dict[str, float]:
+    """Normalised mass fractions of a gasifier gas, ``which`` = 'initial' (``gasifier.initial_gas_fractions``)
+    or 'main_tuyere' (``gasifier.main_tuyere_gas_fractions``; unset: O2 at ``main_tuyere_O2_mole_fraction``, the
+    rest N2), converted from mole fractions where the basis is 'mole' (``toolkit.composition``)."""
+    from . import composition
+    from .errors import ConfigError
+
+    g = scene.gasifier
+    if g is None:
+        raise ConfigError("gasifier gas fractions need a [gasifier] section")
+    if which == "initial":
+        return composition.mass_fraction_table(g.initial_gas_fractions, g.initial_gas_basis,
+                                               "gasifier.initial_gas_fractions")
+    if which == "main_tuyere":
+        if g.main_tuyere_gas_fractions is None:
+            x = g.main_tuyere_O2_mole_fraction
+            return composition.mass_fraction_table({"O2": x, "N2": 1.0 - x}, "mole", "gasifier.main_tuyere_O2_mole_fraction")
+        return composition.mass_fraction_table(g.main_tuyere_gas_fractions, g.main_tuyere_gas_basis,
+                                               "gasifier.main_tuyere_gas_fractions")
+    raise ConfigError(f"gasifier gas {which!r} is not known; allowed values: 'initial', 'main_tuyere'")
+
+
+def tuyere_azimuths_deg(count: int, first_deg: float) -> tuple[float, ...]:
+    """Azimuths of ``count`` tuyeres evenly spaced from ``first_deg`` [deg], each in [0, 360), counter-clockwise
+    from +x seen from above (``gasifier.main_tuyere_count`` and ``main_tuyere_azimuth_deg``)."""
+    return tuple((first_deg + 360.0 * k / count) % 360.0 for k in range(count))

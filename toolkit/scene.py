@@ -5,7 +5,8 @@ switches, numerics — and nothing downstream reads TOML again: models receive
 the frozen :class:`Scene` built here. :func:`load_scene` parses, applies
 ``--set key.path=value`` overrides, checks every field against its bounds and
 runs the cross-checks (solidus < liquidus, DEM step against the collision time,
-cell-to-particle ratio, correlation validity). Warnings are collected on the
+cell-to-particle ratio, correlation validity, the gasifier's gas tables, tuyeres,
+feed layer and slag tap against each other and the domain). Warnings are collected on the
 scene (``scene.warnings``); errors raise :class:`~toolkit.errors.ConfigError`.
 """
 
@@ -18,6 +19,7 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
+from . import composition
 from .errors import ConfigError
 from .schema import REQUIRED, build, param
 
@@ -26,6 +28,19 @@ MODELS = ("auto", "lumped", "resolved", "bed1d", "full")
 NUSSELT_CHOICES = ("ranz_marshall", "whitaker", "melissari_argyropoulos", "wakao_kaguei",
                    "mixed_convection", "constant")
 POS = dict(bounds=(0.0, None), open_low=True)
+
+LATERAL_SIDES = ("x-", "x+", "y-", "y+")
+"""The side walls of a domain whose vertical is z (full model: the slag tap's sides)."""
+
+GASIFIER_FEED_RATE_KEYS = {"msw": "msw_feed_kg_h", "coal": "coal_feed_kg_h", "slag": "slag_recycle_kg_h"}
+"""Solid class name -> the [gasifier] key holding its feed rate: the classes the full model's feed inserts."""
+
+FEED_LAYER_DEPTH_M = 0.2
+"""Depth of the default feed region below the top of the shaft [m] (ASSUMED: about three 0.07 m parcels of
+Table 6.1; the thesis does not say where its parcels enter)."""
+
+AIR_MOLE_FRACTIONS = {"N2": 0.79, "O2": 0.21}
+"""Dry air as N2 + O2 by moles [-] (argon counted as N2, as the 1D gasifier's secondary air)."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -252,10 +267,11 @@ class Gasifier:
     secondary_tuyere_Nm3_h: float = param(help="ambient air through the secondary tuyeres [Nm3/h] (assumed)",
                                           bounds=(0.0, None))
     # ASSUMED: the thesis gives none of the following (defaults of reduced.gasifier1d.GasifierParams)
-    main_tuyere_height_m: float = param(0.15, help="height of the main tuyeres, where the burden rests [m] (ASSUMED)",
+    main_tuyere_height_m: float = param(0.15, help="height of the main tuyeres above the shaft bottom, where the "
+                                        "burden rests [m], in the wall [0, the domain's height] (ASSUMED)",
                                         bounds=(0.0, None))
-    secondary_tuyere_height_m: float = param(1.5, help="height of the secondary tuyeres [m] (ASSUMED)",
-                                             bounds=(0.0, None))
+    secondary_tuyere_height_m: float = param(1.5, help="height of the secondary tuyeres above the shaft bottom [m], "
+                                             "above the main ones and in the wall (ASSUMED)", bounds=(0.0, None))
     tuyere_gas_T_K: float = param(300.0, help="temperature of the tuyere gas [K] (ASSUMED: not preheated)",
                                   bounds=(200.0, 2000.0))
     wall_htc_W_m2K: float = param(5.0, help="overall wall heat-loss coefficient to ambient [W/(m2 K)] (ASSUMED)",
@@ -281,6 +297,50 @@ class Gasifier:
                                                   bounds=(0.01, 500.0))
     initial_bed_T_K: float = param(1500.0, help="start-up coke bed temperature [K] (ASSUMED)",
                                    bounds=(300.0, 3000.0))
+    # Keys of the full model's gasifier (the 1D model reads none of them; toolkit.derived gives their derived
+    # values: gasifier_gas_mass_fractions, feed_region_height_m, tuyere_azimuths_deg).
+    initial_gas_fractions: dict[str, float] = param(
+        default_factory=lambda: dict(AIR_MOLE_FRACTIONS),
+        help="full model: species -> fraction of the gas filling the shaft at the start, species of "
+        "toolkit.composition.SPECIES (H2O, CO2, CO, H2, N2, CH4, C6H6, O2), absent ones 0, summing to 1 within "
+        "1e-6; mass or mole fractions as initial_gas_basis says (ASSUMED: dry air, N2 0.79 O2 0.21 by moles)")
+    initial_gas_basis: str = param("mole", help="whether initial_gas_fractions are 'mass' or 'mole' fractions",
+                                   choices=composition.BASES)
+    main_tuyere_gas_fractions: dict[str, float] | None = param(
+        None, help="full model: species -> fraction of the main-tuyere blast (species, sum and basis as "
+        "initial_gas_fractions); its O2 mole fraction must equal main_tuyere_O2_mole_fraction, which the 1D model "
+        "reads (O2 + N2 only); none = O2 at main_tuyere_O2_mole_fraction, the rest N2")
+    main_tuyere_gas_basis: str = param("mole", help="whether main_tuyere_gas_fractions are 'mass' or 'mole' "
+                                       "fractions", choices=composition.BASES)
+    main_tuyere_count: int = param(4, help="full model: number of main tuyeres, evenly spaced around the shaft at "
+                                   "main_tuyere_height_m (ASSUMED: the thesis gives none)", bounds=(1, 64))
+    main_tuyere_azimuth_deg: float = param(0.0, help="full model: azimuth of the first main tuyere about the shaft "
+                                           "axis [deg], counter-clockwise from +x seen from above (0 = on the x+ "
+                                           "side); the others follow every 360/main_tuyere_count (ASSUMED)",
+                                           bounds=(0.0, 360.0), open_high=True)
+    secondary_tuyere_count: int = param(4, help="full model: number of secondary tuyeres, evenly spaced around the "
+                                        "shaft at secondary_tuyere_height_m (ASSUMED: the thesis gives none)",
+                                        bounds=(1, 64))
+    secondary_tuyere_azimuth_deg: float = param(45.0, help="full model: azimuth of the first secondary tuyere [deg], "
+                                                "as main_tuyere_azimuth_deg (ASSUMED: between the four main "
+                                                "tuyeres)", bounds=(0.0, 360.0), open_high=True)
+    feed_region_height_m: tuple[float, float] | None = param(
+        None, help="full model: heights [z_min, z_max] of the layer of the shaft in which feed parcels are inserted "
+        "[m], 0 <= z_min < z_max <= the domain's height, at least one parcel deep (ASSUMED; none = the top "
+        f"{FEED_LAYER_DEPTH_M} m of the shaft)")
+    rosin_rammler_spread: float = param(3.0, help="full model: Rosin-Rammler spread n of the fed classes' constituent "
+                                        "sizes within their ranges diameter_m..diameter_max_m [-] (ASSUMED: the thesis "
+                                        "gives only the ranges of Table 6.1; 3 is moderately narrow, 1-5 is typical of "
+                                        "crushed solids)", bounds=(0.0, 100.0), open_low=True)
+    slag_tap_side: str = param("x+", help="full model: side wall of the single-cell slag tap (thesis §6.3: one cell "
+                               "at the side wall and bottom; ASSUMED side)", choices=LATERAL_SIDES)
+    slag_tap_height_m: float = param(0.0, help="full model: height of the slag tap above the shaft bottom [m], "
+                                     "within the shaft [0, height) (thesis §6.3: at the bottom)",
+                                     bounds=(0.0, None))
+    remove_at_liquidus_until_s: float = param(0.0, help="full model: until this time [s] melting parcels are "
+                                              "removed once at their liquidus and add no melt to the liquid (the "
+                                              "thesis's initiation period, §6.3: 5000 s, MSW removed at 1573 K); "
+                                              "0 = off", bounds=(0.0, None))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -470,11 +530,96 @@ def cross_check(scene: Scene) -> list[str]:
         raise ConfigError("scene.model = 'bed1d' needs a [bed] section with layers")
     if scene.scene.kind == "gasifier" and scene.gasifier is None:
         raise ConfigError("scene.kind = 'gasifier' needs a [gasifier] section")
+    _check_geometry(scene)
+    warns += _check_gasifier(scene)
     warns += _check_particle_step(scene)
     _check_lifted_assumptions(scene)
     warns += _check_contacts(scene, names)
     warns += _check_grid(scene)
     warns += _check_correlations(scene)
+    return warns
+
+
+#: Number of values of geometry.size_m per shape, and what they are.
+SIZE_VALUES = {"box": (3, "[Lx, Ly, Lz]"), "cylinder": (2, "[diameter, height]"),
+               "shaft": (3, "[bottom diameter, top diameter, height]")}
+
+
+def _check_geometry(scene: Scene) -> None:
+    """geometry.size_m has the values its shape needs; a cylinder's or a shaft's axis is the vertical z."""
+    geo = scene.geometry
+    if geo is None:
+        return
+    n, what = SIZE_VALUES[geo.shape]
+    if geo.size_m and len(geo.size_m) != n:
+        raise ConfigError(f"geometry.size_m = {list(geo.size_m)} has {len(geo.size_m)} values; geometry.shape = "
+                          f"{geo.shape!r} needs {n}: {what} [m]")
+    if geo.shape in ("cylinder", "shaft") and geo.flow_axis != "z":
+        raise ConfigError(f"geometry.flow_axis = {geo.flow_axis!r} is not allowed with geometry.shape = {geo.shape!r}: "
+                          "its axis is the vertical, z up (the full model's DEM and walls); allowed values: 'z'")
+
+
+def domain_height_m(geometry) -> float | None:
+    """Height of a domain along the vertical z [m] (box Lz, cylinder and shaft height); None without a size."""
+    if geometry is None or not geometry.size_m:
+        return None
+    return float(geometry.size_m[-1])
+
+
+def _check_gasifier(scene: Scene) -> list[str]:
+    """The gas tables, the tuyeres, the feed region and the slag tap of a [gasifier] against each other and the
+    domain (z up, bottom at z = 0, height ``domain_height_m``)."""
+    from . import derived
+
+    g = scene.gasifier
+    if g is None:
+        return []
+    warns = []
+    composition.fraction_vector(g.initial_gas_fractions, "gasifier.initial_gas_fractions", g.initial_gas_basis)
+    if g.main_tuyere_gas_fractions is not None:
+        key = "gasifier.main_tuyere_gas_fractions"
+        x_O2 = composition.mole_fraction_of("O2", g.main_tuyere_gas_fractions, g.main_tuyere_gas_basis, key)
+        tol = composition.MASS_FRACTION_SUM_TOLERANCE
+        if abs(x_O2 - g.main_tuyere_O2_mole_fraction) > tol:
+            raise ConfigError(f"{key}: O2 mole fraction {x_O2:.10g} differs from gasifier.main_tuyere_O2_mole_fraction = "
+                              f"{g.main_tuyere_O2_mole_fraction!r}; allowed within {tol} of it (the 1D model reads "
+                              "main_tuyere_O2_mole_fraction)")
+    height = domain_height_m(scene.geometry)
+    top = "inf" if height is None else f"{height!r}"
+    where = "" if height is None else " (geometry.size_m[-1], the domain's height)"
+    for name in ("main_tuyere_height_m", "secondary_tuyere_height_m"):
+        value = getattr(g, name)
+        if height is not None and value > height:
+            raise ConfigError(f"gasifier.{name} = {value!r} is outside the shaft's wall; allowed [0.0, {top}]{where}")
+    if not g.secondary_tuyere_height_m > g.main_tuyere_height_m:
+        raise ConfigError(f"gasifier.secondary_tuyere_height_m = {g.secondary_tuyere_height_m!r} is not above "
+                          f"gasifier.main_tuyere_height_m = {g.main_tuyere_height_m!r}; allowed "
+                          f"({g.main_tuyere_height_m!r}, {top}]")
+    if g.feed_region_height_m is not None:
+        z_min, z_max = g.feed_region_height_m
+        if not (0.0 <= z_min < z_max and (height is None or z_max <= height)):
+            raise ConfigError(f"gasifier.feed_region_height_m = {list(g.feed_region_height_m)} is outside the domain; "
+                              f"allowed [z_min, z_max] with 0.0 <= z_min < z_max <= {top}{where}")
+    if height is not None:
+        z_min, z_max = derived.feed_region_height_m(scene)
+        fed = [(i, s) for i, s in enumerate(scene.solids)
+               if s.name in GASIFIER_FEED_RATE_KEYS and getattr(g, GASIFIER_FEED_RATE_KEYS[s.name]) > 0.0]
+        if fed:
+            i, s = max(fed, key=lambda item: derived.parcel_diameter_m(item[1]))
+            d = derived.parcel_diameter_m(s)
+            if z_max - z_min < d:
+                raise ConfigError(f"gasifier.feed_region_height_m = [{z_min!r}, {z_max!r}] is {z_max - z_min:.4g} m deep, "
+                                  f"less than the {d!r} m parcel of solids[{i}] ({s.name}); allowed z_max - z_min >= "
+                                  f"{d!r} m")
+    if height is not None and not g.slag_tap_height_m < height:
+        raise ConfigError(f"gasifier.slag_tap_height_m = {g.slag_tap_height_m!r} is outside the shaft; allowed "
+                          f"[0.0, {top}){where}")
+    if g.slag_tap_height_m > g.main_tuyere_height_m:
+        warns.append(f"gasifier.slag_tap_height_m = {g.slag_tap_height_m!r} m is above gasifier.main_tuyere_height_m "
+                     f"= {g.main_tuyere_height_m!r} m: the melt collects in the hearth below the main tuyeres")
+    if g.remove_at_liquidus_until_s > scene.numerics.t_end_s:
+        warns.append(f"gasifier.remove_at_liquidus_until_s = {g.remove_at_liquidus_until_s!r} s exceeds "
+                     f"numerics.t_end_s = {scene.numerics.t_end_s!r} s: the whole run is the initiation period")
     return warns
 
 
@@ -617,4 +762,4 @@ def _check_correlations(scene: Scene) -> list[str]:
     return out
 
 
-__all__ = ["Scene", "load_scene", "scene_from_dict", "apply_overrides", "REQUIRED"]
+__all__ = ["Scene", "load_scene", "scene_from_dict", "apply_overrides", "domain_height_m", "REQUIRED"]

@@ -18,6 +18,7 @@ new parcels' arrays (`FeedBatch`); `add_batch` inserts them into an `Engine` or
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -25,14 +26,14 @@ from typing import NamedTuple
 import numpy as np
 
 from cdmelt.toolkit.errors import ConfigError
+from cdmelt.toolkit.scene import GASIFIER_FEED_RATE_KEYS, Gasifier
 
 #: Tries of random positions per parcel before the region counts as too full.
 MAX_TRIES_PER_PARCEL = 200
 
-#: Rosin–Rammler spread parameter n [-] used when none is given (ASSUMED: the thesis gives
-#: only the size ranges of Table 6.1; n = 3 is a moderately narrow distribution, typical
-#: range 1-5 for crushed solids).
-RR_SPREAD_ASSUMED = 3.0
+#: Rosin–Rammler spread parameter n [-] used when none is given: the default of the scene key
+#: ``gasifier.rosin_rammler_spread`` (ASSUMED: the thesis gives only the size ranges of Table 6.1).
+RR_SPREAD_ASSUMED = next(f.default for f in dataclasses.fields(Gasifier) if f.name == "rosin_rammler_spread")
 
 
 def _positive(key, value, low=0.0, high=math.inf, closed_low=False):
@@ -348,19 +349,47 @@ def add_batch(target, batch: FeedBatch, v_m_s=None):
     return target.add(batch.x_m, batch.d_m, batch.rho_kg_m3, batch.cls, n_p=batch.n_p, v_m_s=v_m_s, T_K=batch.T_K)
 
 
-#: Scene keys of the [gasifier] section holding each fed class's rate.
-GASIFIER_RATE_KEYS = {"msw": "msw_feed_kg_h", "coal": "coal_feed_kg_h", "slag": "slag_recycle_kg_h"}
+#: Scene keys of the [gasifier] section holding each fed class's rate (``toolkit.scene.GASIFIER_FEED_RATE_KEYS``).
+GASIFIER_RATE_KEYS = GASIFIER_FEED_RATE_KEYS
 
 
-def feed_from_scene(scene, region: FeedRegion, spread=RR_SPREAD_ASSUMED, seed=0) -> Feed:
+def feed_region_from_scene(scene) -> FeedRegion:
+    """The feed region of a gasifier scene: its layer ``toolkit.derived.feed_region_height_m`` (the scene's
+    ``gasifier.feed_region_height_m`` or the top of the shaft) across the domain, placed as the DEM walls place
+    it (z up, floor at z = 0): a box's whole cross-section; in a cylinder or a shaft, the disc about the z axis
+    whose radius is the mantle's smaller one over the layer."""
+    from cdmelt.toolkit import derived
+
+    if scene.geometry is None or not scene.geometry.size_m:
+        raise ConfigError("a feed region from the scene needs a [geometry] with size_m")
+    z_min, z_max = derived.feed_region_height_m(scene)
+    size = [float(v) for v in scene.geometry.size_m]
+    shape = scene.geometry.shape
+    if shape == "box":
+        return FeedRegion.box((0.0, 0.0, z_min), (size[0], size[1], z_max))
+    if shape == "cylinder":
+        return FeedRegion.disc((0.0, 0.0), 0.5 * size[0], z_min, z_max)
+    if shape == "shaft":
+        d0, d1, h = size
+        radius = min(0.5 * (d0 + (d1 - d0) * z / h) for z in (z_min, z_max))
+        return FeedRegion.disc((0.0, 0.0), radius, z_min, z_max)
+    raise ConfigError(f"geometry.shape = {shape!r} has no feed region; allowed: box, cylinder, shaft")
+
+
+def feed_from_scene(scene, region: FeedRegion | None = None, spread: float | None = None, seed=0) -> Feed:
     """The feed of a gasifier scene: each solid class named in `GASIFIER_RATE_KEYS` at its [gasifier] rate,
     its parcel diameter and size range (diameter_m .. diameter_max_m), material density and
-    [gasifier] feed_T_K. `spread` is the ASSUMED Rosin–Rammler n of every class. The region must lie
+    [gasifier] feed_T_K. `spread` is the Rosin–Rammler n of every class (default the scene's ASSUMED
+    ``gasifier.rosin_rammler_spread``); `region` defaults to `feed_region_from_scene`. The region must lie
     in the scene's domain (`check_region_in_geometry`)."""
     from cdmelt.toolkit import derived
 
     if getattr(scene, "gasifier", None) is None:
         raise ConfigError("feed_from_scene needs a scene with a [gasifier] section (the feed rates)")
+    if region is None:
+        region = feed_region_from_scene(scene)
+    if spread is None:
+        spread = scene.gasifier.rosin_rammler_spread
     if scene.geometry is not None:
         check_region_in_geometry(region, scene.geometry)
     g = scene.gasifier
