@@ -228,6 +228,18 @@ def test_a_shaft_flows_along_z_and_has_three_sizes():
         "geometry.size_m=[1.0, 4.0]")
 
 
+def test_without_a_geometry_the_heights_are_checked_against_zero_and_each_other_only():
+    data = tomllib.loads(GASIFIER.read_text(encoding="utf-8"))
+    del data["geometry"]
+    scene = scene_from_dict(data, ["gasifier.main_tuyere_height_m=1.0", "gasifier.secondary_tuyere_height_m=9.0"])
+    assert scene.gasifier.secondary_tuyere_height_m == 9.0
+    with pytest.raises(ConfigError, match=r"feed_region_height_m = \[2.0, 1.0\] is outside the domain; allowed "
+                                          r"\[z_min, z_max\] with 0.0 <= z_min < z_max <= inf$"):
+        scene_from_dict(data, ["gasifier.feed_region_height_m=[2.0, 1.0]"])
+    with pytest.raises(ConfigError, match="no geometry.size_m to place the default"):
+        derived.feed_region_height_m(scene)
+
+
 # --- the 1D gasifier ignores the full model's keys --------------------------------
 
 
