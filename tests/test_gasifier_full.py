@@ -104,9 +104,9 @@ def test_the_tuyeres_bring_the_scenes_normal_flow(small_run):
 
 
 def test_a_tuyere_outside_the_shaft_is_refused_by_name(tmp_path):
-    scene = load_scene(small_shaft_scene(tmp_path), ["gasifier.secondary_tuyere_height_m=1.5"])
-    with pytest.raises(ConfigError, match=r"secondary_tuyere_height_m = 1\.5 m is outside"):
-        build_parts(scene)
+    with pytest.raises(ConfigError, match=r"gasifier\.secondary_tuyere_height_m = 1\.5 is outside the shaft's wall; "
+                                          r"allowed \[0\.0, 0\.8\]"):
+        load_scene(small_shaft_scene(tmp_path), ["gasifier.secondary_tuyere_height_m=1.5"])
 
 
 def test_run_scene_returns_the_summary_it_writes(tmp_path):
