@@ -148,8 +148,9 @@ def test_tuyere_count_and_azimuth_ranges():
 
 
 def test_default_feed_region_is_the_top_layer_of_the_shaft():
+    assert FEED_LAYER_DEPTH_M == 0.1
     assert derived.feed_region_height_m(gasifier()) == (4.0 - FEED_LAYER_DEPTH_M, 4.0)
-    assert derived.feed_region_height_m(gasifier("geometry.size_m=[1.0, 1.4, 3.5]")) == (3.3, 3.5)
+    assert derived.feed_region_height_m(gasifier("geometry.size_m=[1.0, 1.4, 3.5]")) == (3.5 - FEED_LAYER_DEPTH_M, 3.5)
     assert derived.feed_region_height_m(gasifier("gasifier.feed_region_height_m=[2.0, 2.5]")) == (2.0, 2.5)
 
 
@@ -181,8 +182,8 @@ def test_feed_from_the_scene_takes_its_region_and_spread():
     feed = feed_from_scene(gasifier("gasifier.rosin_rammler_spread=1.5"))
     assert {c.sizes.spread for c in feed.classes} == {1.5}
     region = feed.region
-    assert region.kind == "disc" and (region.lo_m[2], region.hi_m[2]) == (3.8, 4.0)
-    assert region.radius_m == pytest.approx(0.5 * (1.0 + 0.4 * 3.8 / 4.0), rel=1e-14)  # the narrower end
+    assert region.kind == "disc" and (region.lo_m[2], region.hi_m[2]) == (4.0 - FEED_LAYER_DEPTH_M, 4.0)
+    assert region.radius_m == pytest.approx(0.5 * (1.0 + 0.4 * (4.0 - FEED_LAYER_DEPTH_M) / 4.0), rel=1e-14)  # the narrower end
 
 
 # --- feed rates -------------------------------------------------------------------

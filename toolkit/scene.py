@@ -35,9 +35,9 @@ LATERAL_SIDES = ("x-", "x+", "y-", "y+")
 GASIFIER_FEED_RATE_KEYS = {"msw": "msw_feed_kg_h", "coal": "coal_feed_kg_h", "slag": "slag_recycle_kg_h"}
 """Solid class name -> the [gasifier] key holding its feed rate: the classes the full model's feed inserts."""
 
-FEED_LAYER_DEPTH_M = 0.2
-"""Depth of the default feed region below the top of the shaft [m] (ASSUMED: about three 0.07 m parcels of
-Table 6.1; the thesis does not say where its parcels enter)."""
+FEED_LAYER_DEPTH_M = 0.1
+"""Depth of the default feed region below the top of the shaft [m] (ASSUMED: room for one 0.07 m parcel of
+Table 6.1 and a half; the thesis does not say where its parcels enter)."""
 
 AIR_MOLE_FRACTIONS = {"N2": 0.79, "O2": 0.21}
 """Dry air as N2 + O2 by moles [-] (argon counted as N2, as the 1D gasifier's secondary air)."""
