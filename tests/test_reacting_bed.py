@@ -22,7 +22,7 @@ from cdmelt.fullmodel.gasifier.bed import QUANTITIES, GasSource, ReactingBed, Re
 from cdmelt.fullmodel.grid import Grid, Patch
 from cdmelt.fullmodel.reactive_particles import CLASS_NAMES, ParcelLawSettings
 from cdmelt.toolkit import melting
-from cdmelt.toolkit.errors import SolverDivergedError
+from cdmelt.toolkit.errors import CdmeltError
 from cdmelt.toolkit import particle_laws as pl
 from cdmelt.toolkit.particle_laws import N_MASSES, WATER
 
@@ -148,17 +148,20 @@ def test_every_step_converges_or_is_counted(run):
     assert bed.counts["unconverged_steps"] <= 3
 
 
-def test_a_step_longer_than_the_gas_residence_stops_naming_the_cell_and_term():
-    """At a fluid step of 0.2 s the parcels exchange more gas in a step than a cell holds: the run stops with
-    the cell and the term instead of letting the explicit exchange set the gas."""
+def test_steps_far_beyond_the_gas_residence_are_counted_or_stop_naming_the_cell():
+    """At 0.2 s the gas crosses a cell several times per step and the parcels exchange more gas than a cell
+    holds: the step stays bounded and both are counted; at 2 s it stops naming the cell."""
     bed = _bed(dt_s=0.2, feed=False)
-    with pytest.raises(SolverDivergedError, match=r"in cell \(\d+, \d+, \d+\) the particle \w+ .* in one step is "
-                                                   r".* times what the cell holds, allowed <= 1.0 \(term: particle"):
-        for _ in range(5):
-            bed.step()
-    assert max(bed.worst.values()) > 1.0
+    for _ in range(3):
+        bed.step()
+    assert bed.counts["steps_beyond_residence"] > 0 and bed.counts["steps_gas_replaced"] > 0
+    assert max(bed.closure().values()) < 1e-8
     Y = bed.parts.state.fields[0].Y
     assert np.all(np.isfinite(Y)) and np.all(Y >= 0.0)
+    bed = _bed(dt_s=2.0, feed=False)
+    with pytest.raises(CdmeltError, match=r"cell \(\d+, \d+, \d+\)"):
+        for _ in range(3):
+            bed.step()
 
 
 def test_a_cell_the_char_would_empty_of_O2_gets_what_it_holds():
