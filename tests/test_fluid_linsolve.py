@@ -97,3 +97,41 @@ def test_scaled_bicgstab_meets_the_direct_solution_on_a_phase_coupled_block():
 def test_scaled_bicgstab_falls_back_to_the_direct_solve_on_a_zero_diagonal():
     A = sp.csr_matrix(np.array([[0.0, 1.0], [1.0, 0.0]]))
     np.testing.assert_allclose(solve(A, np.array([2.0, 3.0]), method="scaled_bicgstab"), [3.0, 2.0], rtol=1e-15)
+
+
+@pytest.mark.parametrize("shape,n_phases", [((5, 4, 8), 2), ((4, 1, 6), 3)])
+def test_the_block_matrix_is_scipys_bmat_entry_for_entry(shape, n_phases):
+    """The pattern-filled block matrix holds the arrays (indptr, indices, data, to the bit) of scipy.sparse.bmat
+    over the stencils' CSR and sp.diags of the links, in CSR and in CSC: the stencils' zero entries (rows of
+    ``keep_rows`` False) kept, the links' zeros (fixed faces, dry cells; +0 and -0) dropped."""
+    from cdmelt.fullmodel.fluids.coupled import block_matrix
+
+    rng = np.random.default_rng(7)
+    A = [random_stencil(shape, seed=q, keep_rows=rng.random(shape) > 0.3) for q in range(n_phases)]
+    links = {}
+    for q in range(n_phases):
+        for r in range(n_phases):
+            if q != r and (q, r) != (2, 0):
+                v = -rng.random(A[0].n) * (rng.random(A[0].n) > 0.4)
+                v[:2] = -0.0
+                links[(q, r)] = v
+    blocks = [[sp.diags(links[q, r]) if (q, r) in links else None for r in range(n_phases)] for q in range(n_phases)]
+    for q in range(n_phases):
+        blocks[q][q] = A[q].tocsr()
+    reference = sp.bmat(blocks, format="csr")
+    for fmt in ("csr", "csc"):
+        B, ref = block_matrix(A, links, fmt), reference.asformat(fmt)
+        assert B.format == fmt and np.count_nonzero(B.data == 0.0) > 0
+        np.testing.assert_array_equal(B.indptr, ref.indptr)
+        np.testing.assert_array_equal(B.indices, ref.indices)
+        np.testing.assert_array_equal(B.data.view(np.int64), ref.data.view(np.int64))
+    x = rng.standard_normal(reference.shape[0])
+    np.testing.assert_array_equal(block_matrix([A[0].tocsr()] + A[1:], links) @ x, reference @ x)  # bmat fallback
+
+
+def test_a_block_link_of_the_wrong_size_is_refused():
+    from cdmelt.fullmodel.fluids.coupled import block_matrix
+
+    A = [random_stencil((3, 2, 2), seed=q) for q in range(2)]
+    with pytest.raises(ValueError, match="link"):
+        block_matrix(A, {(0, 1): np.ones(A[0].n - 1)})

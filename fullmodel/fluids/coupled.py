@@ -14,14 +14,88 @@ one phase gains the other loses exactly.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+from functools import lru_cache
+
 import numpy as np
 import scipy.sparse as sp
 
-from .linsolve import as_sparse, solve
+from .linsolve import StencilMatrix, as_sparse, compressed_pattern, solve, stencil_coordinates
 
 
-def block_matrix(diagonal_blocks: list, links: dict[tuple[int, int], np.ndarray]) -> sp.csr_matrix:
-    """Block matrix with ``diagonal_blocks`` (`StencilMatrix` or sparse) and, in block (q, r), diag(``links[q, r]``)."""
+@dataclass(frozen=True)
+class _BlockPattern:
+    """Where the values of a block matrix of stencils and diagonal links go in its compressed form.
+
+    ``indices`` and ``indptr`` hold an entry for every stencil entry and every link's diagonal; entry e
+    takes values[source[e]] of the values concatenated as [stencil 0's (diag, upper_0, lower_0, ...),
+    stencil 1's, ..., link 0's, link 1's, ...]; the entries with ``source >= n_stencil`` are links'.
+    """
+
+    n: int
+    indices: np.ndarray
+    indptr: np.ndarray
+    source: np.ndarray
+    n_stencil: int
+
+
+@lru_cache(maxsize=64)
+def _block_pattern(blocks: tuple[tuple[tuple[int, ...], tuple[int, ...]], ...], links: tuple[tuple[int, int], ...],
+                   fmt: str) -> _BlockPattern:
+    """Pattern of the block matrix of stencils (shape, link axes) ``blocks`` and diagonal ``links`` (q, r)."""
+    sizes = [int(np.prod(shape)) for shape, _ in blocks]
+    offsets = np.concatenate([[0], np.cumsum(sizes)])
+    rows, cols = [], []
+    for q, (shape, axes) in enumerate(blocks):
+        r, c = stencil_coordinates(shape, axes)
+        rows.append(r + offsets[q])
+        cols.append(c + offsets[q])
+    n_stencil = sum(r.size for r in rows)
+    for q, r in links:
+        if q == r or sizes[q] != sizes[r]:
+            raise ValueError(f"block link ({q}, {r}): needs two blocks of one size; sizes {sizes[q]}, {sizes[r]}")
+        rows.append(np.arange(sizes[q]) + offsets[q])
+        cols.append(np.arange(sizes[q]) + offsets[r])
+    n = int(offsets[-1])
+    indices, indptr, source = compressed_pattern(np.concatenate(rows), np.concatenate(cols), n,
+                                                 f"block matrix of {blocks} with links {links}", fmt)
+    return _BlockPattern(n, indices, indptr, source, n_stencil)
+
+
+def block_matrix(diagonal_blocks: list, links: dict[tuple[int, int], np.ndarray], fmt: str = "csr") -> sp.spmatrix:
+    """Block matrix with ``diagonal_blocks`` (`StencilMatrix` or sparse) and, in block (q, r), diag(``links[q, r]``).
+
+    Canonical CSR (or CSC, ``fmt``): sorted indices, the stencils' zero entries kept, the links' dropped.
+    Stencil blocks and links off the block diagonal fill a pattern cached per shapes, axes and link keys;
+    other blocks go through ``scipy.sparse.bmat``.
+    """
+    if not all(isinstance(A, StencilMatrix) for A in diagonal_blocks) or any(q == r for q, r in links):
+        return _bmat(diagonal_blocks, links).asformat(fmt)
+    pattern = _block_pattern(tuple((A.shape, tuple(a for a, _, _ in A.links)) for A in diagonal_blocks),
+                             tuple(links), fmt)
+    values = []
+    for A in diagonal_blocks:
+        values.append(A.diag.ravel())
+        for _, upper, lower in A.links:
+            values += [upper.ravel(), lower.ravel()]
+    for (q, r), v in links.items():
+        values.append(np.ravel(v))
+        if values[-1].size != diagonal_blocks[q].n:
+            raise ValueError(f"block link ({q}, {r}): {values[-1].size} values for a block of {diagonal_blocks[q].n}")
+    data = np.concatenate(values).astype(float, copy=False)[pattern.source]
+    keep = (pattern.source < pattern.n_stencil) | (data != 0.0)
+    if keep.all():
+        indices, indptr = pattern.indices.copy(), pattern.indptr.copy()
+    else:
+        data, indices = data[keep], pattern.indices[keep]
+        indptr = np.zeros_like(pattern.indptr)
+        indptr[1:] = np.cumsum(keep)[pattern.indptr[1:] - 1]  # every row (column) holds its diagonal
+    container = sp.csr_matrix if fmt == "csr" else sp.csc_matrix
+    return container((data, indices, indptr), shape=(pattern.n, pattern.n))
+
+
+def _bmat(diagonal_blocks: list, links: dict[tuple[int, int], np.ndarray]) -> sp.csr_matrix:
+    """`block_matrix` through ``scipy.sparse.bmat``, for any sparse blocks."""
     N = len(diagonal_blocks)
     blocks = [[None] * N for _ in range(N)]
     for q in range(N):
@@ -34,7 +108,8 @@ def block_matrix(diagonal_blocks: list, links: dict[tuple[int, int], np.ndarray]
 def solve_block(diagonal_blocks, links, rhs: list[np.ndarray], *, method: str, what: str) -> list[np.ndarray]:
     """Solve the coupled system; returns one flat solution per phase."""
     sizes = [b.size for b in rhs]
-    x = solve(block_matrix(diagonal_blocks, links), np.concatenate(rhs), method=method, what=what)
+    A = block_matrix(diagonal_blocks, links, "csc" if method == "direct" else "csr")
+    x = solve(A, np.concatenate(rhs), method=method, what=what)
     return np.split(x, np.cumsum(sizes)[:-1])
 
 

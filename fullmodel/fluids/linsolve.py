@@ -70,27 +70,41 @@ def _numbering(shape: tuple[int, ...]) -> _Numbering:
     return _Numbering(n, order, k, 2 * k * n + order, tuple(upper_at), tuple(lower_at))
 
 
+def stencil_coordinates(shape: tuple[int, ...], axes: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """(rows, cols) of a stencil's entries on ``shape`` (flat C order), in the order of its values
+    [diag, upper_0, lower_0, upper_1, ...], one link pair per entry of ``axes`` (see `StencilMatrix`)."""
+    idx = np.arange(int(np.prod(shape))).reshape(shape)
+    rows, cols = [idx.ravel()], [idx.ravel()]
+    for a in axes:
+        lo, hi = idx[sl(a, slice(None, -1), len(shape))].ravel(), idx[sl(a, slice(1, None), len(shape))].ravel()
+        rows += [lo, hi]
+        cols += [hi, lo]
+    return np.concatenate(rows), np.concatenate(cols)
+
+
+def compressed_pattern(rows: np.ndarray, cols: np.ndarray, n: int, what: str, fmt: str = "csr"):
+    """(indices, indptr, source) of the canonical (sorted, one entry per position) CSR or CSC (``fmt``)
+    matrix (n, n) with an entry at each (rows[m], cols[m]): its data is values[source] for values given in
+    the order of ``rows``; two entries at one position raise ConfigError naming ``what``."""
+    label = np.arange(rows.size, dtype=float) + 1.0  # no label is zero, so none is dropped
+    A = (sp.csr_matrix if fmt == "csr" else sp.csc_matrix)((label, (rows, cols)), shape=(n, n))
+    if A.nnz != rows.size:
+        raise ConfigError(f"{what}: two entries share a position")
+    return A.indices, A.indptr, A.data.astype(np.intp) - 1
+
+
 @lru_cache(maxsize=64)
 def _csr_pattern(shape: tuple[int, ...], axes: tuple[int, ...]):
     """(indices, indptr, positions) of the CSR matrix of a stencil with one link pair per entry of ``axes``.
 
     ``positions`` places the concatenated values [diag, upper_0, lower_0, upper_1, ...] in the CSR data.
     """
-    n = int(np.prod(shape))
-    idx = np.arange(n).reshape(shape)
-    rows, cols = [idx.ravel()], [idx.ravel()]
-    for a in axes:
-        lo, hi = idx[sl(a, slice(None, -1), len(shape))].ravel(), idx[sl(a, slice(1, None), len(shape))].ravel()
-        rows += [lo, hi]
-        cols += [hi, lo]
-    rows, cols = np.concatenate(rows), np.concatenate(cols)
-    label = np.arange(rows.size, dtype=float) + 1.0  # no label is zero, so none is dropped
-    A = sp.csr_matrix((label, (rows, cols)), shape=(n, n))
-    if A.nnz != rows.size:
-        raise ConfigError(f"stencil on shape {shape} with link axes {axes}: two links share an entry")
+    rows, cols = stencil_coordinates(shape, axes)
+    indices, indptr, source = compressed_pattern(rows, cols, int(np.prod(shape)),
+                                                 f"stencil on shape {shape} with link axes {axes}")
     positions = np.empty(rows.size, dtype=np.intp)
-    positions[A.data.astype(np.intp) - 1] = np.arange(rows.size)
-    return A.indices, A.indptr, positions
+    positions[source] = np.arange(rows.size)
+    return indices, indptr, positions
 
 
 @dataclass(frozen=True)
