@@ -210,6 +210,11 @@ def as_sparse(A) -> sp.spmatrix:
     return A.tocsr() if isinstance(A, StencilMatrix) else A
 
 
+def _as_csc(A: sp.spmatrix) -> sp.spmatrix:
+    """``A`` in CSC (SuperLU's column form), itself where it is one."""
+    return A if A.format == "csc" else sp.csc_matrix(A)
+
+
 def _solve_banded(A: StencilMatrix, b: np.ndarray) -> np.ndarray:
     ab, k, order = A.banded()
     rhs = np.empty(A.n)
@@ -249,7 +254,7 @@ def solve(A, b: np.ndarray, *, method: str = "direct", rtol: float = 1e-12,
         if isinstance(A, StencilMatrix) and _numbering(A.shape).half_band <= BANDED_MAX_HALF_BANDWIDTH:
             x = _solve_banded(A, b)
         else:
-            x = spla.spsolve(sp.csc_matrix(as_sparse(A)), b)
+            x = spla.spsolve(_as_csc(as_sparse(A)), b)
     elif method == "scaled_bicgstab":
         x = _solve_scaled_bicgstab(as_sparse(A).tocsr(), b)
     elif method == "bicgstab":
