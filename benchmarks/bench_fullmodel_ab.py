@@ -5,6 +5,9 @@ for a 1 s warm-up (numba's kernels loaded or compiled), then from t = 0 to ``--t
 process CPU, the driver's timers). The old tree is ``git archive`` of ``--old-rev`` in a scratch folder
 with its own numba cache; the pairs alternate which tree runs first. Each run also reports the SHA-256
 of its time series without the wall-time columns, so the two trees' results are compared byte for byte.
+Each tree is imported as ``cdmelt`` through a folder of links laid out as the installed package
+(pyproject's ``package-dir``), with ``python -P``, so that an editable install of another checkout
+does not supply ``cdmelt.fullmodel`` and the rest.
 
 Usage::
 
@@ -24,6 +27,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import tomllib
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -32,6 +36,7 @@ WALL_COLUMNS = ("wall_fluid_s", "wall_dem_s", "wall_coupling_s", "wall_melt_s", 
 
 def child(t_end_s: float, out: Path) -> None:
     """The timed run of one tree (imports from the tree on PYTHONPATH); prints its JSON line."""
+    from cdmelt import fullmodel
     from cdmelt.fullmodel.driver import run_scene
     from cdmelt.toolkit.scene import load_scene
 
@@ -43,17 +48,33 @@ def child(t_end_s: float, out: Path) -> None:
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     with open(out / "run" / "timeseries.csv") as fh:
         rows = [[v for k, v in row.items() if k not in WALL_COLUMNS] for row in csv.DictReader(fh)]
-    print(json.dumps({"wall_s": wall, "cpu_s": cpu, "timers_s": summary["timers_s"],
+    print(json.dumps({"fullmodel_from": str(Path(fullmodel.__file__).resolve().parent), "wall_s": wall, "cpu_s": cpu,
+                      "timers_s": summary["timers_s"],
                       "series_sha256": hashlib.sha256(json.dumps(rows).encode()).hexdigest()}))
 
 
-def run_tree(tree: Path, cache: Path, t_end_s: float, threads: int) -> dict:
-    env = {**os.environ, "PYTHONPATH": str(tree), "NUMBA_CACHE_DIR": str(cache), "MPLBACKEND": "Agg",
+def package_links(tree: Path, dest: Path) -> Path:
+    """A folder under ``dest`` holding ``cdmelt`` as installed from ``tree``: links to tree/cdmelt's entries and,
+    for each ``cdmelt.X`` of pyproject's package-dir, cdmelt/X to its folder; returns the folder (for PYTHONPATH)."""
+    package_dir = tomllib.loads((tree / "pyproject.toml").read_text())["tool"]["setuptools"]["package-dir"]
+    pkg = dest / "cdmelt"
+    pkg.mkdir(parents=True)
+    for entry in (tree / package_dir["cdmelt"]).iterdir():
+        (pkg / entry.name).symlink_to(entry)
+    for name, folder in package_dir.items():
+        if name.count(".") == 1:
+            (pkg / name.split(".")[1]).symlink_to(tree / folder)
+    return dest
+
+
+def run_tree(tree: Path, root: Path, cache: Path, t_end_s: float, threads: int) -> dict:
+    env = {**os.environ, "PYTHONPATH": str(root), "NUMBA_CACHE_DIR": str(cache), "MPLBACKEND": "Agg",
            "NUMBA_NUM_THREADS": str(threads)}
     with tempfile.TemporaryDirectory() as out:
         code = f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); import bench_fullmodel_ab as b; " \
                f"b.child({t_end_s!r}, __import__('pathlib').Path({out!r}))"
-        res = subprocess.run([sys.executable, "-c", code], cwd=tree, env=env, check=True, capture_output=True, text=True)
+        res = subprocess.run([sys.executable, "-P", "-c", code], cwd=tree, env=env, check=True, capture_output=True,
+                             text=True)
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
@@ -69,7 +90,8 @@ def main(argv=None) -> dict:
         old.mkdir()
         archive = subprocess.run(["git", "archive", args.old_rev], cwd=ROOT, check=True, capture_output=True).stdout
         subprocess.run(["tar", "-x", "-C", str(old)], input=archive, check=True)
-        trees = {"old": (old, Path(tmp) / "old_cache"), "new": (ROOT, ROOT / ".numba_cache")}
+        trees = {"old": (old, package_links(old, Path(tmp) / "old_root"), Path(tmp) / "old_cache"),
+                 "new": (ROOT, package_links(ROOT, Path(tmp) / "new_root"), ROOT / ".numba_cache")}
         pairs = []
         for k in range(args.pairs):
             order = ("old", "new") if k % 2 == 0 else ("new", "old")
