@@ -162,6 +162,9 @@ class ReactingBedParts:
     film_diffusion: bool = True
     """Char reactions limited by film diffusion in series with the kinetics, as the 1D gasifier (not in the
     thesis, which states kinetics alone)."""
+    remove_at_liquidus_until_s: float = 0.0
+    """Until this time [s] melting parcels are removed at their liquidus and no melt is added (the thesis's
+    initiation period, ``ParcelLawSettings.remove_at_liquidus``); the laws' settings apply after it."""
     hold_solids: bool = False
     """Hold every parcel at its state (a steady bed whose descending solids renew each cell, as a 1D steady
     state's): the laws' products still enter the gas and the melt, and what they used is booked as the flow
@@ -521,10 +524,12 @@ class ReactingBed:
         gas_p = np.full(n, st.phases[0].ideal_gas.p_op_Pa)
         film = self.film
         scale = np.ones((n, len(SPECIES)))
+        settings = self.parts.law_settings
+        if st.time_s <= self.parts.remove_at_liquidus_until_s:
+            settings = settings._replace(remove_at_liquidus=True)
         for attempt in range(UPTAKE_ITERATIONS + 1):
             X_eff = X * scale
-            res = step_parcels(cid, p.n_p, S, ParcelGas(T_laws, X_eff, gas_p, h, film), self.parts.law_settings,
-                               dt, self.classes)
+            res = step_parcels(cid, p.n_p, S, ParcelGas(T_laws, X_eff, gas_p, h, film), settings, dt, self.classes)
             release = np.moveaxis(self.kernel.deposit(p.x, np.maximum(res.dm_gas_kg, 0.0)), -1, 0)
             uptake = np.moveaxis(self.kernel.deposit(p.x, np.maximum(-res.dm_gas_kg, 0.0)), -1, 0)
             factor = uptake_factors(g, st, release, uptake)

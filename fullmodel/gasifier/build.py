@@ -4,10 +4,11 @@ Geometry: the scene's shaft [bottom diameter, top diameter, height] about the z 
 and the DEM's frustum wall; the grid is ``grid.cell_size_m`` cells over the box around it. Gas: an ideal
 gas of the eight species with Wilke viscosity and mixture conductivity per cell (`reacting.
 mixture_viscosity.MixtureTransport`), leaving through the top face. Tuyeres: the main and secondary
-flows [Nm3/h] as mass sources in the fluid cells along the wall at their heights (a ring: the cells
-stand for the tuyeres around the shaft). Slag: the melt phase with the scene's density and viscosity,
-leaving through one tap cell at the bottom of a side wall (`fullmodel.tap`). Feed: the scene's rates as
-parcels in a disc below the top (`dem.feed`). Start-up: a coal bed of ``initial_bed_height_m`` at
+flows [Nm3/h] as mass sources in the fluid cells along the wall at their heights (the wall cell
+nearest each tuyere's azimuth). Slag: the melt phase with the scene's density and viscosity, leaving through
+the scene's tap cell on a side wall (`fullmodel.tap`). Feed: the scene's rates as parcels in its feed
+region (`dem.feed`); MSW removed at its liquidus with no melt until ``remove_at_liquidus_until_s`` (the
+thesis's initiation period). Start-up: a coal bed of ``initial_bed_height_m`` at
 ``initial_bed_T_K`` on a lattice inside the shaft. Radiation between the particles of neighbouring cells:
 the 1D model's effective conductivity with the scene's emissivity (`dem.radiation`).
 """
@@ -18,14 +19,14 @@ from dataclasses import replace
 
 import numpy as np
 
-from cdmelt.toolkit import melting
+from cdmelt.toolkit import derived, melting
 from cdmelt.toolkit import particle_laws as pl
 from cdmelt.toolkit.errors import ConfigError
 from cdmelt.toolkit.gas_thermo import MIXTURE_PROPERTY_FIELDS, mixture_properties
 from cdmelt.toolkit.gasmix import SPECIES
 
 from ..dem.engine import Engine
-from ..dem.feed import FeedRegion, feed_from_scene
+from ..dem.feed import feed_from_scene
 from ..dem.forces import pair_table_from_scene
 from ..dem.particles import Particles
 from ..dem.radiation import radiation_data_from_scene
@@ -47,8 +48,6 @@ SLAG_CP_J_KGK = 1200.0
 """c_p of the molten slag [J/(kg K)]: the ash c_p of Table 6.1 near its liquidus (``materials.csv``)."""
 SLAG_K_W_MK = 1.0
 """Conductivity of the molten slag [W/(m K)] (order of silicate melts; the slag's heat moves by flow)."""
-FEED_LAYER_M = 0.1
-"""Thickness of the feed disc under the shaft's top [m]."""
 
 
 def enriched_air_mass_fractions(O2_mole_fraction: float) -> dict:
@@ -101,27 +100,43 @@ def build_grid(scene) -> Grid:
     return Grid(box.shape, box.lengths_m, box.origin_m, patches, cone_mask(box, d0, d1, center_m=(0.0, 0.0)))
 
 
-def _ring(grid: Grid, height_m: float, key: str) -> np.ndarray:
-    if not 0.0 <= height_m < grid.lengths_m[2]:
+def tuyere_cells(grid: Grid, height_m: float, azimuths_deg, key: str) -> np.ndarray:
+    """The fluid cells along the wall at ``height_m`` nearest each tuyere azimuth (counter-clockwise from +x
+    seen from above, the shaft's axis at x = y = 0): one cell per tuyere, shared where two fall in one."""
+    if not 0.0 <= height_m <= grid.lengths_m[2]:
         raise ConfigError(f"gasifier.{key} = {height_m!r} m is outside the shaft's allowed range "
-                          f"[0, {grid.lengths_m[2]!r}) m")
+                          f"[0, {grid.lengths_m[2]!r}] m")
     k = min(int(height_m / grid.h[2]), grid.shape[2] - 1)
-    ring = lateral_wall_area_m2(grid) > 0.0
-    layer = np.zeros(grid.shape, bool)
-    layer[:, :, k] = True
-    return ring & layer
+    ring = np.argwhere(lateral_wall_area_m2(grid)[:, :, k] > 0.0)
+    if not len(ring):
+        raise ConfigError(f"gasifier.{key} = {height_m!r} m: no wall cell in that layer of the grid")
+    x = grid.centers_m(0)[ring[:, 0]]
+    y = grid.centers_m(1)[ring[:, 1]]
+    angle = np.degrees(np.arctan2(y, x)) % 360.0
+    cells = np.zeros(grid.shape, bool)
+    for a in azimuths_deg:
+        gap = np.abs((angle - a + 180.0) % 360.0 - 180.0)
+        i, j = ring[int(np.argmin(gap))]
+        cells[i, j, k] = True
+    return cells
 
 
 def tuyere_sources(scene, grid: Grid) -> tuple[GasSource, ...]:
-    """The main (O2-enriched) and secondary (air) tuyere gas as sources in the wall cells at their heights."""
+    """The main (O2-enriched) and secondary (air) tuyere gas as sources in the wall cells of their tuyeres."""
     gz = scene.gasifier
-    main_Y = enriched_air_mass_fractions(gz.main_tuyere_O2_mole_fraction)
-    out = [GasSource("main_tuyeres", _ring(grid, gz.main_tuyere_height_m, "main_tuyere_height_m"),
-                     normal_flow_kg_s(gz.main_tuyere_Nm3_h, main_Y), main_Y, float(gz.tuyere_gas_T_K))]
+    main_Y = derived.gasifier_gas_mass_fractions(scene, "main_tuyere")
+    main = tuyere_cells(grid, gz.main_tuyere_height_m,
+                        derived.tuyere_azimuths_deg(gz.main_tuyere_count, gz.main_tuyere_azimuth_deg),
+                        "main_tuyere_height_m")
+    out = [GasSource("main_tuyeres", main, normal_flow_kg_s(gz.main_tuyere_Nm3_h, main_Y), main_Y,
+                     float(gz.tuyere_gas_T_K))]
     if gz.secondary_tuyere_Nm3_h > 0:
-        out.append(GasSource("secondary_tuyeres", _ring(grid, gz.secondary_tuyere_height_m,
-                                                         "secondary_tuyere_height_m"),
-                             normal_flow_kg_s(gz.secondary_tuyere_Nm3_h, AIR), dict(AIR), float(gz.tuyere_gas_T_K)))
+        secondary = tuyere_cells(grid, gz.secondary_tuyere_height_m,
+                                 derived.tuyere_azimuths_deg(gz.secondary_tuyere_count,
+                                                             gz.secondary_tuyere_azimuth_deg),
+                                 "secondary_tuyere_height_m")
+        out.append(GasSource("secondary_tuyeres", secondary, normal_flow_kg_s(gz.secondary_tuyere_Nm3_h, AIR),
+                             dict(AIR), float(gz.tuyere_gas_T_K)))
     return tuple(out)
 
 
@@ -137,12 +152,9 @@ def _check_classes(scene):
 
 
 def build_feed(scene, seed: int = 0):
-    """The scene's feed in a disc just below the top, each class at the density of its fresh composition."""
-    d0, d1, h = _shaft(scene)
-    r_parcel = max(0.5 * float(s.parcel_diameter_m or s.diameter_m) for s in scene.solids)
-    radius = 0.5 * min(d0, d1) - r_parcel
-    region = FeedRegion.disc((0.0, 0.0), radius, h - FEED_LAYER_M, h - 1e-3)
-    feed = feed_from_scene(scene, region, seed=seed)
+    """The scene's feed in its feed region (`dem.feed.feed_region_from_scene`) with its Rosin–Rammler spread,
+    each class at the density of its fresh composition; None when nothing is fed."""
+    feed = feed_from_scene(scene, seed=seed)
     classes = tuple(replace(c, density_kg_m3=_law_density_kg_m3(c.name)) for c in feed.classes if c.rate_kg_h > 0)
     return replace(feed, classes=classes) if classes else None
 
@@ -181,10 +193,10 @@ def build_parts(scene, seed: int = 0) -> ReactingBedParts:
         raise ConfigError("the full gasifier needs a [dem] section (dem.dt_s) and [[contacts]] for msw, coal, slag")
     gz = scene.gasifier
     grid = build_grid(scene)
-    gas = gas_phase(101325.0, dict(AIR))
+    gas = gas_phase(101325.0, derived.gasifier_gas_mass_fractions(scene, "initial"))
     slag = FluidPhase("slag", float(gz.liquid_slag_density_kg_m3), float(gz.liquid_slag_viscosity_Pa_s),
                       SLAG_CP_J_KGK, SLAG_K_W_MK)
-    tap = slag_tap(grid, "x+", 0.0, phase="slag")
+    tap = slag_tap(grid, gz.slag_tap_side, gz.slag_tap_height_m, phase="slag")
     n = scene.numerics
     solver = FluidSolver(grid, SolverSettings(gravity_m_s2=(0.0, 0.0, -scene.physics.gravity_m_s2), tol=n.fluid_tol,
                                               max_halvings=max(n.fluid_max_halvings, 2)),
@@ -208,6 +220,7 @@ def build_parts(scene, seed: int = 0) -> ReactingBedParts:
                             law_settings=settings, dt_s=float(n.dt_s), dem_substeps=n_sub,
                             kernel=scene.grid.kernel, feed=build_feed(scene, seed), gas_sources=tuyere_sources(scene, grid),
                             wall_loss=WallLoss(float(gz.wall_htc_W_m2K), 300.0),
+                            remove_at_liquidus_until_s=float(gz.remove_at_liquidus_until_s),
                             radiation=radiation_data_from_scene(scene))
 
 
