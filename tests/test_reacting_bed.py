@@ -31,7 +31,7 @@ PARCEL_D = {"msw": (0.02, 0.01), "coal": (0.02, 0.01), "slag": (0.02, 0.005)}   
 SPRING_N_M = 10.0   # soft springs: >= 15 DEM steps per collision of the lightest constituent (5 mm slag)
 
 
-def _bed(n_layers=3, T_gas=1700.0, feed=True, wall_loss=True, seed=3, radiation=True, dt_s=0.02):
+def _bed(n_layers=3, T_gas=1700.0, feed=True, wall_loss=True, seed=3, radiation=True, dt_s=0.02, fine_slag=False):
     grid = Grid((NXY, NXY, NZ), (L, L, H), patches={"z-": Patch("inlet", T_K=T_gas), "z+": Patch("outlet", T_K=T_gas),
                                                    **{s: Patch("wall") for s in ("x-", "x+", "y-", "y+")}})
     gas = FluidPhase.gas("gas", mu_Pa_s=5e-5, k_W_mK=0.1, ideal_gas=IdealGas(101325.0, dict(AIR)))
@@ -58,6 +58,12 @@ def _bed(n_layers=3, T_gas=1700.0, feed=True, wall_loss=True, seed=3, radiation=
                 d.append(d_m)
                 npp.append((d_pa / d_m) ** 3)
                 states.append(pl.new_particle_state(name, d_m, T0))
+    for x in ((0.07, 0.13) if fine_slag else ()):   # fine slag falling through the hot gas: it melts away
+        xs.append((x, 0.1, 0.3))
+        cls.append(2)
+        d.append(1e-4)
+        npp.append((1e-3 / 1e-4) ** 3)
+        states.append(pl.new_particle_state("slag", 1e-4, 1570.0))
     states = np.array(states)
     m = states[:, :N_MASSES].sum(axis=1)
     rho = m / (np.pi * np.array(d) ** 3 / 6.0)
@@ -196,4 +202,20 @@ def test_a_held_bed_keeps_its_states_and_books_what_its_laws_used():
         np.testing.assert_array_equal(bed.states[pid], s)
     renewed = bed.ledger.flows["solids_renewed"]
     assert renewed["mass_kg"] > 0.0 and renewed["C_kmol"] > 0.0
+    assert max(bed.closure().values()) < 1e-8
+
+
+def test_parcels_that_melt_away_leave_the_DEM_and_their_melt_reaches_the_slag():
+    """Two fine slag parcels (1 mm, of 0.1 mm constituents) fall through 1700 K gas with no bed to cool it: they melt
+    past beta = 0.95 within a few steps, leave the DEM, and their melt enters the slag phase; the ledgers close."""
+    bed = _bed(n_layers=0, feed=False, fine_slag=True)
+    m0 = bed.ledger.stores["particles"]["mass_kg"]
+    for _ in range(10):
+        bed.step()
+    assert bed.counts["removed"] == 2 and len(bed.particles) == 0
+    stores = bed.ledger.stores
+    flows = bed.ledger.flows
+    assert stores["liquid"]["ash_kg"] - flows["slag_tap"]["ash_kg"] == pytest.approx(m0, rel=1e-12)   # all its ash
+    held = stores["liquid"]["mass_kg"] - flows["slag_tap"]["mass_kg"] - flows["liquid_defect"]["mass_kg"]
+    assert held == pytest.approx(m0, rel=1e-12)        # the slag phase holds it, but for the scheme's named defect
     assert max(bed.closure().values()) < 1e-8
