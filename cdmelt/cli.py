@@ -74,9 +74,8 @@ def _run_model(args, scene, plan, model, out) -> None:
     if model == "full" and scene.scene.kind == "gasifier":
         from cdmelt.fullmodel.gasifier.run import run_scene as gasifier_full_run
 
-        if args.restart:
-            raise ConfigError("--restart: the full gasifier writes no checkpoint yet; run it again without --restart")
-        summary = gasifier_full_run(scene, out, progress=log.isEnabledFor(logging.INFO), log=log.info)
+        summary = gasifier_full_run(scene, out, progress=log.isEnabledFor(logging.INFO), log=log.info,
+                                    restart_from=out if args.restart else None)
         worst = max(summary["ledger"]["max_relative_error"].values())
         log.info("full gasifier: %.4g s simulated in %.1f s; worst ledger closure over all steps and quantities "
                  "(mass, energy, C, H, O, N, ash) %.2g (relative)", summary["sim_time_s"], summary["wall_time_s"], worst)

@@ -19,6 +19,7 @@ import pytest
 from cdmelt.fullmodel.gasifier.build import build_parts, normal_flow_kg_s
 from cdmelt.fullmodel.gasifier.run import run_scene
 from cdmelt.toolkit import particle_laws as pl
+from cdmelt.toolkit.checkpoint import CheckpointError
 from cdmelt.toolkit.errors import ConfigError
 from cdmelt.toolkit.scene import load_scene
 
@@ -123,3 +124,19 @@ def test_plan_says_which_kinetics_and_radiation_the_full_gasifier_uses():
     for line in (r"gas kinetics\s+laminar finite rate", "eddy dissipation off", r"bed radiation\s+effective conductivity",
                  "Strang-split"):
         assert re.search(line, proc.stdout), line
+
+
+def test_a_restart_continues_the_run_bit_for_bit_and_refuses_changed_physics(tmp_path):
+    scene_path = small_shaft_scene(tmp_path, t_end_s=0.6)
+    whole = run_scene(load_scene(scene_path, ["numerics.output_interval_s=0.2"]), tmp_path / "whole")
+    part = tmp_path / "part"
+    run_scene(load_scene(scene_path, ["numerics.output_interval_s=0.2", "numerics.t_end_s=0.4"]), part)
+    resumed = run_scene(load_scene(scene_path, ["numerics.output_interval_s=0.2"]), part, restart_from=part)
+    a, b = pd.read_csv(tmp_path / "whole" / "timeseries.csv"), pd.read_csv(part / "timeseries.csv")
+    assert resumed["restarted"] and len(a) == len(b) == 4
+    columns = [c for c in a.columns if c != "wall_s"]
+    np.testing.assert_array_equal(a[columns].to_numpy(), b[columns].to_numpy())
+    assert resumed["ledger"]["max_relative_error"] == whole["ledger"]["max_relative_error"]
+    with pytest.raises(CheckpointError, match=r"gasifier.f_h changed from 0.3 to 0.5"):
+        run_scene(load_scene(scene_path, ["numerics.output_interval_s=0.2", "gasifier.f_h=0.5"]), part,
+                  restart_from=part)
