@@ -37,7 +37,7 @@ class Ledger:
     def open(self, stores: dict[str, dict[str, float]]):
         """Stored amounts at the start: ``{account: {'mass_kg': .., 'energy_J': ..}}``."""
         self.stores = {k: dict(v) for k, v in stores.items()}
-        self.initial = {q: sum(v.get(q, 0.0) for v in stores.values()) for q in self.quantities}
+        self.initial = {q: sum(stores[k].get(q, 0.0) for k in sorted(stores)) for q in self.quantities}
 
     def record(self, stores: dict[str, dict[str, float]], flows: dict[str, dict[str, float]]):
         """Stored amounts after a step, and the flows integrated over it (into the system positive)."""
@@ -53,15 +53,17 @@ class Ledger:
         self.steps += 1
 
     def stored(self, quantity: str) -> float:
-        return sum(v.get(quantity, 0.0) for v in self.stores.values())
+        """The stores' total of ``quantity``, summed in the accounts' name order (so that a ledger restored
+        from a checkpoint, whose accounts come back sorted, sums to the same bits)."""
+        return sum(self.stores[k].get(quantity, 0.0) for k in sorted(self.stores))
 
     def closure(self, quantity: str) -> dict[str, float]:
         """Absolute and relative closure error of one of ``quantities`` ('mass_kg', 'energy_J', ...)."""
         if quantity not in self.quantities:
             raise ConfigError(f"ledger quantity = {quantity!r}; allowed: {self.quantities}")
         change = self.stored(quantity) - self.initial[quantity]
-        net = sum(acc[quantity] for acc in self.flows.values())
-        gross = sum(acc["gross"][quantity] for acc in self.flows.values())
+        net = sum(self.flows[k][quantity] for k in sorted(self.flows))
+        gross = sum(self.flows[k]["gross"][quantity] for k in sorted(self.flows))
         scale = max(abs(self.initial[quantity]), abs(self.stored(quantity)), gross, 1e-300)
         error = change - net
         return {"change": change, "net_flows": net, "error": error, "relative_error": abs(error) / scale}

@@ -15,6 +15,7 @@ import numba as nb
 import numpy as np
 
 from cdmelt.toolkit import melting
+from cdmelt.toolkit.bed_transfer import packed_bed_transfer_nb
 from cdmelt.toolkit import particle_laws as pl
 from cdmelt.toolkit.errors import ConfigError, ModelRangeError
 from cdmelt.toolkit.gasmix import SPECIES
@@ -280,6 +281,40 @@ def constituent_diameter_m(class_id, states, classes: ParcelClasses | None = Non
     return out
 
 
+class ParcelFluid(NamedTuple):
+    """The gas at each parcel for its transfer laws, n parcels."""
+
+    T_K: np.ndarray
+    rho_kg_m3: np.ndarray
+    mu_Pa_s: np.ndarray
+    k_W_mK: np.ndarray
+    cp_J_kgK: np.ndarray
+    U_sup_m_s: np.ndarray
+    """Superficial slip speed alpha_g |u_g - v| [m/s]."""
+    diff_m2_s: np.ndarray
+    """Diffusivities of O2, CO2, H2O [m2/s], (n, 3)."""
+
+
+@nb.njit(cache=True)
+def _parcel_transfer_nb(data, classes, class_id, states, fluid, film_on, h, film, area):
+    for i in range(states.shape[0]):
+        h[i], film[i], area[i] = packed_bed_transfer_nb(
+            data, _class_of(classes, class_id[i]), states[i], fluid.T_K[i], fluid.rho_kg_m3[i], fluid.mu_Pa_s[i],
+            fluid.k_W_mK[i], fluid.cp_J_kgK[i], fluid.U_sup_m_s[i], fluid.diff_m2_s[i], film_on)
+
+
+def parcel_transfer(class_id, states, fluid: ParcelFluid, film_on: bool, classes: ParcelClasses | None = None):
+    """Per parcel: h of its constituent [W/(m2 K)], char film conductances (n, 3) [kg/(m2 s Pa)] and the
+    constituent's area [m2], by the packed-bed laws the 1D gasifier's cohorts use
+    (`toolkit.bed_transfer.packed_bed_transfer_nb`)."""
+    n = states.shape[0]
+    h, film, area = np.empty(n), np.empty((n, 3)), np.empty(n)
+    fluid = ParcelFluid(*(np.ascontiguousarray(a, dtype=float) for a in fluid))
+    _parcel_transfer_nb(pl.law_data(), classes or parcel_classes(), np.ascontiguousarray(class_id, np.int64),
+                        np.ascontiguousarray(states, float), fluid, bool(film_on), h, film, area)
+    return h, film, area
+
+
 class CellGasSources(NamedTuple):
     """Per-cell gas sources of the parcels over a step (grid shape fields)."""
 
@@ -323,4 +358,5 @@ def cell_sources(kernel, x_m, result: ParcelStepResult, dt_s: float) -> CellGasS
 
 
 __all__ = ["CLASS_NAMES", "ParcelGas", "ParcelLawSettings", "ParcelStepResult", "ParcelClasses", "parcel_classes",
-           "step_parcels", "parcel_enthalpy_J", "constituent_diameter_m", "CellGasSources", "cell_sources"]
+           "step_parcels", "parcel_enthalpy_J", "constituent_diameter_m", "ParcelFluid", "parcel_transfer",
+           "CellGasSources", "cell_sources"]

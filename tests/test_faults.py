@@ -85,7 +85,8 @@ def kill_when_checkpointed(args, folder: Path, name: str, timeout=300.0):
 
 
 def test_lumped_killed_by_pid_restarts_to_the_uninterrupted_files(tmp_path):
-    args = ("run", WAX, "--set", "numerics.dt_s=1e-5", "--set", "numerics.t_end_s=60")
+    args = ("run", WAX, "--set", "numerics.dt_s=1e-5", "--set", "numerics.t_end_s=120", "--set",
+            "outputs.checkpoint_interval_s=2")
     ref, cut = tmp_path / "ref", tmp_path / "cut"
     killed = kill_when_checkpointed((*args, "--out", str(cut)), cut, "checkpoint.json")
     assert killed, "the run ended before it could be killed; lengthen it"

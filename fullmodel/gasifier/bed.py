@@ -29,7 +29,6 @@ import numpy as np
 
 from cdmelt.toolkit import particle_laws as pl
 from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
-from cdmelt.toolkit.correlations import wakao_kaguei
 from cdmelt.toolkit.gasmix import SPECIES, char_reactant_diffusivities_m2_s
 from cdmelt.toolkit.particle_laws import ASH, ELEMENTS, N_MASSES, STATE_M_SOLIDUS_KG, STATE_T_K
 
@@ -39,8 +38,8 @@ from ..dem.feed import Feed, FeedBatch, feed_step
 from ..fluids.gas import composition_vector
 from ..fluids.solver import phase_inventory, species_inventory_kg
 from ..ledger import Ledger
-from ..reactive_particles import (CLASS_NAMES, ParcelGas, ParcelLawSettings, constituent_diameter_m, parcel_classes,
-                                  parcel_enthalpy_J, step_parcels)
+from ..reactive_particles import (CLASS_NAMES, ParcelFluid, ParcelGas, ParcelLawSettings, constituent_diameter_m,
+                                  parcel_classes, parcel_enthalpy_J, parcel_transfer, step_parcels)
 from ..reacting.gas_step import ReactingGasStep
 from .gas_exchange import GasExchange, apply_to_gas, cell_gas_mass_kg, parcel_factors, uptake_factors
 
@@ -207,6 +206,7 @@ class ReactingBed:
         self.kernel = make_kernel(g, parts.kernel, particle_diameter_m=float(2.0 * p.radius_m.max()) if len(p) else None)
         self.exchange = ParticleExchange(drag=parts.drag)
         self.film = np.zeros((0, 3))
+        self.h_constituent = np.zeros(0)   # h of each parcel's constituent in the step [W/(m2 K)] (`transfer`)
         self.reacting = ReactingGasStep(parts.solver, splitting=parts.splitting, n_threads=parts.chemistry_threads)
         self.molar_mass = st.phases[0].ideal_gas.thermo.molar_mass_kg_mol
         self.states = {int(pid): parts.law_states[i].copy() for i, pid in enumerate(p.pid)}
@@ -315,27 +315,25 @@ class ReactingBed:
                                 k_W_mK=kf, alpha_s=k.sample(x_m, 1.0 - alpha_fluids))
 
     def transfer(self, p, fa: FluidAtParticles) -> tuple[np.ndarray, np.ndarray]:
-        """Heat conductance G = h pi d^2 N_p [W/K] and char film conductances (n, 3) [kg/(m2 s Pa)] of each
-        parcel, as the 1D gasifier's cohorts take them: Wakao–Kaguei for Nu and Sh on the superficial
-        slip alpha_f |u_g - v| and the constituent diameter, film temperature the mean of gas and particle,
-        diffusivities of O2, CO2, H2O in the cell's gas (``inf``: kinetics alone, ``film_diffusion`` off)."""
-        rho, mu = fa.per_particle("rho_kg_m3"), fa.per_particle("mu_Pa_s")
-        k, cp = fa.per_particle("k_W_mK"), fa.per_particle("cp_J_kgK")
-        U = fa.alpha_f * np.linalg.norm(fa.u_m_s - p.v, axis=1)
-        Re = rho * U * p.d_m / mu
-        G = wakao_kaguei(Re, mu * cp / k) * k / p.d_m * np.pi * p.d_m ** 2 * p.n_p
-        if not self.parts.film_diffusion:
-            return G, np.full((len(p), 3), np.inf)
+        """Heat conductance G = h A N_p [W/K] and char film conductances (n, 3) [kg/(m2 s Pa)] of each parcel by
+        the 1D gasifier's packed-bed laws (`reactive_particles.parcel_transfer`): Wakao–Kaguei Nu and Sh on the
+        superficial slip alpha_g |u_g - v|, the diffusivities of O2, CO2, H2O in the cell's gas (``inf``:
+        kinetics alone, ``film_diffusion`` off)."""
         g, st = self.parts.grid, self.parts.state
         f = st.fields[0]
-        cells = np.flatnonzero(g.fluid.ravel())
-        D_cell = np.zeros(g.shape + (3,))
-        D_cell.reshape(-1, 3)[cells] = char_reactant_diffusivities_m2_s(
-            f.T_K.ravel()[cells], st.phases[0].ideal_gas.p_op_Pa, f.Y.reshape(f.Y.shape[0], -1)[:, cells].T)
-        D = self.kernel.sample(p.x, D_cell)
-        Sh = wakao_kaguei(Re[:, None], (mu / rho)[:, None] / D)
-        film = pl.film_conductance_kg_m2sPa(Sh, D, p.d_m[:, None], (0.5 * (p.T_K + fa.T_K))[:, None])
-        return G, film
+        D = np.ones((len(p), 3))
+        if self.parts.film_diffusion:
+            cells = np.flatnonzero(g.fluid.ravel())
+            D_cell = np.zeros(g.shape + (3,))
+            D_cell.reshape(-1, 3)[cells] = char_reactant_diffusivities_m2_s(
+                f.T_K.ravel()[cells], st.phases[0].ideal_gas.p_op_Pa, f.Y.reshape(f.Y.shape[0], -1)[:, cells].T)
+            D = self.kernel.sample(p.x, D_cell)
+        fluid = ParcelFluid(fa.T_K, fa.per_particle("rho_kg_m3"), fa.per_particle("mu_Pa_s"), fa.per_particle("k_W_mK"),
+                            fa.per_particle("cp_J_kgK"), fa.alpha_f * np.linalg.norm(fa.u_m_s - p.v, axis=1), D)
+        h, film, area = parcel_transfer(self._class_id(), self.law_state_array(), fluid, self.parts.film_diffusion,
+                                        self.classes)
+        self.h_constituent = h
+        return h * area * p.n_p, film
 
     def mole_fractions_at(self, x_m) -> np.ndarray:
         """Gas mole fractions at the particle centres, (n, 8) in `SPECIES` order."""
@@ -517,7 +515,7 @@ class ReactingBed:
         T_g = self.kernel.sample(p.x, st.fields[0].T_K)
         T_mean = self.kernel.sample(p.x, fr.mean_temperature_K[0]) if fr.mean_temperature_K else T_g
         given_J = G * (T_mean - p.T_K) * dt
-        h = G / (np.pi * p.d_m ** 2 * p.n_p)
+        h = self.h_constituent
         radiation_J = self._radiation_J(p, S, cid, dt)
         T_laws = T_g + radiation_J / (G * dt) if radiation_J is not None else T_g
         X = self.mole_fractions_at(p.x)

@@ -48,7 +48,7 @@ def save(bed: ReactingBed, out_dir: Path, rows: list, columns: list[str], scene,
     data.update(pending_melt_x=pm.x_m, pending_melt_v=pm.v_m_s, pending_melt_components=pm.components_kg,
                 pending_melt_enthalpy=pm.enthalpy_J, pending_heat_x=bed.pending_heat[0],
                 pending_heat_J=bed.pending_heat[1], liquid_components_kg=bed.liquid_components_kg,
-                film=bed.film, rows=np.asarray(rows, float).reshape(len(rows), len(columns)))
+                film=bed.film, h_constituent=bed.h_constituent, rows=np.asarray(rows, float).reshape(len(rows), len(columns)))
     if bed.reacting._first_substep_s is not None:
         data["chemistry_first_substep_s"] = bed.reacting._first_substep_s
     if bed.feed_state is not None:
@@ -96,6 +96,7 @@ def restore(bed: ReactingBed, folder: Path, scene, columns: list[str], log=None)
     bed.pending_heat = (arrays["pending_heat_x"], arrays["pending_heat_J"])
     bed.liquid_components_kg = arrays["liquid_components_kg"]
     bed.film = arrays["film"]
+    bed.h_constituent = arrays["h_constituent"]
     if "chemistry_first_substep_s" in arrays:
         bed.reacting._first_substep_s = arrays["chemistry_first_substep_s"].copy()
     if info["feed"] is not None:

@@ -13,23 +13,11 @@ import math
 import numba as nb
 import numpy as np
 
-from cdmelt.toolkit import melting
 from cdmelt.toolkit import particle_laws as pl
 from cdmelt.toolkit.particle_laws import (WATER, VOLATILE, CHAR, ASH, N_MASSES, STATE_T_K, STATE_M_SOLIDUS_KG,
     STATE_RHO_SOLIDUS_KG_M3)
-from cdmelt.toolkit.correlations import wakao_kaguei_nb
+from cdmelt.toolkit.bed_transfer import packed_bed_transfer_nb
 from cdmelt.reduced.gasifier1d.gas import N_SPECIES
-
-
-@nb.njit(cache=True)
-def particle_diameter_m_nb(cls, state):
-    """Diameter of a cohort's particle [m] (solidus density once melting has begun), as the laws take it."""
-    m = state[WATER] + state[VOLATILE] + state[CHAR] + state[ASH]
-    if m <= 0.0:
-        return 0.0
-    rho = state[STATE_RHO_SOLIDUS_KG_M3] if state[STATE_M_SOLIDUS_KG] > 0.0 else \
-        pl.particle_density_kg_m3_nb(state[:N_MASSES], cls.component_density_kg_m3)
-    return melting.sphere_diameter_m(rho, m)
 
 
 @nb.njit(cache=True)
@@ -41,23 +29,6 @@ def particle_volume_m3_nb(cls, state):
     rho = state[STATE_RHO_SOLIDUS_KG_M3] if state[STATE_M_SOLIDUS_KG] > 0.0 else \
         pl.particle_density_kg_m3_nb(state[:N_MASSES], cls.component_density_kg_m3)
     return m / rho
-
-
-@nb.njit(cache=True)
-def _transfer_nb(data, cls, state, T_gas_K, rho_g, mu_g, k_g, cp_g, U_sup_m_s, diff_m2_s, film_on):
-    """h [W/m2K], film conductances (3,) [kg/(m2 s Pa)] and area [m2] of a cohort's particle."""
-    d = particle_diameter_m_nb(cls, state)
-    Re = rho_g * U_sup_m_s * d / mu_g
-    h = wakao_kaguei_nb(Re, mu_g * cp_g / k_g) * k_g / d
-    T_film = 0.5 * (state[STATE_T_K] + T_gas_K)
-    film = np.empty(3)
-    for j in range(3):
-        if film_on:
-            Sh = wakao_kaguei_nb(Re, mu_g / (rho_g * diff_m2_s[j]))
-            film[j] = Sh * diff_m2_s[j] / d * data.carbon_molar_mass / (pl.GAS_CONSTANT_J_KMOL_K * T_film)
-        else:
-            film[j] = np.inf
-    return h, film, math.pi * d * d
 
 
 @nb.njit(cache=True)
@@ -94,7 +65,7 @@ def char_conductance_nb(data, cls, states, counts, select, T_gas_K, p_Pa, rho_g,
         st = states[c]
         if counts[c] <= 0.0 or not takes_char_gas_nb(st):
             continue
-        _h, film, area = _transfer_nb(data, cls, st, T_gas_K, rho_g, mu_g, k_g, cp_g, U_sup_m_s, diff_m2_s,
+        _h, film, area = packed_bed_transfer_nb(data, cls, st, T_gas_K, rho_g, mu_g, k_g, cp_g, U_sup_m_s, diff_m2_s,
                                       film_on)
         for j in range(3):
             k_j = cls.char_A[j] * math.exp(-cls.char_E_J_mol[j] * 1000.0 / (pl.GAS_CONSTANT_J_KMOL_K * st[STATE_T_K]))
@@ -137,7 +108,7 @@ def step_cohorts_nb(data, cls, states, counts, select, dt_s, T_gas_K, X, p_Pa, r
         N = counts[c]
         if N <= 0.0:
             continue
-        h, film, area = _transfer_nb(data, cls, st, T_gas_K, rho_g, mu_g, k_g, cp_g, U_sup_m_s, diff_m2_s,
+        h, film, area = packed_bed_transfer_nb(data, cls, st, T_gas_K, rho_g, mu_g, k_g, cp_g, U_sup_m_s, diff_m2_s,
                                      film_on)
         hA += N * h * area
         src = 0.0

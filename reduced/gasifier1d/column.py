@@ -19,7 +19,8 @@ from cdmelt.toolkit.particle_laws import (WATER, VOLATILE, CHAR, ASH, N_MASSES, 
     STATE_D_SOLIDUS_M, STATE_M_SOLIDUS_KG, STATE_RHO_SOLIDUS_KG_M3, STATE_CP_SOLIDUS_J_KGK)
 from cdmelt.toolkit.errors import SolverDivergedError
 from cdmelt.toolkit import melting
-from cdmelt.reduced.gasifier1d.cohorts import particle_diameter_m_nb, particle_volume_m3_nb
+from cdmelt.reduced.gasifier1d.cohorts import particle_volume_m3_nb
+from cdmelt.toolkit.particle_laws import particle_diameter_m_nb
 
 CLASSES = ("msw", "coal", "slag")
 
