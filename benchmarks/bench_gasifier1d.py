@@ -22,7 +22,8 @@ writes benchmarks/results/gasifier1d_timing.csv and prints it; ``spread`` instea
 draw (benchmarks/results/gasifier1d_steady_spread.csv); ``relax`` compares the relaxed start's rounds
 (benchmarks/results/gasifier1d_relax_study.csv); ``converge`` marches 3000 steps from the swept start to show
 the march converging (benchmarks/results/gasifier1d_converged.csv); ``gridsteady`` solves the steady state at
-40, 80 and 160 cells from the relaxed start (benchmarks/results/gasifier1d_grid_steady.csv); ``grid`` instead runs
+40, 80, 160 and 320 cells, with the main-tuyere gas over the scene's blast height and all into the bottom cell,
+with the observed orders (benchmarks/results/gasifier1d_grid_steady.csv and .md); ``grid`` instead runs
 the grid study of the start-up: 40, 80
 and 160 cells, without and with the bed conduction (reduced.gasifier1d.conduction); start-up with recycling to
 5600 s, means +- std over 5000-5600 s (the thesis's window), and with the conduction each run then continued to
@@ -43,6 +44,7 @@ import numpy as np
 from cdmelt.reduced.gasifier1d.model import SETTLE_STEPS, solve_steady
 from cdmelt.reduced.gasifier1d.run import Series, run_shaft, run_steady, window_metrics
 from cdmelt.reduced.gasifier1d.transient import Shaft, branch
+from cdmelt.toolkit.errors import CdmeltError
 from cdmelt.validation.cases_gasifier import LONG_T_END_S, base_params
 
 RESULTS = Path(__file__).parent / "results"
@@ -235,32 +237,103 @@ def _grid_row(sh, series, window_s, n_cells, conduction, state, wall):
                 closure_max=float(f"{max(max(el.values()), en):.2g}"), wall_s=round(wall, 1))
 
 
+GRID_CELLS = (40, 80, 160, 320)
+GRID_STARTS = ("relaxed", "sweep")
+"""Starts the steady grid study tries in order (model.starting_shaft): the steady state is the march's whichever
+start reaches it; a start whose life march leaves a particle law's range is reported and the next one tried."""
+RICHARDSON = (("tap_T_K", "tap T [K]"), ("gas_T_peak_K", "hottest gas [K]"),
+              ("gas_T_lowest_10cm_K", "gas, lowest 0.1 m [K]"), ("bed_surface_m", "bed surface [m]"))
+
+
+def observed_order(f_coarse, f_medium, f_fine):
+    """Observed order of convergence of three solutions on grids refined by 2: log(|f1 - f2| / |f2 - f3|) / log 2
+    (nan where the finer difference is zero)."""
+    d1, d2 = abs(f_coarse - f_medium), abs(f_medium - f_fine)
+    return float(np.log(d1 / d2) / np.log(2.0)) if d2 > 0.0 and d1 > 0.0 else float("nan")
+
+
 def grid_steady() -> None:
-    """The steady state (relaxed start, window criterion) at 40, 80 and 160 cells, with the grid-independent views
+    """The steady state (window criterion) at GRID_CELLS cells with the main-tuyere gas entering over the scene's
+    ``main_tuyere_blast_height_m`` and, for comparison, all into the bottom cell (0 m); the grid-independent views
     of the combustion zone (:func:`_zone_views`: gas over the lowest 0.1 m, the hottest gas and its height) beside
-    the cell values."""
+    the cell values; the observed orders (:func:`observed_order`) of each grid triplet into
+    gasifier1d_grid_steady.md."""
     rows = []
-    for n_cells in (40, 80, 160):
-        params = base_params(n_cells=n_cells)
-        Shaft(params).step()
-        r, st = run_steady(params, start="relaxed", criterion="window")
-        m = r.metrics
-        k = st.settle_steps
-        low, peak, z_peak = _zone_views(r.shaft.grid, np.array(r.series.profiles_T[-k:]))
-        rows.append(dict(n_cells=n_cells, converged=st.converged, window_residual=float(f"{st.residual:.3g}"),
-                         start_steps=st.start_steps, march_steps=st.steps, wall_s=round(st.wall_time_s, 1),
-                         tap_T_K=round(m["slag_tap_T_K"][0], 1), gas_T_lowest_10cm_K=low, gas_T_peak_K=peak,
-                         z_peak_m=z_peak, gas_T_bottom_cell_K=round(m["gas_T_bottom_K"][0], 1),
-                         gas_T_bed_surface_K=round(m["gas_T_bed_surface_K"][0], 1),
-                         gas_T_freeboard_K=round(m["gas_T_freeboard_K"][0], 1),
-                         gas_T_exit_K=round(m["gas_T_exit_K"][0], 1), tap_kg_h=round(m["slag_tap_kg_h"][0], 1),
-                         holdup_liquid_kg=round(m["holdup_liquid_kg"][0], 1),
-                         holdup_coal_kg=round(m["holdup_coal_kg"][0], 2),
-                         bed_surface_m=round(m["bed_surface_m"][0], 3)))
-        print(rows[-1], flush=True)
-    _write(rows, "gasifier1d_grid_steady.csv", "steady state from the relaxed start, window criterion; means over the "
-           "30 judged steps; gas_T_lowest_10cm_K, gas_T_peak_K, z_peak_m: grid-independent views (bench _zone_views)",
-           cells="40, 80 and 160 cells")
+    blast = base_params().main_tuyere_blast_height_m
+    for height in (blast, 0.0):
+        for n_cells in GRID_CELLS:
+            params = base_params(n_cells=n_cells, main_tuyere_blast_height_m=height)
+            Shaft(params).step()
+            failed = []
+            for start in GRID_STARTS:
+                try:
+                    r, st = run_steady(params, start=start, criterion="window")
+                    break
+                except CdmeltError as exc:
+                    failed.append(f"{start}: {str(exc).split(';')[0]}")
+            else:
+                rows.append(dict(blast_height_m=height, n_cells=n_cells, converged=False, start="",
+                                 failed_starts=" | ".join(failed)))
+                print(rows[-1], flush=True)
+                continue
+            m = r.metrics
+            k = st.settle_steps
+            low, peak, z_peak = _zone_views(r.shaft.grid, np.array(r.series.profiles_T[-k:]))
+            rows.append(dict(blast_height_m=height, n_cells=n_cells, converged=st.converged, start=start,
+                             failed_starts=" | ".join(failed), window_residual=float(f"{st.residual:.3g}"),
+                             start_steps=st.start_steps, march_steps=st.steps, wall_s=round(st.wall_time_s, 1),
+                             tap_T_K=round(m["slag_tap_T_K"][0], 1), gas_T_lowest_10cm_K=low, gas_T_peak_K=peak,
+                             z_peak_m=z_peak, gas_T_bottom_cell_K=round(m["gas_T_bottom_K"][0], 1),
+                             gas_T_bed_surface_K=round(m["gas_T_bed_surface_K"][0], 1),
+                             gas_T_freeboard_K=round(m["gas_T_freeboard_K"][0], 1),
+                             gas_T_exit_K=round(m["gas_T_exit_K"][0], 1), tap_kg_h=round(m["slag_tap_kg_h"][0], 1),
+                             holdup_liquid_kg=round(m["holdup_liquid_kg"][0], 1),
+                             holdup_coal_kg=round(m["holdup_coal_kg"][0], 2),
+                             bed_surface_m=round(m["bed_surface_m"][0], 3)))
+            print(rows[-1], flush=True)
+    fields = list(max(rows, key=len))
+    rows = [{f: r.get(f, "") for f in fields} for r in rows]
+    _write(rows, "gasifier1d_grid_steady.csv", "steady state, window criterion, from the first of the starts "
+           f"{', '.join(GRID_STARTS)} that runs; means over the 30 judged steps; gas_T_lowest_10cm_K, gas_T_peak_K, "
+           "z_peak_m: grid-independent views (bench _zone_views); blast_height_m: main_tuyere_blast_height_m",
+           cells=f"{', '.join(map(str, GRID_CELLS))} cells")
+    _write_grid_orders(rows)
+
+
+def _write_grid_orders(rows):
+    """gasifier1d_grid_steady.md: the sequences and the observed order of each triplet of converged solutions."""
+    lines = ["# gasifier1d steady grid study", "",
+             "Command (one process, single-threaded):", "",
+             "    PYTHONPATH=. NUMBA_NUM_THREADS=1 python benchmarks/bench_gasifier1d.py gridsteady", "",
+             "writes `gasifier1d_grid_steady.csv` (all columns) and this page. Scene `validation/cases/gasifier.toml`,",
+             "dt 20 s, steady state by the window criterion. Observed order p = log(|f1 - f2| / |f2 - f3|) / log 2",
+             "over cells N, 2N, 4N (converged solutions only; - where a solution is missing).", ""]
+    for height in dict.fromkeys(r["blast_height_m"] for r in rows):
+        sel = {r["n_cells"]: r for r in rows if r["blast_height_m"] == height}
+        what = "all into the bottom cell" if height == 0.0 else f"over {height:g} m above the tuyeres"
+        lines += [f"## main-tuyere gas {what} (main_tuyere_blast_height_m = {height:g})", "",
+                  "| cells | steady | start | " + " | ".join(label for _k, label in RICHARDSON) + " |",
+                  "|---" * (3 + len(RICHARDSON)) + "|"]
+        for n in GRID_CELLS:
+            r = sel.get(n, {})
+            ok = r.get("converged") is True
+            cells = [str(r.get(key, "")) if r.get("start") else "-" for key, _label in RICHARDSON]
+            lines.append(f"| {n} | {'yes' if ok else 'no'} | {r.get('start') or 'failed: ' + r.get('failed_starts', '')}"
+                         f" | " + " | ".join(cells) + " |")
+        for a, b, c in zip(GRID_CELLS, GRID_CELLS[1:], GRID_CELLS[2:]):
+            trio = [sel.get(x, {}) for x in (a, b, c)]
+            orders = []
+            for key, _label in RICHARDSON:
+                if all(t.get("converged") is True for t in trio):
+                    f = [float(t[key]) for t in trio]
+                    orders.append(f"{observed_order(*f):.2f} ({f[0] - f[1]:+.3g}, {f[1] - f[2]:+.3g})")
+                else:
+                    orders.append("-")
+            lines.append(f"| p {a}/{b}/{c} (differences) | | | " + " | ".join(orders) + " |")
+        lines.append("")
+    path = RESULTS / "gasifier1d_grid_steady.md"
+    path.write_text("\n".join(lines) + "\n")
+    print(path.read_text())
 
 
 def grid_study() -> None:

@@ -272,6 +272,10 @@ class Gasifier:
                                         bounds=(0.0, None))
     secondary_tuyere_height_m: float = param(1.5, help="height of the secondary tuyeres above the shaft bottom [m], "
                                              "above the main ones and in the wall (ASSUMED)", bounds=(0.0, None))
+    main_tuyere_blast_height_m: float = param(0.1, help="height above the main tuyeres over which their gas enters "
+                                              "the bed, uniformly per volume [m] (ASSUMED: the thesis gives no "
+                                              "tuyere or raceway size; 0 puts it all into the bottom cell)",
+                                              bounds=(0.0, 1.0))
     tuyere_gas_T_K: float = param(300.0, help="temperature of the tuyere gas [K] (ASSUMED: not preheated)",
                                   bounds=(200.0, 2000.0))
     wall_htc_W_m2K: float = param(5.0, help="overall wall heat-loss coefficient to ambient [W/(m2 K)] (ASSUMED)",

@@ -21,6 +21,7 @@ import numpy as np
 from cdmelt.toolkit import chemistry
 from cdmelt.toolkit.errors import SolverDivergedError
 from cdmelt.toolkit.gasmix import SPECIES
+from cdmelt.reduced.gasifier1d.grid import zone_fractions
 from cdmelt.reduced.gasifier1d.params import NORMAL_P_PA, NORMAL_T_K
 
 O2, N2 = SPECIES.index("O2"), SPECIES.index("N2")
@@ -100,17 +101,24 @@ def _conserve_elements_nb(E, keep, n0, n):
 
 
 def tuyere_flows(params, grid):
-    """Injected species mass flows [kg/s] per cell, (n, 8), and their enthalpy flows [W], (n,)."""
+    """Injected species mass flows [kg/s] per cell, (n, 8), and their enthalpy flows [W], (n,).
+
+    The main-tuyere gas enters uniformly over the bed volume from the main tuyeres up to
+    ``main_tuyere_blast_height_m`` above them (the height over which the tuyere jets spread into the burden,
+    ASSUMED; 0 puts it all into the bottom cell); the secondary air enters the cell holding its tuyere level.
+    """
     g = solution()
     F = np.zeros((grid.n, len(SPECIES)))
     kmol_per_Nm3 = NORMAL_P_PA / (ct.gas_constant * NORMAL_T_K)
     M = molar_masses()
-    for cell, Nm3_h, x_O2 in ((grid.main_cell, params.main_tuyere_Nm3_h, params.main_tuyere_O2_mole_fraction),
-                              (grid.secondary_cell, params.secondary_tuyere_Nm3_h,
-                               params.secondary_air_O2_mole_fraction)):
+    z_main = params.main_tuyere_height_m
+    main = zone_fractions(params, grid, z_main, z_main + params.main_tuyere_blast_height_m)
+    secondary = zone_fractions(params, grid, params.secondary_tuyere_height_m, params.secondary_tuyere_height_m)
+    for share, Nm3_h, x_O2 in ((main, params.main_tuyere_Nm3_h, params.main_tuyere_O2_mole_fraction),
+                               (secondary, params.secondary_tuyere_Nm3_h, params.secondary_air_O2_mole_fraction)):
         kmol_s = Nm3_h / 3600.0 * kmol_per_Nm3
-        F[cell, O2] += kmol_s * x_O2 * M[O2]
-        F[cell, N2] += kmol_s * (1.0 - x_O2) * M[N2]
+        F[:, O2] += share * (kmol_s * x_O2 * M[O2])
+        F[:, N2] += share * (kmol_s * (1.0 - x_O2) * M[N2])
     g.TP = params.tuyere_gas_T_K, params.pressure_Pa
     h_species = g.partial_molar_enthalpies / M
     return F, F @ h_species

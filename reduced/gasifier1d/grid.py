@@ -45,13 +45,33 @@ def build_grid(params) -> Grid:
     lo, hi = edges[:-1], edges[1:]
     d_lo, d_hi = shaft_diameter_m(params, lo), shaft_diameter_m(params, hi)
     dz = hi - lo
-    volume = math.pi * dz / 12.0 * (d_lo**2 + d_lo * d_hi + d_hi**2)
+    volume = frustum_volume_m3(params, lo, hi)
     slant = np.sqrt(dz**2 + (0.5 * (d_hi - d_lo)) ** 2)
     wall = math.pi * 0.5 * (d_lo + d_hi) * slant
     z = 0.5 * (lo + hi)
     area = math.pi * shaft_diameter_m(params, z) ** 2 / 4.0
     secondary = int(min(np.searchsorted(hi, params.secondary_tuyere_height_m, side="left"), edges.size - 2))
     return Grid(lo, hi, z, area, volume, wall, 0, secondary)
+
+
+def frustum_volume_m3(params, z_lo_m, z_hi_m):
+    """Volume [m3] of the shaft between the heights z_lo_m <= z_hi_m (arrays broadcast)."""
+    d_lo, d_hi = shaft_diameter_m(params, z_lo_m), shaft_diameter_m(params, z_hi_m)
+    return math.pi * (np.asarray(z_hi_m) - np.asarray(z_lo_m)) / 12.0 * (d_lo**2 + d_lo * d_hi + d_hi**2)
+
+
+def zone_fractions(params, grid, z_lo_m, z_hi_m):
+    """(n,) share of the shaft volume between z_lo_m and z_hi_m that lies in each cell (summing to 1): a
+    source spread uniformly over that zone. A zone of no height puts everything in the cell holding z_lo_m
+    (the cell whose top face it is on, if it lies on a face)."""
+    if z_hi_m <= z_lo_m:
+        out = np.zeros(grid.n)
+        out[int(min(np.searchsorted(grid.z_hi_m, z_lo_m, side="left"), grid.n - 1))] = 1.0
+        return out
+    lo = np.clip(grid.z_lo_m, z_lo_m, z_hi_m)
+    hi = np.clip(grid.z_hi_m, z_lo_m, z_hi_m)
+    v = frustum_volume_m3(params, lo, hi)
+    return v / v.sum()
 
 
 def height_of_bulk_volume_m(grid, bulk_m3):

@@ -43,6 +43,8 @@ class GasifierParams:
     height_m: float = 4.0
     main_tuyere_height_m: float = 0.15              # ASSUMED: the burden rests here; below is the hearth
     secondary_tuyere_height_m: float = 1.5          # ASSUMED: in the freeboard (tar cracking, §6.3)
+    main_tuyere_blast_height_m: float = 0.1         # ASSUMED: height above the main tuyeres over which their gas
+    #                                                 enters the bed (gas.tuyere_flows)
     bed_voidage: float = 0.4                        # ASSUMED: random packing of spheres
     pressure_Pa: float = 101325.0                   # ASSUMED: atmospheric, pressure drop neglected
     # closures
@@ -95,6 +97,10 @@ class GasifierParams:
             raise ConfigError(f"gasifier1d: need 0 <= main tuyere height ({self.main_tuyere_height_m} m) < "
                               f"secondary tuyere height ({self.secondary_tuyere_height_m} m) <= shaft height "
                               f"({self.height_m} m)")
+        zone = self.secondary_tuyere_height_m - self.main_tuyere_height_m
+        if not 0.0 <= self.main_tuyere_blast_height_m <= zone:
+            raise ConfigError(f"gasifier1d: main_tuyere_blast_height_m = {self.main_tuyere_blast_height_m} m, must be "
+                              f"in [0, {zone}] m (from the main up to the secondary tuyeres)")
         if not 0.0 <= self.initial_bed_height_m < self.height_m - self.main_tuyere_height_m:
             raise ConfigError(f"gasifier1d: initial_bed_height_m = {self.initial_bed_height_m} m must be in "
                               f"[0, {self.height_m - self.main_tuyere_height_m}) m")
@@ -110,10 +116,10 @@ class GasifierParams:
         return dataclasses.replace(self, **changes)
 
 
-SCENE_ASSUMED = ("main_tuyere_height_m", "secondary_tuyere_height_m", "tuyere_gas_T_K", "wall_htc_W_m2K",
-                 "bed_voidage", "slag_latent_J_kg", "f_h", "liquid_wetted_fraction", "liquid_slag_viscosity_Pa_s",
-                 "liquid_slag_density_kg_m3", "bed_emissivity", "bed_particle_conductivity_W_mK",
-                 "initial_bed_height_m", "initial_bed_T_K")
+SCENE_ASSUMED = ("main_tuyere_height_m", "secondary_tuyere_height_m", "main_tuyere_blast_height_m", "tuyere_gas_T_K",
+                 "wall_htc_W_m2K", "bed_voidage", "slag_latent_J_kg", "f_h", "liquid_wetted_fraction",
+                 "liquid_slag_viscosity_Pa_s", "liquid_slag_density_kg_m3", "bed_emissivity",
+                 "bed_particle_conductivity_W_mK", "initial_bed_height_m", "initial_bed_T_K")
 """Assumed fields the scene's [gasifier] section carries (toolkit.scene.Gasifier), with these defaults."""
 
 
