@@ -15,7 +15,8 @@
 
 Usage::
 
-    PYTHONPATH=. NUMBA_NUM_THREADS=1 python benchmarks/bench_gasifier1d.py [spread | relax | converge | gridsteady | grid]
+    PYTHONPATH=. NUMBA_NUM_THREADS=1 python benchmarks/bench_gasifier1d.py \\
+        [spread | relax | converge | gridsteady | gridorders | grid]
 
 writes benchmarks/results/gasifier1d_timing.csv and prints it; ``spread`` instead solves the steady state
 (window criterion) from the swept and the relaxed start after 1 to 12 sweeps, the distribution rather than one
@@ -301,39 +302,55 @@ def grid_steady() -> None:
 
 
 def _write_grid_orders(rows):
-    """gasifier1d_grid_steady.md: the sequences and the observed order of each triplet of converged solutions."""
+    """gasifier1d_grid_steady.md: the sequences and the observed order of each triplet of grids (rows: those of
+    gasifier1d_grid_steady.csv); a triplet with a state that did not meet the window criterion is marked *."""
     lines = ["# gasifier1d steady grid study", "",
              "Command (one process, single-threaded):", "",
              "    PYTHONPATH=. NUMBA_NUM_THREADS=1 python benchmarks/bench_gasifier1d.py gridsteady", "",
-             "writes `gasifier1d_grid_steady.csv` (all columns) and this page. Scene `validation/cases/gasifier.toml`,",
-             "dt 20 s, steady state by the window criterion. Observed order p = log(|f1 - f2| / |f2 - f3|) / log 2",
-             "over cells N, 2N, 4N (converged solutions only; - where a solution is missing).", ""]
-    for height in dict.fromkeys(r["blast_height_m"] for r in rows):
-        sel = {r["n_cells"]: r for r in rows if r["blast_height_m"] == height}
+             "writes `gasifier1d_grid_steady.csv` (all columns) and this page (`gridorders` rewrites the page from",
+             "the csv). Scene `validation/cases/gasifier.toml`, dt 20 s, steady state by the window criterion;",
+             "values: means over the 30 judged steps. Observed order p = log(|f1 - f2| / |f2 - f3|) / log 2 over",
+             "cells N, 2N, 4N, with the differences f1 - f2, f2 - f3 (p means nothing where they change sign).",
+             "Why the sequences do not converge: `docs/notes/gasifier1d.md`, section `grid`.", ""]
+    for height in dict.fromkeys(float(r["blast_height_m"]) for r in rows):
+        sel = {int(r["n_cells"]): r for r in rows if float(r["blast_height_m"]) == height}
         what = "all into the bottom cell" if height == 0.0 else f"over {height:g} m above the tuyeres"
         lines += [f"## main-tuyere gas {what} (main_tuyere_blast_height_m = {height:g})", "",
-                  "| cells | steady | start | " + " | ".join(label for _k, label in RICHARDSON) + " |",
+                  "| cells | steady (window residual) | start | " + " | ".join(label for _k, label in RICHARDSON) + " |",
                   "|---" * (3 + len(RICHARDSON)) + "|"]
         for n in GRID_CELLS:
             r = sel.get(n, {})
-            ok = r.get("converged") is True
-            cells = [str(r.get(key, "")) if r.get("start") else "-" for key, _label in RICHARDSON]
-            lines.append(f"| {n} | {'yes' if ok else 'no'} | {r.get('start') or 'failed: ' + r.get('failed_starts', '')}"
-                         f" | " + " | ".join(cells) + " |")
+            if r.get("start"):
+                steady = f"{'yes' if str(r['converged']) == 'True' else 'no'} ({r['window_residual']})"
+                lines.append(f"| {n} | {steady} | {r['start']} | " + " | ".join(str(r[key]) for key, _l in RICHARDSON)
+                             + " |")
+            else:
+                lines.append(f"| {n} | no | failed: {r.get('failed_starts', 'not run')} | "
+                             + " | ".join("-" for _ in RICHARDSON) + " |")
         for a, b, c in zip(GRID_CELLS, GRID_CELLS[1:], GRID_CELLS[2:]):
             trio = [sel.get(x, {}) for x in (a, b, c)]
+            if not all(t.get("start") for t in trio):
+                lines.append(f"| p {a}/{b}/{c} | | | " + " | ".join("-" for _ in RICHARDSON) + " |")
+                continue
+            mark = "" if all(str(t["converged"]) == "True" for t in trio) else " *"
             orders = []
             for key, _label in RICHARDSON:
-                if all(t.get("converged") is True for t in trio):
-                    f = [float(t[key]) for t in trio]
-                    orders.append(f"{observed_order(*f):.2f} ({f[0] - f[1]:+.3g}, {f[1] - f[2]:+.3g})")
-                else:
-                    orders.append("-")
-            lines.append(f"| p {a}/{b}/{c} (differences) | | | " + " | ".join(orders) + " |")
+                f = [float(t[key]) for t in trio]
+                orders.append(f"{observed_order(*f):.2f} ({f[0] - f[1]:+.3g}, {f[1] - f[2]:+.3g})")
+            lines.append(f"| p {a}/{b}/{c}{mark} | | | " + " | ".join(orders) + " |")
         lines.append("")
+    lines += ["\\* a state of the triplet did not meet the window criterion by `steady_t_max_s`; its values are the",
+              "means over its last 30 steps.", ""]
     path = RESULTS / "gasifier1d_grid_steady.md"
     path.write_text("\n".join(lines) + "\n")
     print(path.read_text())
+
+
+def grid_orders() -> None:
+    """Rewrite gasifier1d_grid_steady.md from gasifier1d_grid_steady.csv."""
+    with open(RESULTS / "gasifier1d_grid_steady.csv", newline="") as fh:
+        rows = list(csv.DictReader(line for line in fh if not line.startswith("#")))
+    _write_grid_orders(rows)
 
 
 def grid_study() -> None:
@@ -366,6 +383,6 @@ def grid_study() -> None:
 
 
 if __name__ == "__main__":
-    {"grid": grid_study, "gridsteady": grid_steady, "spread": spread, "relax": relax_study,
+    {"grid": grid_study, "gridsteady": grid_steady, "gridorders": grid_orders, "spread": spread, "relax": relax_study,
      "converge": converge}.get(
         sys.argv[1] if sys.argv[1:] else "", main)()

@@ -197,16 +197,18 @@ def test_percolating_slag_heat_exchange_limits():
 
 def test_inert_fixed_bed_heating_front_against_the_energy_balance():
     """Schumann limit of a fixed bed: a 1 m bed of 5 mm coal at 300 K, no feed, pure N2 at 1000 K
-    (50 Nm3/h), no reactant, no kinetics, no wall loss. NTU per cell is above 100 (h ~ 50 W/m2K on ~55 m2
-    per cell against m_g c_p ~ 19 W/K), so the thermal front is sharp: after t the bed is at 1000 K up to
-    the bulk volume V = m_g dh_g t / ((1 - eps) rho_c dh_c), with dh_c = int_300^1000 c_p,FC dT (Table 6.1:
-    c_p,FC = -6.85e-4 T^2 + 2.09 T + 420) = 1.0228 MJ/kg and dh_g = h_N2(1000 K) - h_N2(300 K) from
-    GRI-Mech 3.0 thermo (independent of the mechanism file); m_g = 50/3600 * 101325/(8314.46 * 273.15) *
-    28.014 = 0.017359 kg/s. The gas crosses 650 K (midpoint) within one cell of that height."""
+    (50 Nm3/h) entering at the bottom face (main_tuyere_blast_height_m = 0), no reactant, no kinetics, no wall
+    loss. NTU per cell is above 100 (h ~ 50 W/m2K on ~55 m2 per cell against m_g c_p ~ 19 W/K), so the thermal
+    front is sharp: after t the bed is at 1000 K up to the bulk volume V = m_g dh_g t / ((1 - eps) rho_c dh_c),
+    with dh_c = int_300^1000 c_p,FC dT (Table 6.1: c_p,FC = -6.85e-4 T^2 + 2.09 T + 420) = 1.0228 MJ/kg and
+    dh_g = h_N2(1000 K) - h_N2(300 K) from GRI-Mech 3.0 thermo (independent of the mechanism file);
+    m_g = 50/3600 * 101325/(8314.46 * 273.15) * 28.014 = 0.017359 kg/s. The gas crosses 650 K (midpoint) within
+    one cell of that height."""
     p = GasifierParams(msw_feed_kg_h=0.0, coal_feed_kg_h=0.0, slag_recycle_kg_h=0.0, main_tuyere_Nm3_h=50.0,
                        main_tuyere_O2_mole_fraction=0.0, secondary_tuyere_Nm3_h=0.0, tuyere_gas_T_K=1000.0,
                        wall_htc_W_m2K=0.0, homogeneous_reactions=False, initial_bed_height_m=1.0,
-                       initial_bed_T_K=300.0, coal_diameter_m=0.005, dt_s=240.0, bed_conduction=False)
+                       initial_bed_T_K=300.0, coal_diameter_m=0.005, dt_s=240.0, bed_conduction=False,
+                       main_tuyere_blast_height_m=0.0)
     sh = Shaft(p)
     t_end = 7200.0
     while sh.t_s < t_end - 1e-9:

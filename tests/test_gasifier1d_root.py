@@ -53,13 +53,16 @@ def test_shaft_steps_with_the_secant_root_as_with_bracket_and_brent():
     """Five steps of the reacting scene's start-up with the secant root against the bracket-and-Brent
     fall-back (forced by allowing the secant no evaluation): the gas temperatures of every cell agree to 1e-5 K
     and the outflow to 1e-9 relative (measured 2.3e-6 K and 3e-14: the roots differ by their tolerance,
-    1e-9 K, which the cells above and the next steps carry on)."""
+    1e-9 K, which the cells above and the next steps carry on). The main-tuyere gas enters the bottom cell
+    (main_tuyere_blast_height_m = 0): with the scene's 0.1 m the fifth step's cell 3 kinetics (react) sits where
+    a 1e-10 difference of its inflow moves its outflow's mole fractions by 1e-3 (H2O, H2; CH4 runs out), which
+    is the kinetics, not the root."""
     runs = []
     for max_evals in (cellmod.ROOT_MAX_EVALUATIONS, 0):
         old = cellmod.ROOT_MAX_EVALUATIONS
         cellmod.ROOT_MAX_EVALUATIONS = max_evals
         try:
-            sh = Shaft(GasifierParams())
+            sh = Shaft(GasifierParams(main_tuyere_blast_height_m=0.0))
             for _ in range(5):
                 sh.step()
         finally:

@@ -1,7 +1,9 @@
 """Axial cells of the shaft, uniform from the main tuyeres (where the burden rests) to the gas outlet.
 
-Grid dependence of the results: ``benchmarks/results/gasifier1d_grid.md`` and
-``gasifier1d_grid_steady.csv`` (``benchmarks/bench_gasifier1d.py grid | gridsteady``).
+:func:`zone_fractions` spreads a source uniformly over a height zone (the main-tuyere gas over its blast
+height, :func:`.gas.tuyere_flows`). Grid dependence of the results: ``benchmarks/results/gasifier1d_grid.md``
+and ``gasifier1d_grid_steady.md`` (``benchmarks/bench_gasifier1d.py grid | gridsteady``); why the blast is
+spread and what still depends on the grid: ``docs/notes/gasifier1d.md`` (section ``grid``).
 """
 
 from __future__ import annotations
