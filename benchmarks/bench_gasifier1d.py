@@ -322,10 +322,11 @@ def _write_grid_orders(rows):
             r = sel.get(n, {})
             if r.get("start"):
                 steady = f"{'yes' if str(r['converged']) == 'True' else 'no'} ({r['window_residual']})"
-                lines.append(f"| {n} | {steady} | {r['start']} | " + " | ".join(str(r[key]) for key, _l in RICHARDSON)
-                             + " |")
+                start = r["start"] + (f" (failed: {r['failed_starts']})" if r["failed_starts"] else "")
+                lines.append(f"| {n} | {steady} | {start.replace('|', '/')} | "
+                             + " | ".join(str(r[key]) for key, _l in RICHARDSON) + " |")
             else:
-                lines.append(f"| {n} | no | failed: {r.get('failed_starts', 'not run')} | "
+                lines.append(f"| {n} | no | failed: {r.get('failed_starts', 'not run').replace('|', '/')} | "
                              + " | ".join("-" for _ in RICHARDSON) + " |")
         for a, b, c in zip(GRID_CELLS, GRID_CELLS[1:], GRID_CELLS[2:]):
             trio = [sel.get(x, {}) for x in (a, b, c)]

@@ -54,3 +54,35 @@ def test_zone_shares_follow_the_frustum_volume_in_a_cone():
 def test_blast_height_outside_the_main_to_secondary_zone_is_refused(height):
     with pytest.raises(ConfigError, match=r"main_tuyere_blast_height_m = .* must be in \[0, 1\.35\]"):
         GasifierParams(main_tuyere_blast_height_m=height)
+
+
+def _tap_T_K(n_cells, **changes):
+    """Steady tap temperature [K] of the scene at ``n_cells`` (window criterion), from the relaxed start or, where
+    its life march fails, the swept one (the steady state is the march's either way)."""
+    from cdmelt.toolkit.errors import CdmeltError
+    from cdmelt.reduced.gasifier1d.run import run_steady
+    from cdmelt.validation.cases_gasifier import base_params
+
+    params = base_params(n_cells=n_cells, **changes)
+    for start in ("relaxed", "sweep"):
+        try:
+            r, st = run_steady(params, start=start, criterion="window")
+            break
+        except CdmeltError:
+            if start == "sweep":
+                raise
+    assert st.converged
+    return r.metrics["slag_tap_T_K"][0]
+
+
+@pytest.mark.slow
+def test_tap_temperature_converges_with_the_grid_without_the_gas_phase_flame():
+    """Without the homogeneous kinetics (the flame at the bed top is what the grid does not resolve: model notes,
+    section grid) the steady tap temperature at 80, 160 and 320 cells falls monotonically, measured
+    1525.9 / 1517.2 / 1512.0 K (observed order 0.74). Bound: the 160-320 difference at most the 80-160 one over
+    sqrt(2), an observed order of at least 0.5, with the same sign. With the kinetics the same grids give
+    1525.6 / 1507.0 / 1573.2 K (benchmarks/results/gasifier1d_grid_steady.md), which fails it."""
+    f80, f160, f320 = (_tap_T_K(n, homogeneous_reactions=False) for n in (80, 160, 320))
+    d1, d2 = f80 - f160, f160 - f320
+    assert d1 * d2 > 0.0
+    assert abs(d2) <= abs(d1) / np.sqrt(2.0)
