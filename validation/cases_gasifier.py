@@ -46,6 +46,7 @@ LATE_T_END_S = 8600.0
 #: assumed parameters and the values the sensitivity table tries (base values: the scene's)
 SENSITIVITY = (
     ("main_tuyere_O2_mole_fraction", (0.25, 0.35)),
+    ("main_tuyere_blast_height_m", (0.0, 0.2)),
     ("secondary_tuyere_Nm3_h", (0.0, 200.0)),
     ("bottom_diameter_m", (0.8, 1.2)),
     ("height_m", (3.0, 5.0)),
