@@ -121,15 +121,22 @@ def column_from_shaft(shaft, dt_s: float = 0.01, hold_solids: bool = False) -> t
     f.Y = np.moveaxis(Y, -1, 0).reshape((len(SPECIES),) + grid.shape).copy()
     f.h_J_kg = gas.ideal_gas.thermo.enthalpy_J_kg(f.T_K, f.Y)
     f.rho_kg_m3 = gas.ideal_gas.density_kg_m3(f.T_K, f.Y)
-    cells = [np.zeros(grid.shape, bool) for _ in range(2)]
-    cells[0][0, 0, g1.main_cell] = True
-    cells[1][0, 0, g1.secondary_cell] = True
     main_Y = enriched_air_mass_fractions(prm.main_tuyere_O2_mole_fraction)
     air_Y = enriched_air_mass_fractions(prm.secondary_air_O2_mole_fraction)
-    sources = (GasSource("main_tuyeres", cells[0], normal_flow_kg_s(prm.main_tuyere_Nm3_h, main_Y), main_Y,
-                         prm.tuyere_gas_T_K),
-               GasSource("secondary_tuyeres", cells[1], normal_flow_kg_s(prm.secondary_tuyere_Nm3_h, air_Y), air_Y,
-                         prm.tuyere_gas_T_K))
+    # the main-tuyere gas into the cells the 1D shaft spreads it over (its blast height), each cell its share
+    share = np.asarray(shaft.main_tuyere_share, float)
+    main_kg_s = normal_flow_kg_s(prm.main_tuyere_Nm3_h, main_Y)
+    sources = []
+    for i in np.flatnonzero(share > 0.0):
+        cell = np.zeros(grid.shape, bool)
+        cell[0, 0, i] = True
+        name = "main_tuyeres" if np.count_nonzero(share) == 1 else f"main_tuyeres, cell {i}"
+        sources.append(GasSource(name, cell, main_kg_s * float(share[i]), main_Y, prm.tuyere_gas_T_K))
+    cell = np.zeros(grid.shape, bool)
+    cell[0, 0, g1.secondary_cell] = True
+    sources.append(GasSource("secondary_tuyeres", cell, normal_flow_kg_s(prm.secondary_tuyere_Nm3_h, air_Y), air_Y,
+                             prm.tuyere_gas_T_K))
+    sources = tuple(sources)
     settings = ParcelLawSettings(prm.slag_latent_J_kg, prm.f_h, melting.NONISOTHERMAL_MODES[prm.melting_mode],
                                  pl.WATER_BOILING_POINT_K, False)
     parts = ReactingBedParts(grid=grid, solver=solver, state=state, engine=FixedParcels(particles), law_states=states,

@@ -100,6 +100,13 @@ def _conserve_elements_nb(E, keep, n0, n):
     return n - W * (E.T @ lam)
 
 
+def main_tuyere_shares(params, grid):
+    """(n,) share of the main-tuyere gas entering each cell: uniform per volume from the main tuyeres up to
+    ``main_tuyere_blast_height_m`` above them (all in the bottom cell at 0)."""
+    z_main = params.main_tuyere_height_m
+    return zone_fractions(params, grid, z_main, z_main + params.main_tuyere_blast_height_m)
+
+
 def tuyere_flows(params, grid):
     """Injected species mass flows [kg/s] per cell, (n, 8), and their enthalpy flows [W], (n,).
 
@@ -111,8 +118,7 @@ def tuyere_flows(params, grid):
     F = np.zeros((grid.n, len(SPECIES)))
     kmol_per_Nm3 = NORMAL_P_PA / (ct.gas_constant * NORMAL_T_K)
     M = molar_masses()
-    z_main = params.main_tuyere_height_m
-    main = zone_fractions(params, grid, z_main, z_main + params.main_tuyere_blast_height_m)
+    main = main_tuyere_shares(params, grid)
     secondary = zone_fractions(params, grid, params.secondary_tuyere_height_m, params.secondary_tuyere_height_m)
     for share, Nm3_h, x_O2 in ((main, params.main_tuyere_Nm3_h, params.main_tuyere_O2_mole_fraction),
                                (secondary, params.secondary_tuyere_Nm3_h, params.secondary_air_O2_mole_fraction)):

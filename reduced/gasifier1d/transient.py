@@ -74,6 +74,8 @@ class Shaft:
         self.mode = melting.NONISOTHERMAL_MODES[params.melting_mode]
         self.solver = CellSolver(params, self.grid, self.data, self.classes, self.mode)
         self.inj_F, self.inj_H = gasmod.tuyere_flows(params, self.grid)
+        self.main_tuyere_share = gasmod.main_tuyere_shares(params, self.grid)
+        """(n,) share of the main-tuyere gas entering each cell (:func:`.gas.main_tuyere_shares`)."""
         self.feed_state, self.feed_rate_1_s = feed_states(params)
         self.column = Column(self.classes)
         self.t_s = 0.0
