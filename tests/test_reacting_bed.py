@@ -18,7 +18,9 @@ from cdmelt.fullmodel.fluids import FlowState, FluidPhase, FluidSolver, PhaseInl
 from cdmelt.fullmodel.fluids.gas import AIR, IdealGas
 from cdmelt.fullmodel.fluids.interphase import PhasePair, gas_liquid_drag, gas_liquid_heat
 from cdmelt.fullmodel.fluids.state import LiquidOutlet
-from cdmelt.fullmodel.gasifier.bed import QUANTITIES, GasSource, ReactingBed, ReactingBedParts, WallLoss
+from cdmelt.fullmodel.gasifier.accounts import QUANTITIES
+from cdmelt.fullmodel.gasifier.bed import ReactingBed, ReactingBedParts
+from cdmelt.fullmodel.gasifier.boundaries import GasSource, WallLoss
 from cdmelt.fullmodel.grid import Grid, Patch
 from cdmelt.fullmodel.reactive_particles import CLASS_NAMES, ParcelLawSettings
 from cdmelt.toolkit import melting

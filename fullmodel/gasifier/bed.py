@@ -21,7 +21,6 @@ One fluid step of length dt (the operator splitting; docs/theory/fullmodel_gasif
 """
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field, replace
 
@@ -30,7 +29,7 @@ import numpy as np
 from cdmelt.toolkit import particle_laws as pl
 from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
 from cdmelt.toolkit.gasmix import SPECIES, char_reactant_diffusivities_m2_s
-from cdmelt.toolkit.particle_laws import ASH, ELEMENTS, N_MASSES, STATE_M_SOLIDUS_KG, STATE_T_K
+from cdmelt.toolkit.particle_laws import ASH, N_MASSES, STATE_M_SOLIDUS_KG, STATE_T_K
 
 from ..coupling import CellSources, ParticleExchange, build_coupling, make_kernel
 from ..coupling.exchange import FluidAtParticles
@@ -41,97 +40,15 @@ from ..ledger import Ledger
 from ..reactive_particles import (CLASS_NAMES, ParcelFluid, ParcelGas, ParcelLawSettings, constituent_diameter_m,
                                   parcel_classes, parcel_enthalpy_J, parcel_transfer, step_parcels)
 from ..reacting.gas_step import ReactingGasStep
+from .accounts import QUANTITIES, add, component_amounts, species_amounts, zero
+from .boundaries import WallLoss, lateral_wall_area_m2
 from .gas_exchange import GasExchange, apply_to_gas, cell_gas_mass_kg, parcel_factors, uptake_factors
 
-ELEMENT_QUANTITIES = tuple(f"{e}_kmol" for e in ELEMENTS) + ("ash_kg",)
-"""Element amounts the ledger balances besides mass and energy."""
-QUANTITIES = ("mass_kg", "energy_J") + ELEMENT_QUANTITIES
 UPTAKE_ITERATIONS = 6
 """Re-runs of the particle laws on scaled partial pressures before an overdrawn cell stops the run."""
 EXPLICIT_LIMIT = 1.0
 """Largest heat left to the next step over the heat content (m c_p + G dt) T it meets in a cell [-]: beyond it
 the deferred heat could take the cell below 0 K (`ReactingBed._check_explicit_exchange`)."""
-
-
-def _zero() -> dict:
-    return {q: 0.0 for q in QUANTITIES}
-
-
-def species_amounts(species_kg, energy_J: float = 0.0) -> dict:
-    """Ledger amounts of gas species masses (8,) [kg]: mass, energy, C/H/O/N [kmol], ash 0."""
-    species_kg = np.asarray(species_kg, float)
-    el = pl.species_elements_kmol(species_kg)
-    out = {"mass_kg": float(species_kg.sum()), "energy_J": float(energy_J), "ash_kg": 0.0}
-    out.update({f"{e}_kmol": float(el[i]) for i, e in enumerate(ELEMENTS)})
-    return out
-
-
-def component_amounts(components_kg, energy_J: float = 0.0) -> dict:
-    """Ledger amounts of particle component masses (4,) [kg] (water, volatile, char, ash)."""
-    components_kg = np.asarray(components_kg, float)
-    el = pl.component_elements_kmol(components_kg)
-    out = {"mass_kg": float(components_kg.sum()), "energy_J": float(energy_J), "ash_kg": float(components_kg[ASH])}
-    out.update({f"{e}_kmol": float(el[i]) for i, e in enumerate(ELEMENTS)})
-    return out
-
-
-def _add(a: dict, b: dict, sign: float = 1.0) -> dict:
-    return {q: a[q] + sign * b[q] for q in QUANTITIES}
-
-
-@dataclass(frozen=True)
-class GasSource:
-    """Gas entering through cells (a tuyere on a wall): a mass source in ``cells`` at ``T_K``.
-
-    ``mass_rate_kg_s`` >= 0 is spread over the cells by volume; ``mass_fractions`` species -> Y.
-    """
-
-    name: str
-    cells: np.ndarray
-    mass_rate_kg_s: float
-    mass_fractions: dict
-    T_K: float
-
-    def __post_init__(self):
-        if not (self.mass_rate_kg_s >= 0.0 and math.isfinite(self.mass_rate_kg_s)):
-            raise ConfigError(f"gas source {self.name}: mass_rate_kg_s = {self.mass_rate_kg_s!r} is outside the "
-                              f"allowed range [0, inf)")
-        if not np.any(self.cells):
-            raise ConfigError(f"gas source {self.name}: no cells")
-        composition_vector(self.mass_fractions, f"gas source {self.name}: mass_fractions")
-
-
-@dataclass(frozen=True)
-class WallLoss:
-    """Heat lost through the lateral walls to the ambient: q = U A (T_gas - T_ambient) per wall face."""
-
-    U_W_m2K: float
-    T_ambient_K: float = 300.0
-    area_m2: np.ndarray | None = field(default=None, compare=False)
-    """Wall area of each cell [m2] (grid shape); None: the cells' lateral wall faces (`lateral_wall_area_m2`)."""
-
-    def __post_init__(self):
-        if not self.U_W_m2K >= 0.0:
-            raise ConfigError(f"wall loss U_W_m2K = {self.U_W_m2K!r} is outside the allowed range [0, inf)")
-
-
-def lateral_wall_area_m2(grid) -> np.ndarray:
-    """Per fluid cell, the area of its x and y faces that are walls (a wall patch or a non-fluid neighbour) [m2]."""
-    area = np.zeros(grid.shape)
-    fluid = grid.fluid
-    for a in (0, 1):
-        face = grid.cell_volume_m3 / grid.h[a]
-        padded = np.pad(fluid, [(1, 1) if i == a else (0, 0) for i in range(3)], constant_values=False)
-        for hi, side in ((False, "-"), (True, "+")):
-            nb = np.take(padded, np.arange(2, fluid.shape[a] + 2) if hi else np.arange(0, fluid.shape[a]), axis=a)
-            wall_patch = grid.patches[f"{'xyz'[a]}{side}"].kind == "wall"
-            edge = np.zeros(fluid.shape, bool)
-            idx = [slice(None)] * 3
-            idx[a] = -1 if hi else 0
-            edge[tuple(idx)] = True
-            is_wall = fluid & ((~nb & ~edge) | (edge & wall_patch))
-            area += np.where(is_wall, face, 0.0)
-    return area
 
 
 @dataclass
@@ -286,7 +203,7 @@ class ReactingBed:
         e_p = float(parcel_enthalpy_J(self._class_id(), p.n_p, S, self.classes).sum()) if len(p) else 0.0
         out = {"gas": gas, "particles": component_amounts(comps, e_p),
                "pending_melt": self.pending_melt.amounts(),
-               "pending_heat": dict(_zero(), energy_J=float(self.pending_heat[1].sum()))}
+               "pending_heat": dict(zero(), energy_J=float(self.pending_heat[1].sum()))}
         if self.three:
             m_l, e_l = phase_inventory(g, st, 1)
             liquid = component_amounts(self.liquid_components_kg, e_l + self.liquid_offset_J_kg * m_l)
@@ -406,7 +323,7 @@ class ReactingBed:
         p = self.particles
         self.feed_state, batch = feed_step(self.parts.feed, self.feed_state, p.x, p.radius_m, dt)
         if not len(batch.d_m):
-            return _zero()
+            return zero()
         return self._insert(batch)
 
     def _insert(self, batch: FeedBatch) -> dict:
@@ -437,7 +354,7 @@ class ReactingBed:
         flows = {}
         S_species = np.zeros((len(SPECIES),) + g.shape)
         S_heat = np.zeros(g.shape)
-        tuyere = _zero()
+        tuyere = zero()
         for src in parts.gas_sources:
             Y = composition_vector(src.mass_fractions, f"gas source {src.name}")
             vol = np.where(src.cells & g.fluid, V, 0.0)
@@ -445,13 +362,13 @@ class ReactingBed:
             S_species += Y.reshape(-1, 1, 1, 1) * rate[None]
             h = float(st.phases[0].enthalpy_J_kg(np.array(src.T_K), Y.copy()))
             S_heat += rate * h
-            tuyere = _add(tuyere, species_amounts(Y * src.mass_rate_kg_s * dt, src.mass_rate_kg_s * h * dt))
+            tuyere = add(tuyere, species_amounts(Y * src.mass_rate_kg_s * dt, src.mass_rate_kg_s * h * dt))
         if parts.gas_sources:
             flows["tuyeres"] = tuyere
         if parts.wall_loss is not None:
             q = parts.wall_loss.U_W_m2K * self.wall_area_m2 * (parts.wall_loss.T_ambient_K - st.fields[0].T_K)
             S_heat += q / V
-            flows["wall_loss"] = dict(_zero(), energy_J=float(q.sum() * dt))
+            flows["wall_loss"] = dict(zero(), energy_J=float(q.sum() * dt))
         gas_c = replace(gas_c, S_mass_kg_m3s=gas_c.S_mass_kg_m3s + S_species.sum(axis=0),
                         S_heat_W_m3=gas_c.S_heat_W_m3 + S_heat,
                         S_species_kg_m3s=S_species if parts.gas_sources else None)
@@ -502,7 +419,7 @@ class ReactingBed:
             tap = component_amounts(-tapped, -(liq.energy_out_J + self.liquid_offset_J_kg * liq.mass_out_kg))
             tap["mass_kg"] = -liq.mass_out_kg
             flows["slag_tap"] = tap
-            flows["liquid_defect"] = dict(_zero(), mass_kg=liq.mass_defect_kg,
+            flows["liquid_defect"] = dict(zero(), mass_kg=liq.mass_defect_kg,
                                           energy_J=liq.energy_defect_J + self.liquid_offset_J_kg * liq.mass_defect_kg)
         return flows
 
@@ -651,5 +568,4 @@ class ReactingBed:
         return {q: self.ledger.closure(q)["relative_error"] for q in QUANTITIES}
 
 
-__all__ = ["QUANTITIES", "ELEMENT_QUANTITIES", "GasSource", "WallLoss", "ReactingBedParts", "ReactingBed",
-           "species_amounts", "component_amounts", "lateral_wall_area_m2"]
+__all__ = ["ReactingBedParts", "PendingMelt", "ReactingBed"]

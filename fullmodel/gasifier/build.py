@@ -38,7 +38,8 @@ from ..reactive_particles import CLASS_NAMES, ParcelLawSettings
 from ..reacting.mixture_viscosity import MixtureTransport
 from ..shaft import cone_mask, shaft_walls
 from ..tap import slag_tap
-from .bed import GasSource, ReactingBedParts, WallLoss, lateral_wall_area_m2
+from .bed import ReactingBedParts
+from .boundaries import GasSource, WallLoss, lateral_wall_area_m2
 
 NORMAL_T_K, NORMAL_P_PA = 273.15, 101325.0
 """Normal conditions of a flow in Nm3/h (DIN 1343)."""

@@ -31,7 +31,8 @@ from ..fluids.state import LiquidOutlet
 from ..grid import Grid, Patch
 from ..reactive_particles import CLASS_NAMES, ParcelLawSettings
 from ..reacting.mixture_viscosity import MixtureTransport
-from .bed import GasSource, ReactingBedParts, WallLoss
+from .bed import ReactingBedParts
+from .boundaries import GasSource, WallLoss
 from .build import SLAG_CP_J_KGK, SLAG_K_W_MK, enriched_air_mass_fractions, gas_phase, normal_flow_kg_s
 
 MIN_PARCEL_PARTICLES = 1.0

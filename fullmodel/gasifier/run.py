@@ -21,7 +21,8 @@ from cdmelt.toolkit.gasmix import SPECIES
 
 from ..reactive_particles import CLASS_NAMES
 from . import checkpoint as gcheckpoint
-from .bed import QUANTITIES, ReactingBed
+from .accounts import QUANTITIES
+from .bed import ReactingBed
 from .build import build_parts
 
 COLUMNS = (["t_s", "n_parcels"] + [f"solid_mass_{c}_kg" for c in CLASS_NAMES]
