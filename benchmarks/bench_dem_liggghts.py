@@ -1,4 +1,4 @@
-"""Speed of the DEM engine against LIGGGHTS 3.8 on the same settled bed (issue 5).
+"""Speed of the DEM engine against LIGGGHTS 3.8 on the same settled bed.
 
 The bed: 3011 spheres (2074 of 28 mm at 2500 kg/m3, 937 of 18 mm at 900 kg/m3)
 in a cylinder of 0.30 m diameter on a floor; linear spring k_n = 6000 N/m with an

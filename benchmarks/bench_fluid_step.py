@@ -1,4 +1,4 @@
-"""Speed of the fluid step, working tree against the committed version, on the floating ice bed (issue 6 "Speed").
+"""Speed of the fluid step, working tree against the committed version, on the floating ice bed.
 
 One run of ``fullmodel.driver.run_scene`` on validation/cases/ice_bed_floating.toml (to ``--t-end``)
 records the inputs of every ``--every``-th fluid step (state, couplings, dt). Each recorded step is
@@ -14,7 +14,7 @@ velocity, pressure and enthalpy difference relative to the field's range), and t
 With ``--tol-study``, also the packed-bed mass history (1 s rows) of full runs to ``--t-end`` with
 the working tree's solver at tol 1e-9, 1e-7 and 1e-6, and with the committed solver at its default:
 the largest difference of each from the working tree at 1e-9, relative to the initial bed mass
-(against the mesh error of 1.3-4.8 % in benchmarks/results/fullmodel_meshes.csv; the old solver
+(against the mesh error of 1.3-4.8 % in benchmarks/results/fullmodel_meshes.csv; the committed solver
 at 1e-9 differs only by round-off, which the DEM's contacts amplify: the floor of such a difference),
 the largest ledger closure errors and the fluid time of each run.
 

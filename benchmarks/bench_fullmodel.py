@@ -1,5 +1,5 @@
-"""Wall time of the full CFD-DEM model on the floating ice bed of thesis §4.3.1 (issue 6 "Speed":
-60 s simulated in under 1 minute on the 2-core machine), with the split fluid / DEM / coupling / melt.
+"""Wall time of the full CFD-DEM model on the floating ice bed of thesis §4.3.1 (target: 60 s
+simulated in under one minute of wall time on two cores), with the split fluid / DEM / coupling / melt.
 
 The run is ``fullmodel.driver.run_scene`` on validation/cases/ice_bed_floating.toml (231 spheres,
 0.1 m/s, 303.15 K; CFD 0.1 s, DEM 1 ms, EL 36.2 mm, Gaussian kernel) to t = 60 s, with the settled

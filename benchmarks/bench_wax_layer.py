@@ -1,4 +1,4 @@
-"""Accuracy against wall time of the full model's wax-layer case (thesis §5.2; issue 7).
+"""Accuracy against wall time of the full model's wax-layer case (thesis §5.2).
 
 The scene is validation/cases/wax_bed_full.toml (S3 parcels, air 0.6 m/s at 363.15 K) as it stands: the melting
 laws on 0.01 s steps (``numerics.melt_dt_s``), the DEM in 0.1 s quasi-static windows (``dem.quasi_static_window_s``,

@@ -1,4 +1,4 @@
-"""S1-S3 coarse-graining equivalence against the spring stiffness (issue 5, thesis §5.3).
+"""S1-S3 coarse-graining equivalence against the spring stiffness (thesis §5.3).
 
 With the thesis's springs (Table 5.1: glass 6000, wax 1500, glass-wall 2000 N/m) the
 weight of the 0.56 m column compresses the particle bed S1 more, relative to the

@@ -479,7 +479,7 @@ class _Run:
             return 0.0
         x, _, (T, heat) = _bracketed_secant(f, 0.0, f0, tau, f1, 1e-12 * self.sp.T_front, _XTOL * tau)
         self._accept(x, T, self.R, heat)
-        if math.isnan(self.t_solidus):   # ice: T_front is T_s, reached now (T may be a round-off below)
+        if math.isnan(self.t_solidus):   # ice: T_front is T_s, reached at this step (T may be a round-off below)
             self.t_solidus = self.t
         return x
 

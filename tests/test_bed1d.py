@@ -1,6 +1,6 @@
 """Reduced 1D packed bed (reduced.bed1d): Ergun, Schumann, ledgers, convergence, lumped limit, ice bed.
 
-The verification list of issue 4: pressure drop of a non-melting bed against Ergun per layer (and the
+The verification list: pressure drop of a non-melting bed against Ergun per layer (and the
 independent ``fluids`` library); heat exchange against Schumann's analytic solution with measured order;
 mass and energy ledgers to 1e-8; grid and step convergence of the wax layer's melting time; a one-cell
 bed against the lumped particle (toolkit kernels); the ordering of the ice-bed melting rates (§4.3.2).

@@ -1,5 +1,5 @@
 """Implicit drag in the DEM: terminal velocity, stability beyond c dt / m = 2, the
-relaxation limit, convergence order, and the drag arrays through reordering (issue 6)."""
+relaxation limit, convergence order, and the drag arrays through reordering."""
 import math
 
 import numba

@@ -1,4 +1,4 @@
-"""Drag coefficient, heat conductance, fluid sampling and the coupling fields by hand (issue 6)."""
+"""Drag coefficient, heat conductance, fluid sampling and the coupling fields by hand."""
 import math
 
 import numpy as np

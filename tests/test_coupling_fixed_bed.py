@@ -1,4 +1,4 @@
-"""Flow through a fixed bed of DEM particles, coupled through build_coupling, gives Ergun (issue 6 "Verification").
+"""Flow through a fixed bed of DEM particles, coupled through build_coupling, gives Ergun.
 
 Particles of d = 5 mm sit frozen on a simple cubic lattice of spacing s = 1.1 d
 filling a 1D column (symmetry sides), so the solid fraction is

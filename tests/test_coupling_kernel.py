@@ -1,5 +1,5 @@
 """Particle-to-cell kernels: conservation, placement, symmetry, masks, adjointness,
-bandwidth by hand and cells smaller than the particle (issue 6, thesis §4.2.3)."""
+bandwidth by hand and cells smaller than the particle (thesis §4.2.3)."""
 import math
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""DEM verification: free fall, wall impact, head-on and oblique collisions (issue 5).
+"""DEM verification: free fall, wall impact, head-on and oblique collisions.
 
 Restitution errors of velocity Verlet with the dashpot at the half-step velocity
 are first order in the step, worst case about 2 |ln eta| / N for N steps per

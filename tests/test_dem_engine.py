@@ -1,5 +1,5 @@
 """DEM engine: energy conservation, resting overlap, threads, neighbour list, walls,
-divergence errors, particle edits (issue 5)."""
+divergence errors, particle edits."""
 
 import math
 
@@ -49,8 +49,8 @@ def test_elastic_frictionless_energy_conserved_over_1e4_steps():
     k = 1e4
     dt = float(c.collision_time_s(k, M / 2, 1.0)) / 1000
     p = Particles()
-    x = np.array([[0.006 + 0.012 * i, 0.006 + 0.012 * j, 0.006 + 0.012 * l]
-                  for i in range(3) for j in range(3) for l in range(3)])
+    x = np.array([[0.006 + 0.012 * i, 0.006 + 0.012 * j, 0.006 + 0.012 * q]
+                  for i in range(3) for j in range(3) for q in range(3)])
     p.add(x, D, RHO, 0, v_m_s=rng.uniform(-0.5, 0.5, (27, 3)))
     e = Engine(p, _table(k, 1.0, 0.0), dt, walls=_box(0.036))
     e0 = e.energy()["total_J"]

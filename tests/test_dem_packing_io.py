@@ -1,5 +1,5 @@
 """Packing (insertion, layer counts, pour-and-settle, save/load, layer analysis) and
-VTK output of the DEM (issue 5). The full S1-S3 comparison is marked slow."""
+VTK output of the DEM. The full S1-S3 comparison is marked slow."""
 
 import base64
 import math
@@ -102,7 +102,7 @@ def test_vtu_and_pvd_are_readable_xml_with_the_data(tmp_path):
 
 
 def _compare_s123(results):
-    # Issue 5: interfaces and bed top within 5 % of S1. The solid volumes come from the same counts
+    # Acceptance: interfaces and bed top within 5 % of S1. The solid volumes come from the same counts
     # (Table 5.3), so they must agree far closer than 5 %: 1e-3 (measured 3e-4).
     ref = results["packing_S1"]
     for name in ("packing_S2", "packing_S3"):

@@ -13,32 +13,9 @@ import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-NOT_YET_CLEANED = (
-    "benchmarks/bench_dem_liggghts.py",
-    "benchmarks/bench_fluid_step.py",
-    "benchmarks/bench_fullmodel.py",
-    "benchmarks/bench_wax_layer.py",
-    "benchmarks/dem_packing_springs.py",
-    "fullmodel/dem/__init__.py",
+NOT_YET_CLEANED: tuple[str, ...] = (
     "fullmodel/dem/engine.py",
     "fullmodel/dem/forces.py",
-    "fullmodel/dem/neighbours.py",
-    "fullmodel/fluids/solver.py",
-    "reduced/resolved.py",
-    "tests/test_bed1d.py",
-    "tests/test_coupling_drag.py",
-    "tests/test_coupling_exchange.py",
-    "tests/test_coupling_fixed_bed.py",
-    "tests/test_coupling_kernel.py",
-    "tests/test_dem_collisions.py",
-    "tests/test_dem_engine.py",
-    "tests/test_dem_packing_io.py",
-    "tests/test_fluid_melt_convergence.py",
-    "tests/test_fullmodel_three_fluid.py",
-    "tests/test_gasifier1d.py",
-    "tests/test_gasifier1d_root.py",
-    "tests/test_gasifier1d_steady.py",
-    "toolkit/plan.py",
 )
 """Files (relative to the repository root) with flagged docstrings, comments or strings, not yet cleaned."""
 

@@ -1,9 +1,9 @@
 """A melting three-fluid step converges (fullmodel/fluids/particle_drag.py `push_is_lo`).
 
 The liquid's face particle drag and force take the donor cell upstream of the push on the liquid,
--dp/dn + rho_l g_n. Upstream of the iterate's velocity, a face above a wet cell under a dry one had
-no fixed point (wet donor: it drains; dry donor: K at ALPHA_Q_MIN stops it; at rest: wet again) and
-every melting step ended unconverged after 2 x max_outer outer iterations.
+-dp/dn + rho_l g_n. Taken upstream of the iterate's velocity instead, a face above a wet cell under a
+dry one has no fixed point (wet donor: it drains; dry donor: K at ALPHA_Q_MIN stops it; at rest: wet
+again), and a melting step ends unconverged after 2 x max_outer outer iterations.
 """
 
 from pathlib import Path
@@ -45,9 +45,9 @@ def test_push_donor_is_upstream_of_pressure_and_gravity_not_of_velocity():
 
 def test_melting_three_fluid_steps_converge_within_max_outer():
     """The first four fluid steps of a melting wax parcel (liquid in one cell of a dry column, draining)
-    converge in the plain outer iterations, below max_outer, to the solver's tol (was: 400 iterations,
-    unconverged, liquid momentum residual up to 4; with relax_alpha = 1, steps 3 and 4 still end
-    unconverged on a trace of melt carried up by the gas)."""
+    converge in the plain outer iterations, below max_outer, to the solver's tol (with the donor cell
+    upstream of the velocity they end unconverged; with relax_alpha = 1, steps 3 and 4 end unconverged
+    on a trace of melt carried up by the gas)."""
     run = driver.FullRun(load_scene(CASES / "wax_parcel.toml", BOX), packing_cache=None)
     reports = []
     for _ in range(4):

@@ -1,4 +1,4 @@
-"""Three fluids in the full-model driver (issue 7): gas primary, the wax melt its own liquid phase.
+"""Three fluids in the full-model driver: gas primary, the wax melt its own liquid phase.
 
 Small cases on a 30 mm grid (thesis §5.2.1 mesh) in a box of 3 x 1 x 10 cells: one fixed 11 mm wax
 particle (or parcel) in air at 363.15 K rising at 0.6 m/s (§5.3, Table 5.2), the melt draining to the
@@ -142,7 +142,7 @@ def test_three_fluid_restart_reproduces_the_run(tmp_path):
 
 
 def test_mass_closure_error_is_the_fluid_schemes_own_defect():
-    """At a loose fluid tolerance (1e-6) the mass ledger no longer closes to round-off: what is missing is
+    """At a loose fluid tolerance (1e-6) the mass ledger does not close to round-off: what is missing is
     exactly the solver's reported defect (the unconverged part of the primary's continuity), summed by the
     driver into summary.json; at 1e-9 both are round-off."""
     for tol, floor in ((1e-6, 1e-12), (1e-9, 0.0)):

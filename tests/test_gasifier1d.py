@@ -116,7 +116,7 @@ def test_energy_ledger_reveals_an_unconverged_state(reacting):
     terms = row["energy_terms_W"]
     absolute = sum(abs(v) for v in terms.values())
     assert 1e3 / row["heat_scale_W"] > 1e-3
-    assert absolute > 5.0 * row["heat_scale_W"]            # the old scale (absolute terms) hid errors ~ 9x more
+    assert absolute > 5.0 * row["heat_scale_W"]            # a scale of the absolute terms would hide errors ~ 9x more
     assert steady_residual(row) > 1e-3
     assert abs(row["energy_in_W"] - row["energy_out_W"]) / row["heat_scale_W"] > 1e-3
 

@@ -119,7 +119,7 @@ def test_limiter_burns_the_same_oxygen_with_or_without_a_trace_of_tar(C6H6_kg_s)
 def test_secant_root_held_at_a_bound_is_no_root_and_the_bracket_names_the_cell():
     """A residual that stays positive (T_mix always 10 K above T) has no root in [255, 5800] K: the walk reaches
     the upper bound and gives up instead of returning it as a root (the clamp made its step zero), and the
-    caller's bracket then raises naming the cell, as before the secant."""
+    caller's bracket then raises naming the cell."""
     from cdmelt.toolkit.errors import SolverDivergedError
 
     f, calls = _counted(lambda T: 10.0)

@@ -244,8 +244,7 @@ def test_relaxed_start_reaches_a_state_that_stays():
 
 def test_sweep_stops_where_no_life_ends_and_keeps_the_shaft():
     """In a gas field too cold for anything to burn or melt (every cell at 400 K) no feed layer's life ends:
-    the sweep stops before its first life and leaves the column as it was (the march then takes it on), where
-    it used to raise."""
+    the sweep stops before its first life and leaves the column as it was (the march then takes it on), without raising."""
     sh = Shaft(GasifierParams())
     sh.step()
     sh.gas = sh.gas._replace(T_K=np.full(sh.grid.n, 400.0))

@@ -25,13 +25,15 @@ REACTIVE_MATERIALS = frozenset({"msw", "coal"})
 MELT_SUBSTANCE = {"ice": "water", "wax": "wax_liquid", "msw": "slag_liquid", "slag": "slag_liquid"}
 FLUID_SUBSTANCE = {"water_table_4_1": "water", "air_table_5_1": "air"}
 
-#: Measured wall time per particle step on the development machine (2 cores), from
-#: benchmarks/results/particle_speed_accuracy.csv: lumped 0.0112 s for 118 000 steps; resolved
-#: 0.0666 s for 481 steps at 40 cells (almost independent of the cell count below 160).
+#: Wall time per particle step [s] of the plan's cost estimate (an order of magnitude, not a
+#: promise): the wall time over the steps of the finest-step lumped row and the 40-cell resolved row
+#: of benchmarks/results/particle_speed_accuracy.csv (the resolved cost depends little on the cell
+#: count below 160).
 COST_S_PER_STEP = {"lumped": 9.5e-8, "resolved": 1.4e-4}
 
-#: 1D bed: measured 0.50 s for the wax case (120 cells, 1500 s simulated), benchmarks/bench_bed1d.py;
-#: the implicit integrator's cost grows roughly with cells x simulated time.
+#: 1D bed: wall time per cell and simulated second [s / (cell s)] of the plan's cost estimate, from
+#: the wax case of benchmarks/bench_bed1d.py (120 cells, 1500 s simulated); the implicit integrator's
+#: cost grows roughly with cells x simulated time.
 BED1D_S_PER_CELL_SECOND = 0.50 / (120 * 1500.0)
 
 #: Models this version can run (the rest are planned and reported as not available).

@@ -12,9 +12,9 @@ vtk         ParaView output (.vtu per frame, .pvd series)
 stability   the map of steps per collision x restitution
 
 Threads: a step has two parallel passes, so a run launches two parallel regions
-per step. OpenMP's spinning workers start such short regions several times
-faster than TBB's on a busy machine (measured on the 3011-sphere benchmark: 2
-threads 1.6x one thread with OpenMP, 0.9x with TBB), so OpenMP is preferred
+per step. OpenMP's spinning workers start such short regions faster than TBB's
+(the two layers on the 3011-sphere benchmark, benchmarks/bench_dem_liggghts.py:
+benchmarks/results/dem_bench_liggghts_tbb_layer.log), so OpenMP is preferred
 when numba may choose (no NUMBA_THREADING_LAYER set).
 """
 

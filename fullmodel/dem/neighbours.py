@@ -142,7 +142,7 @@ def carry_history(new_to_old, pair_i, pair_j, old_inc_start, old_inc_pair, old_p
     """Copy the tangential history of pairs that survive a rebuild.
 
     new_to_old maps new particle indices to old ones (sorting, removal). A pair
-    stored as (j, i) before and (i, j) now has its history negated: the history
+    stored as (j, i) in the old list and as (i, j) in the new one has its history negated: the history
     is the displacement of the first particle relative to the second.
     """
     for p in prange(pair_i.shape[0]):

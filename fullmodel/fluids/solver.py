@@ -100,7 +100,8 @@ class SolverSettings:
         floating ice bed: benchmarks/bench_fluid_step.py --tol-study (results/fluid_tol_study.csv).
     method : linear solver ('direct' or 'bicgstab').
     momentum_method : linear solver of the momentum predictor (None: ``method``); 'scaled_bicgstab'
-        (`linsolve.solve`) solves the phase-coupled blocks of three fluids about 100x faster than SuperLU.
+        (`linsolve.solve`: BiCGSTAB on the Jacobi-scaled system, SuperLU where it does not converge)
+        solves the phase-coupled blocks of three fluids without factorising them.
     max_speed_m_s : a face speed above this stops the run (diverged).
     gravity_m_s2 : gravitational acceleration vector.
     alpha_floor : a phase thinner than this keeps a defined velocity and enthalpy through an
@@ -110,12 +111,10 @@ class SolverSettings:
         damps the period-2 cycle of a trace of melt (alpha ~ 1e-11) that the gas drag carries up beside
         a melting particle, which with 1.0 leaves those steps unconverged).
     max_halvings : a step that does not converge in ``max_outer`` iterations is redone from its start
-        as two steps of half the size, each of which may halve again, at most this many times (0: the
-        step ends unconverged, as before). The inertia term grows as the step shrinks, so the halves
-        converge where the whole step stalls (the wax bed at 541 s with 'static' outlet backflow: 1 s steps
-        stalled at a residual of 2e-6; of four 0.5 s steps three converged in 25-51 iterations, one ended at
-        2.2e-7). The halves take the same couplings (rates per second); their flows are summed in the
-        step's report.
+        as two steps of half the size, each of which may halve again, at most this many times (0: no
+        halving, the step ends unconverged). The inertia term grows as the step shrinks, so the halves
+        can converge where the whole step stalls (e.g. the wax bed with 'static' outlet backflow). The
+        halves take the same couplings (rates per second); their flows are summed in the step's report.
     """
 
     algorithm: str = "simplec"
@@ -699,7 +698,7 @@ class FluidSolver:
         sinks = [r > 0 for r in rates]
         state.fields[0].alpha = void - sum(f.alpha for f in state.fields[1:])
         alpha0 = state.fields[0].alpha
-        # volume removed per cell [m^3/s], lagged one iteration; first guess: what flows in now
+        # volume removed per cell [m^3/s], lagged one iteration; first guess: what flows in at the current iterate
         fa = self._flux_alphas(state, void, alpha0)
         removed = [np.where(sk, -r, 0.0) for sk, r in zip(sinks, self._residuals(state, old, fa, S_vol, dt))]
 
