@@ -13,10 +13,7 @@ import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-NOT_YET_CLEANED: tuple[str, ...] = (
-    "fullmodel/dem/engine.py",
-    "fullmodel/dem/forces.py",
-)
+NOT_YET_CLEANED: tuple[str, ...] = ()
 """Files (relative to the repository root) with flagged docstrings, comments or strings, not yet cleaned."""
 
 

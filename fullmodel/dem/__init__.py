@@ -5,6 +5,7 @@ walls       analytic planes and vertical frusta (cylinders, shafts) with open en
 neighbours  cell list, half pair list with skin, incidence for the gather
 forces      pair table, the toolkit contact law, race-free pair and gather loops
 integrate   velocity Verlet (the toolkit.contact scheme)
+kernel_data the NamedTuples of arrays the step kernels take (particles, contacts, walls, ...)
 engine      the driver: run, rebuild, energies, divergence errors
 packing     pour-and-settle layer by layer, save and load packings
 feed        parcels entering a feed region at a mass rate per class

@@ -25,6 +25,7 @@ from . import forces as fo
 from .forces import pair_forces_parallel, pair_forces_range, pair_forces_scatter
 from .integrate import (FINISH, FINISH_AND_DRIFT, FORCES_ONLY, body_forces_range, finish_parallel, finish_range,
                         kick_drift_parallel, kick_drift_range)
+from .kernel_data import ContactArrays, ParticleArrays, StepArrays, StepSettings, WallArrays
 from .neighbours import build_incidence, build_pairs, carry_history, cell_grid, cell_sort, max_cutoff
 from .walls import pack_walls, walls_from_geometry
 
@@ -32,81 +33,58 @@ DONE, REBUILD, OVERLAP, WALL_OVERLAP, SPEED = range(5)
 
 
 @njit(cache=True)
-def _pair_forces(n_chunks, x, v, omega, radius, mass, n_p, cls, table, pair_i, pair_j, hist, pair_f,
-                 pair_c, law, rotation, clip, dt, overlap_limit):
+def _pair_forces(n_chunks, particles, contacts, settings):
     if n_chunks > 1:
-        return pair_forces_parallel(n_chunks, x, v, omega, radius, mass, n_p, cls, table, pair_i, pair_j, hist,
-                                    pair_f, pair_c, law, rotation, clip, dt, overlap_limit)
-    return pair_forces_range(0, pair_i.shape[0], x, v, omega, radius, mass, n_p, cls, table, pair_i, pair_j,
-                             hist, pair_f, pair_c, law, rotation, clip, dt, overlap_limit)
+        return pair_forces_parallel(n_chunks, particles, contacts, settings)
+    return pair_forces_range(0, contacts.pair_i.shape[0], particles, contacts, settings)
 
 
 @njit(cache=True)
-def _finish(n_chunks, mode, x, v, omega, radius, mass, inertia, n_p, rho, cls, F_fluid, rho_fluid, drag, u_fluid,
-            gravity, inc_start, inc_pair, inc_sign, pair_f, pair_c, wall_kinds, wall_params, wall_hist, wall_class,
-            table, law, rotation, clip, dt, overlap_limit, force, torque, x_build, disp2, speed_limit):
+def _finish(n_chunks, mode, particles, contacts, walls, step, settings):
     if n_chunks > 1:
-        return finish_parallel(n_chunks, mode, x, v, omega, radius, mass, inertia, n_p, rho, cls, F_fluid,
-                               rho_fluid, drag, u_fluid, gravity, inc_start, inc_pair, inc_sign, pair_f, pair_c,
-                               wall_kinds, wall_params, wall_hist, wall_class, table, law, rotation, clip, dt,
-                               overlap_limit, force, torque, x_build, disp2, speed_limit)
-    return finish_range(0, x.shape[0], mode, x, v, omega, radius, mass, inertia, n_p, rho, cls, F_fluid,
-                        rho_fluid, drag, u_fluid, gravity, inc_start, inc_pair, inc_sign, pair_f, pair_c, wall_kinds,
-                        wall_params, wall_hist, wall_class, table, law, rotation, clip, dt, overlap_limit,
-                        force, torque, x_build, disp2, speed_limit)
+        return finish_parallel(n_chunks, mode, particles, contacts, walls, step, settings)
+    return finish_range(0, particles.x.shape[0], mode, particles, contacts, walls, step, settings)
 
 
 @njit(cache=True)
-def _advance(n_steps, started, n_chunks, x, v, omega, radius, mass, inertia, n_p, rho, cls, F_fluid, rho_fluid,
-             drag, u_fluid, gravity, force, torque, x_build, disp2, half_skin2, inc_start, inc_pair, inc_sign, pair_i,
-             pair_j, hist, pair_f, pair_c, wall_kinds, wall_params, wall_hist, wall_class, table, law, rotation, clip,
-             dt, overlap_limit, speed_limit):
+def _advance(n_steps, started, n_chunks, particles, contacts, walls, step, settings):
     """Up to n_steps steps; returns (steps completed, status).
 
-    `started`: the first half kick and drift of the first step are done already
-    (after a REBUILD return). Status REBUILD: the next step has drifted and the
-    list must be rebuilt before its forces; OVERLAP: a pair overlaps too much in
-    the next step (its forces computed, not applied); WALL_OVERLAP: a wall
-    overlap too large at the last completed step; SPEED: a particle too fast in
-    the drift of the next step.
+    `particles`, `contacts`, `walls`, `step`, `settings`: the groups of `kernel_data`
+    (`Engine._kernel_args`). `started`: the first half kick and drift of the first
+    step are done already (after a REBUILD return). Status REBUILD: the next step
+    has drifted and the list must be rebuilt before its forces; OVERLAP: a pair
+    overlaps too much in the next step (its forces computed, not applied);
+    WALL_OVERLAP: a wall overlap too large at the last completed step; SPEED: a
+    particle too fast in the drift of the next step.
     """
-    n = x.shape[0]
+    n = particles.x.shape[0]
+    disp2 = step.disp2
     if not started:
         if n_chunks > 1:
-            bad = kick_drift_parallel(n_chunks, x, v, omega, force, torque, drag, u_fluid, mass, inertia, x_build,
-                                      disp2, dt, rotation, radius, speed_limit)
+            bad = kick_drift_parallel(n_chunks, particles, step, settings)
         else:
-            bad = kick_drift_range(0, n, x, v, omega, force, torque, drag, u_fluid, mass, inertia, x_build, disp2,
-                                   dt, rotation, radius, speed_limit)
+            bad = kick_drift_range(0, n, particles, step, settings)
         if bad > 0:
             return 0, SPEED
     for k in range(n_steps):
-        if n > 0 and np.max(disp2) > half_skin2:
+        if n > 0 and np.max(disp2) > settings.half_skin2:
             return k, REBUILD
         mode = FINISH_AND_DRIFT if k < n_steps - 1 else FINISH
         if n_chunks == 1:
             # one thread: pair forces added straight to the particles (bitwise the gather's sums)
-            body_forces_range(0, n, mass, rho, rho_fluid, F_fluid, gravity, force, torque)
-            if pair_forces_scatter(x, v, omega, radius, mass, n_p, cls, table, pair_i, pair_j, hist, force, torque,
-                                   law, rotation, clip, dt, overlap_limit) > 0:
+            body_forces_range(0, n, particles, step, settings)
+            if pair_forces_scatter(particles, contacts, step, settings) > 0:
                 return k, OVERLAP
-            wall_bad, speed_bad = finish_range(0, n, mode, x, v, omega, radius, mass, inertia, n_p, rho, cls, F_fluid,
-                                               rho_fluid, drag, u_fluid, gravity, inc_start, inc_pair, inc_sign,
-                                               pair_f, pair_c, wall_kinds, wall_params, wall_hist, wall_class, table,
-                                               law, rotation, clip, dt, overlap_limit, force, torque, x_build, disp2,
-                                               speed_limit, True)
+            wall_bad, speed_bad = finish_range(0, n, mode, particles, contacts, walls, step, settings, True)
             if wall_bad > 0:
                 return k + 1, WALL_OVERLAP
             if speed_bad > 0:
                 return k + 1, SPEED
             continue
-        if _pair_forces(n_chunks, x, v, omega, radius, mass, n_p, cls, table, pair_i, pair_j, hist, pair_f,
-                        pair_c, law, rotation, clip, dt, overlap_limit) > 0:
+        if _pair_forces(n_chunks, particles, contacts, settings) > 0:
             return k, OVERLAP
-        wall_bad, speed_bad = _finish(n_chunks, mode, x, v, omega, radius, mass, inertia, n_p, rho, cls, F_fluid,
-                                      rho_fluid, drag, u_fluid, gravity, inc_start, inc_pair, inc_sign, pair_f, pair_c,
-                                      wall_kinds, wall_params, wall_hist, wall_class, table, law, rotation, clip,
-                                      dt, overlap_limit, force, torque, x_build, disp2, speed_limit)
+        wall_bad, speed_bad = _finish(n_chunks, mode, particles, contacts, walls, step, settings)
         if wall_bad > 0:
             return k + 1, WALL_OVERLAP
         if speed_bad > 0:
@@ -237,28 +215,28 @@ class Engine:
         self.time_s = self.step_count * self.dt_s
 
     def _kernel_args(self):
+        """The kernels' groups (`kernel_data`): particles, contacts, walls, step arrays, settings.
+
+        Views of the current arrays; built anew after each list rebuild, which replaces them.
+        """
         p = self.p
-        return (p.x, p.v, p.omega, p.radius_m, p.mass_kg, p.inertia_kg_m2, p.n_p, p.rho, p.cls, p.F_fluid_N,
-                p.rho_fluid_kg_m3, p.drag_coef_kg_s, p.u_fluid_m_s, self.gravity, self.force, self.torque,
-                self.x_build, self.disp2, (0.5 * self.skin_m) ** 2, self.inc_start, self.inc_pair, self.inc_sign,
-                self.pair_i, self.pair_j, self.hist, self.pair_f, self.pair_c, self.wall_kinds, self.wall_params,
-                self.wall_hist, self.table.wall, self.table.table, self.law, self.rotation, self.clip_tensile,
-                self.dt_s, self.overlap_limit, self.speed_limit)
+        particles = ParticleArrays(p.x, p.v, p.omega, p.radius_m, p.mass_kg, p.inertia_kg_m2, p.n_p, p.rho, p.cls,
+                                   p.F_fluid_N, p.rho_fluid_kg_m3, p.drag_coef_kg_s, p.u_fluid_m_s)
+        contacts = ContactArrays(self.pair_i, self.pair_j, self.hist, self.pair_f, self.pair_c, self.inc_start,
+                                 self.inc_pair, self.inc_sign)
+        walls = WallArrays(self.wall_kinds, self.wall_params, self.wall_hist)
+        step = StepArrays(self.force, self.torque, self.x_build, self.disp2)
+        settings = StepSettings(self.table.table, self.table.wall, self.law, self.rotation, self.clip_tensile,
+                                self.dt_s, self.overlap_limit, self.speed_limit, self.gravity,
+                                (0.5 * self.skin_m) ** 2)
+        return particles, contacts, walls, step, settings
 
     def _compute_forces(self):
         """Forces at the current state (start of a run); raises if an overlap is too large."""
-        p = self.p
+        particles, contacts, walls, step, settings = self._kernel_args()
         threads = self._chunks()
-        bad = _pair_forces(threads, p.x, p.v, p.omega, p.radius_m, p.mass_kg, p.n_p, p.cls, self.table.table,
-                           self.pair_i, self.pair_j, self.hist, self.pair_f, self.pair_c, self.law,
-                           self.rotation, self.clip_tensile, self.dt_s, self.overlap_limit)
-        wall_bad, _ = _finish(threads, FORCES_ONLY, p.x, p.v, p.omega, p.radius_m, p.mass_kg, p.inertia_kg_m2,
-                              p.n_p, p.rho, p.cls, p.F_fluid_N, p.rho_fluid_kg_m3, p.drag_coef_kg_s,
-                              p.u_fluid_m_s, self.gravity, self.inc_start,
-                              self.inc_pair, self.inc_sign, self.pair_f, self.pair_c, self.wall_kinds,
-                              self.wall_params, self.wall_hist, self.table.wall, self.table.table, self.law,
-                              self.rotation, self.clip_tensile, self.dt_s, self.overlap_limit, self.force,
-                              self.torque, self.x_build, self.disp2, self.speed_limit)
+        bad = _pair_forces(threads, particles, contacts, settings)
+        wall_bad, _ = _finish(threads, FORCES_ONLY, particles, contacts, walls, step, settings)
         if bad + wall_bad > 0:
             self._raise_overlap(self.step_count)
 
@@ -331,7 +309,7 @@ class Engine:
     # ------------------------------------------------------------- diagnostics
 
     def contacts(self):
-        """Pairs in contact now: (pid_i, pid_j, overlap_m) arrays."""
+        """Pairs in contact at the current state: (pid_i, pid_j, overlap_m) arrays."""
         p = self.p
         d = np.linalg.norm(p.x[self.pair_j] - p.x[self.pair_i], axis=1)
         overlap = p.radius_m[self.pair_i] + p.radius_m[self.pair_j] - d

@@ -27,7 +27,7 @@ particle writing only its own force): no races, and the same sums in the same or
 any number of threads, so results are bitwise identical with 1 and 2 threads.
 Each kernel works on an index range; a `prange` over chunks spreads the ranges
 over the threads, and one thread calls the range kernel directly (no parallel
-launch, which costs tens of microseconds on a busy machine).
+launch, whose start-up would cost more than a small system's step).
 """
 
 from __future__ import annotations
@@ -182,37 +182,51 @@ def contact_nb(row, s, m12, overlap, nx, ny, nz, vrx, vry, vrz, hx, hy, hz, law,
 
 
 @njit(cache=True)
-def pair_forces_range(lo, hi, x, v, omega, radius, mass, n_p, cls, table, pair_i, pair_j, hist,
-                      pair_f, pair_c, law, rotation, clip, dt, overlap_limit):
-    """Forces of the listed pairs lo..hi-1 into their own slots; returns how many
-    overlap by more than `overlap_limit` times the smaller radius."""
-    return _pair_pass(lo, hi, x, v, omega, radius, mass, n_p, cls, table, pair_i, pair_j, hist, pair_f, pair_c,
-                      False, law, rotation, clip, dt, overlap_limit)
+def pair_forces_range(lo, hi, particles, contacts, settings):
+    """Forces of the listed pairs lo..hi-1 into their own slots (`contacts.pair_f`, `contacts.pair_c`);
+    returns how many overlap by more than `settings.overlap_limit` times the smaller radius.
+
+    `particles`, `contacts`, `settings`: `kernel_data.ParticleArrays`, `ContactArrays`, `StepSettings`.
+    """
+    return _pair_pass(lo, hi, particles, contacts, settings, contacts.pair_f, contacts.pair_c, False)
 
 
 @njit(cache=True)
-def pair_forces_scatter(x, v, omega, radius, mass, n_p, cls, table, pair_i, pair_j, hist, force, couple, law,
-                        rotation, clip, dt, overlap_limit):
+def pair_forces_scatter(particles, contacts, step, settings):
     """One-thread pass over all pairs in list order that adds each pair's force to
     force[i], subtracts it from force[j] and adds its c to couple[i] and couple[j]
-    (start them with `integrate.body_forces_range`).
+    (force, couple = `step.force`, `step.torque`; start them with `integrate.body_forces_range`).
 
     Every particle receives its pairs in increasing pair index, the order in which
     the gather of `integrate.finish_range` sums the pair slots, and a pair out of
     contact adds its zeros as the gather does (x + 0.0 turns -0.0 into 0.0), so the
     sums are bitwise those of the slot path without writing and re-reading the
-    slots. Returns how many pairs overlap by more than `overlap_limit` of the
+    slots. Returns how many pairs overlap by more than `settings.overlap_limit` of the
     smaller radius.
     """
-    return _pair_pass(0, pair_i.shape[0], x, v, omega, radius, mass, n_p, cls, table, pair_i, pair_j, hist, force,
-                      couple, True, law, rotation, clip, dt, overlap_limit)
+    return _pair_pass(0, contacts.pair_i.shape[0], particles, contacts, settings, step.force, step.torque, True)
 
 
 @njit(cache=True)
-def _pair_pass(lo, hi, x, v, omega, radius, mass, n_p, cls, table, pair_i, pair_j, hist, out_f, out_c, scatter,
-               law, rotation, clip, dt, overlap_limit):
+def _pair_pass(lo, hi, particles, contacts, settings, out_f, out_c, scatter):
     """Pairs lo..hi-1: with `scatter` false, force and c of pair p into out_f[p],
     out_c[p]; with `scatter` true, added to the particles' rows of out_f, out_c."""
+    x = particles.x
+    v = particles.v
+    omega = particles.omega
+    radius = particles.radius
+    mass = particles.mass
+    n_p = particles.n_p
+    cls = particles.cls
+    pair_i = contacts.pair_i
+    pair_j = contacts.pair_j
+    hist = contacts.hist
+    table = settings.table
+    law = settings.law
+    rotation = settings.rotation
+    clip = settings.clip
+    dt = settings.dt
+    overlap_limit = settings.overlap_limit
     n_bad = 0
     for p in range(lo, hi):
         i = pair_i[p]
@@ -286,15 +300,12 @@ def _pair_pass(lo, hi, x, v, omega, radius, mass, n_p, cls, table, pair_i, pair_
 
 
 @njit(parallel=True, cache=True)
-def pair_forces_parallel(n_chunks, x, v, omega, radius, mass, n_p, cls, table, pair_i, pair_j, hist,
-                         pair_f, pair_c, law, rotation, clip, dt, overlap_limit):
+def pair_forces_parallel(n_chunks, particles, contacts, settings):
     """`pair_forces_range` over all pairs in `n_chunks` chunks spread over the threads."""
-    n = pair_i.shape[0]
+    n = contacts.pair_i.shape[0]
     n_bad = 0
     for c in prange(n_chunks):
-        n_bad += pair_forces_range(c * n // n_chunks, (c + 1) * n // n_chunks, x, v, omega, radius, mass,
-                                   n_p, cls, table, pair_i, pair_j, hist, pair_f, pair_c, law, rotation,
-                                   clip, dt, overlap_limit)
+        n_bad += pair_forces_range(c * n // n_chunks, (c + 1) * n // n_chunks, particles, contacts, settings)
     return n_bad
 
 

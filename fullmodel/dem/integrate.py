@@ -61,10 +61,24 @@ def _half_kick(i, v, force, drag, u_fluid, h):
 
 
 @njit(cache=True, inline="always")
-def _kick_drift_one(i, x, v, omega, force, torque, drag, u_fluid, mass, inertia, x_build, disp2, dt, rotation,
-                    radius, speed_limit):
+def _kick_drift_one(i, particles, step, settings):
     """First half kick and drift of particle i; returns 1 if it moves more than
-    `speed_limit` radii, else 0; disp2[i] = squared displacement since the list build."""
+    `settings.speed_limit` radii, else 0; step.disp2[i] = squared displacement since the list build."""
+    x = particles.x
+    v = particles.v
+    omega = particles.omega
+    mass = particles.mass
+    inertia = particles.inertia
+    radius = particles.radius
+    drag = particles.drag
+    u_fluid = particles.u_fluid
+    force = step.force
+    torque = step.torque
+    x_build = step.x_build
+    disp2 = step.disp2
+    dt = settings.dt
+    rotation = settings.rotation
+    speed_limit = settings.speed_limit
     _half_kick(i, v, force, drag, u_fluid, 0.5 * dt / mass[i])
     v0 = v[i, 0]
     v1 = v[i, 1]
@@ -85,32 +99,62 @@ def _kick_drift_one(i, x, v, omega, force, torque, drag, u_fluid, mass, inertia,
 
 
 @njit(cache=True)
-def kick_drift_range(lo, hi, x, v, omega, force, torque, drag, u_fluid, mass, inertia, x_build, disp2, dt, rotation,
-                     radius, speed_limit):
-    """First half kick and drift of particles lo..hi-1; returns how many are too fast."""
+def kick_drift_range(lo, hi, particles, step, settings):
+    """First half kick and drift of particles lo..hi-1; returns how many are too fast.
+
+    `particles`, `step`, `settings`: `kernel_data.ParticleArrays`, `StepArrays`, `StepSettings`.
+    """
     n_bad = 0
     for i in range(lo, hi):
-        n_bad += _kick_drift_one(i, x, v, omega, force, torque, drag, u_fluid, mass, inertia, x_build, disp2, dt,
-                                 rotation, radius, speed_limit)
+        n_bad += _kick_drift_one(i, particles, step, settings)
     return n_bad
 
 
 @njit(cache=True)
-def finish_range(lo, hi, mode, x, v, omega, radius, mass, inertia, n_p, rho, cls, F_fluid, rho_fluid, drag,
-                 u_fluid, gravity, inc_start, inc_pair, inc_sign, pair_f, pair_c, wall_kinds, wall_params, wall_hist,
-                 wall_class, table, law, rotation, clip, dt, overlap_limit, force, torque, x_build, disp2,
-                 speed_limit, summed=False):
+def finish_range(lo, hi, mode, particles, contacts, walls, step, settings, summed=False):
     """Per particle lo..hi-1: total force and torque (gravity with buoyancy, the fluid
     hook, its pairs summed in list order, its walls; the implicit drag is not part
-    of `force`); with `mode` >= FINISH the second half kick; with FINISH_AND_DRIFT also the first half kick and drift of
-    the next step. Each particle writes only its own entries.
+    of `step.force`); with `mode` >= FINISH the second half kick; with FINISH_AND_DRIFT also the first half
+    kick and drift of the next step. Each particle writes only its own entries.
 
-    With `summed` the body and pair terms are in `force` and the pair couples in
-    `torque` already (`body_forces_range`, `forces.pair_forces_scatter`): the
+    `particles`, `contacts`, `walls`, `step`, `settings`: the groups of `kernel_data`.
+    With `summed` the body and pair terms are in `step.force` and the pair couples in
+    `step.torque` already (`body_forces_range`, `forces.pair_forces_scatter`): the
     gather is skipped and the pair slots are not read.
 
-    Returns (wall overlaps beyond `overlap_limit` radii, particles too fast).
+    Returns (wall overlaps beyond `settings.overlap_limit` radii, particles too fast).
     """
+    x = particles.x
+    v = particles.v
+    omega = particles.omega
+    radius = particles.radius
+    mass = particles.mass
+    inertia = particles.inertia
+    n_p = particles.n_p
+    rho = particles.rho
+    cls = particles.cls
+    F_fluid = particles.F_fluid
+    rho_fluid = particles.rho_fluid
+    drag = particles.drag
+    u_fluid = particles.u_fluid
+    inc_start = contacts.inc_start
+    inc_pair = contacts.inc_pair
+    inc_sign = contacts.inc_sign
+    pair_f = contacts.pair_f
+    pair_c = contacts.pair_c
+    wall_kinds = walls.kinds
+    wall_params = walls.params
+    wall_hist = walls.hist
+    force = step.force
+    torque = step.torque
+    table = settings.table
+    wall_class = settings.wall_class
+    law = settings.law
+    rotation = settings.rotation
+    clip = settings.clip
+    dt = settings.dt
+    overlap_limit = settings.overlap_limit
+    gravity = settings.gravity
     wall_bad = 0
     speed_bad = 0
     for i in range(lo, hi):
@@ -187,16 +231,22 @@ def finish_range(lo, hi, mode, x, v, omega, radius, mass, inertia, n_p, rho, cls
             omega[i, 1] += hr * ty
             omega[i, 2] += hr * tz
         if mode == FINISH_AND_DRIFT:
-            speed_bad += _kick_drift_one(i, x, v, omega, force, torque, drag, u_fluid, mass, inertia, x_build,
-                                         disp2, dt, rotation, radius, speed_limit)
+            speed_bad += _kick_drift_one(i, particles, step, settings)
     return wall_bad, speed_bad
 
 
 @njit(cache=True)
-def body_forces_range(lo, hi, mass, rho, rho_fluid, F_fluid, gravity, force, couple):
-    """force_i = gravity with buoyancy plus the fluid hook and couple_i = 0 for
+def body_forces_range(lo, hi, particles, step, settings):
+    """step.force_i = gravity with buoyancy plus the fluid hook and step.torque_i = 0 for
     particles lo..hi-1: the first terms of the sums of `finish_range`, for
     `forces.pair_forces_scatter` to add the pairs to."""
+    mass = particles.mass
+    rho = particles.rho
+    rho_fluid = particles.rho_fluid
+    F_fluid = particles.F_fluid
+    gravity = settings.gravity
+    force = step.force
+    couple = step.torque
     for i in range(lo, hi):
         g_eff = mass[i] * (1.0 - rho_fluid[i] / rho[i])
         force[i, 0] = g_eff * gravity[0] + F_fluid[i, 0]
@@ -208,31 +258,24 @@ def body_forces_range(lo, hi, mass, rho, rho_fluid, F_fluid, gravity, force, cou
 
 
 @njit(parallel=True, cache=True)
-def kick_drift_parallel(n_chunks, x, v, omega, force, torque, drag, u_fluid, mass, inertia, x_build, disp2, dt,
-                        rotation, radius, speed_limit):
+def kick_drift_parallel(n_chunks, particles, step, settings):
     """`kick_drift_range` over all particles in chunks spread over the threads."""
-    n = x.shape[0]
+    n = particles.x.shape[0]
     n_bad = 0
     for c in prange(n_chunks):
-        n_bad += kick_drift_range(c * n // n_chunks, (c + 1) * n // n_chunks, x, v, omega, force, torque, drag,
-                                  u_fluid, mass, inertia, x_build, disp2, dt, rotation, radius, speed_limit)
+        n_bad += kick_drift_range(c * n // n_chunks, (c + 1) * n // n_chunks, particles, step, settings)
     return n_bad
 
 
 @njit(parallel=True, cache=True)
-def finish_parallel(n_chunks, mode, x, v, omega, radius, mass, inertia, n_p, rho, cls, F_fluid, rho_fluid, drag,
-                    u_fluid, gravity, inc_start, inc_pair, inc_sign, pair_f, pair_c, wall_kinds, wall_params,
-                    wall_hist, wall_class, table, law, rotation, clip, dt, overlap_limit, force, torque,
-                    x_build, disp2, speed_limit):
+def finish_parallel(n_chunks, mode, particles, contacts, walls, step, settings):
     """`finish_range` over all particles in chunks spread over the threads."""
-    n = x.shape[0]
+    n = particles.x.shape[0]
     wall_bad = 0
     speed_bad = 0
     for c in prange(n_chunks):
-        w, s = finish_range(c * n // n_chunks, (c + 1) * n // n_chunks, mode, x, v, omega, radius, mass, inertia,
-                            n_p, rho, cls, F_fluid, rho_fluid, drag, u_fluid, gravity, inc_start, inc_pair,
-                            inc_sign, pair_f, pair_c, wall_kinds, wall_params, wall_hist, wall_class, table, law,
-                            rotation, clip, dt, overlap_limit, force, torque, x_build, disp2, speed_limit)
+        w, s = finish_range(c * n // n_chunks, (c + 1) * n // n_chunks, mode, particles, contacts, walls, step,
+                            settings)
         wall_bad += w
         speed_bad += s
     return wall_bad, speed_bad
