@@ -206,9 +206,12 @@ class Engine:
                 self._raise_overlap(self.step_count + (1 if status == OVERLAP else 0))
 
     def _chunks(self):
-        """Number of chunks (threads) the kernels split the work into."""
+        """Number of chunks the kernels split the work into: the threads for a large system, and never fewer
+        than 2, since the chunked path (pair forces in per-pair slots, gathered per particle) gives the same
+        bits as the single-chunk one (forces added pair by pair) and runs faster even on one thread
+        (benchmarks/results/dem_chunks_one_thread.md)."""
         threads = numba.get_num_threads()
-        return threads if len(self.p) >= threads * self.parallel_min_particles else 1
+        return max(2, threads if len(self.p) >= threads * self.parallel_min_particles else 1)
 
     def _count(self, steps):
         self.step_count += steps
