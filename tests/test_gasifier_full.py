@@ -140,3 +140,15 @@ def test_a_restart_continues_the_run_bit_for_bit_and_refuses_changed_physics(tmp
     with pytest.raises(CheckpointError, match=r"gasifier.f_h changed from 0.3 to 0.5"):
         run_scene(load_scene(scene_path, ["numerics.output_interval_s=0.2", "gasifier.f_h=0.5"]), part,
                   restart_from=part)
+
+
+def test_each_tuyere_feeds_the_wall_cell_nearest_its_azimuth(tmp_path):
+    from cdmelt.fullmodel.gasifier.build import build_grid, tuyere_cells
+
+    grid = build_grid(load_scene(small_shaft_scene(tmp_path)))
+    four = tuyere_cells(grid, 0.15, (0.0, 90.0, 180.0, 270.0), "main_tuyere_height_m")
+    assert four.sum() == 4 and np.all(np.argwhere(four)[:, 2] == 1)      # the layer of z = 0.15 m (0.1 m cells)
+    x, y = grid.centers_m(0), grid.centers_m(1)
+    (i, j, _), = np.argwhere(tuyere_cells(grid, 0.15, (90.0,), "main_tuyere_height_m"))
+    assert y[j] == y.max() and abs(x[i]) == np.abs(x).min()                # +y side, the wall cell nearest x = 0
+    assert not grid.solid_mask[four].any()
