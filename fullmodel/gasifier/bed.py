@@ -424,7 +424,7 @@ class ReactingBed:
         return flows
 
     def _parcel_step(self, p, G, fr, dt) -> dict:
-        """Step 4 of the module docstring; returns the discarded solids' flow."""
+X
         g, st = self.parts.grid, self.parts.state
         S = self.law_state_array()
         cid = self._class_id()
