@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import time
-import tomllib
 from pathlib import Path
 
 from cdmelt.reduced.bed1d import run_scene
@@ -15,6 +14,7 @@ from cdmelt.toolkit.scene import load_scene
 from .cases_particle import CASES
 from .plotting import figure, save
 from .registry import CaseResult, PerfPoint, case, check_below, check_rel, check_true, reported
+from .studies import SWEEPS, run_study
 
 WAX_LAYER = "layer1_wax"
 GRIDS = (14, 28, 56, 120)
@@ -113,19 +113,18 @@ def wax_bed_1d(out: Path) -> CaseResult:
 def ice_bed_1d(out: Path) -> CaseResult:
     title = "Floating ice bed (thesis §4.3.1) along the flow: bed mass for the inlet conditions"
     res = CaseResult("ice_bed_1d", title)
-    sweep = tomllib.loads((CASES / "sweeps" / "ice_bed_floating_conditions.toml").read_text())
     res.setup = ("231 ice spheres of 26.2 mm spread along the 0.3 m channel (1D reading of §4.3.1; flow bypassing "
-                 "the floating bed is not modelled). Five runs cover the thesis's six cases.")
+                 "the floating bed is not modelled). Five runs cover the thesis's six cases, each a case of the "
+                 "sweep ice_bed_floating_conditions.toml (folders and sweep.csv here).")
     half = {}
     fig, ax = figure()
-    for s in sweep["set"]:
-        scene = load_scene(CASES / "ice_bed_floating.toml", s["overrides"])
-        r = run_scene(scene)
-        res.ledger[f"bed1d {s['label']}"] = r.ledger["energy_closure_error"]
-        half[s["label"]] = r.metrics["half_melted_s:layer0_ice"]
-        res.checks.append(reported(f"half of the bed melted [s] ({s['label']})", "bed1d", half[s["label"]],
+    for c in run_study(SWEEPS / "ice_bed_floating_conditions.toml", out, model="bed1d"):
+        res.ledger[f"bed1d {c.label}"] = float(c.summary["ledger"]["energy_closure_error"])
+        half[c.label] = c.metric("half_melted_s:layer0_ice")
+        res.checks.append(reported(f"half of the bed melted [s] ({c.label})", "bed1d", half[c.label],
                                    "no digitised data (Figures 4.6, 4.7)"))
-        ax.plot(r.timeseries["t_s"], r.timeseries["solid_ice_kg"], label=s["label"])
+        ts = c.timeseries()
+        ax.plot(ts["t_s"], ts["solid_ice_kg"], label=c.label)
     res.physics["ice_bed_floating"] = make_plan(load_scene(CASES / "ice_bed_floating.toml")).active_physics()
     velocity = half["v0.1_T303.15"] < half["v0.05_T303.15"] < half["v0.01_T303.15"]
     temperature = half["v0.1_T303.15"] < half["v0.1_T293.15"] < half["v0.1_T283.15"]

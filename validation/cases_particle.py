@@ -16,6 +16,7 @@ from cdmelt.toolkit.scene import load_scene
 
 from .plotting import figure, save
 from .registry import (CaseResult, PerfPoint, case, check_below, check_rel, check_true, reported)
+from .studies import SWEEPS, run_study
 
 CASES = Path(__file__).resolve().parent / "cases"
 
@@ -104,20 +105,16 @@ def single_ice_sphere(out: Path) -> CaseResult:
                  " the lumped model runs here, the resolved model in its own case.")
     fig, (ax1, ax2) = figure(ncols=2)
     times = {}
-    for nusselt in ("ranz_marshall", "whitaker", "melissari_argyropoulos"):
-        sc = case_scene("single_ice_sphere", ["numerics.dt_s=0.01", "numerics.output_interval_s=1.0",
-                                          f"physics.nusselt='{nusselt}'"])
-        t0 = time.perf_counter()
-        run = single.run_scene(sc, "lumped")
-        wall = time.perf_counter() - t0
-        r = run.per_class["ice"]
-        times[nusselt] = r.t_removed_s
-        res.ledger[f"lumped {nusselt}"] = r.ledger_error
-        res.wall_s[f"lumped {nusselt}"] = wall
-        res.checks.append(reported(f"time to removal at beta = 0.95 [s] ({nusselt})", "lumped", r.t_removed_s,
+    for c in run_study(SWEEPS / "single_ice_sphere_nusselt.toml", out):
+        nusselt = c.values["physics.nusselt"]
+        times[nusselt] = c.metric("ice", "t_removed_s")
+        res.ledger[f"lumped {nusselt}"] = c.metric("ice", "ledger_error")
+        res.wall_s[f"lumped {nusselt}"] = float(c.summary["wall_time_s"])
+        res.checks.append(reported(f"time to removal at beta = 0.95 [s] ({nusselt})", "lumped", times[nusselt],
                                    "no experimental data digitised (Figure 4.2)"))
-        ax1.plot(r.columns["t_s"], r.columns["diameter_m"] * 1e3, label=nusselt)
-        ax2.plot(r.columns["t_s"], r.columns["heat_rate_W"], label=nusselt)
+        ts = c.timeseries()
+        ax1.plot(ts["t_s"], ts["diameter_m"] * 1e3, label=nusselt)
+        ax2.plot(ts["t_s"], ts["heat_rate_W"], label=nusselt)
     spread = (max(times.values()) - min(times.values())) / times["ranz_marshall"]
     res.checks.append(reported("spread of removal time over the three Nusselt laws [-]", "lumped", spread,
                                "the three laws give Nu = 56 / 65 / 46 at Re = 2686, a ~40 % spread"))

@@ -1,5 +1,5 @@
-"""Run a sweep on a Dask client: skip finished cases, submit the rest, collect their records, keep
-``sweep.csv`` current, show progress.
+"""Run a sweep on a Dask client (or, one case after the other, in this process): skip finished cases, submit
+the rest, collect their records, keep ``sweep.csv`` current, show progress.
 
 A case is finished when its folder's ``case.json`` says ``done`` with the hash of its scene and overrides
 (:func:`cdmelt.sweep.design.case_hash`); failed, interrupted, changed and new cases are run. A case that
@@ -16,6 +16,7 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
+from cdmelt.toolkit.errors import ConfigError
 from cdmelt.toolkit.results import atomic_write_text
 
 from . import runner as case_runner
@@ -63,11 +64,15 @@ def _running(client, keys: set) -> int:
 
 
 def run_sweep(sweep: Sweep | str | Path, out: str | Path, client=None, progress: bool = True,
-              **cluster_options) -> SweepResult:
+              in_process: bool = False, **cluster_options) -> SweepResult:
     """Run the cases of ``sweep`` (a :class:`Sweep` or a sweep file) into folders ``out/<label>`` and write
     ``out/sweep.csv``. ``client``: a ``distributed.Client`` to use; without one a cluster is opened from
     ``cluster_options`` (:func:`cdmelt.sweep.cluster.open_client`: ``workers``, ``scheduler``, ``queue``,
-    ``jobs``; the sweep's ``[cluster]`` table configures a queue) and closed at the end."""
+    ``jobs``; the sweep's ``[cluster]`` table configures a queue) and closed at the end. ``in_process``:
+    no cluster; the cases run one after the other in this process (the synchronous scheduler of one
+    worker), with the same folders, records, skipping and table."""
+    if in_process and (client is not None or cluster_options):
+        raise ConfigError("run_sweep: in_process runs the cases here; it takes no client or cluster options")
     if not isinstance(sweep, Sweep):
         sweep = load_sweep(sweep)
     out = Path(out).resolve()
@@ -93,7 +98,9 @@ def run_sweep(sweep: Sweep | str | Path, out: str | Path, client=None, progress:
         return table
 
     write_table(out, sweep.keys, rows())
-    if todo:
+    if todo and in_process:
+        _run_here(sweep, todo, out, hashes, records, rows, progress, skipped)
+    elif todo:
         if client is None:
             from .cluster import open_client
 
@@ -106,6 +113,22 @@ def run_sweep(sweep: Sweep | str | Path, out: str | Path, client=None, progress:
     status = [r["status"] for r in final]
     return SweepResult(out, final, done=status.count("done") - skipped, failed=status.count("failed"),
                        skipped=skipped, pending=status.count("pending"))
+
+
+def _run_here(sweep, todo, out, hashes, records, rows, progress, skipped) -> None:
+    from tqdm import tqdm
+
+    failed = 0
+    with tqdm(total=len(sweep.cases), initial=skipped, desc="sweep", unit="case", disable=not progress,
+              dynamic_ncols=True) as bar:
+        for c in todo:
+            rec = case_runner.run_case(sweep.runner, str(sweep.scene_path), c.overrides, str(out / c.label),
+                                       hashes[c.label], sweep.model, c.label)
+            records[c.label] = rec
+            failed += rec["status"] != case_runner.DONE
+            bar.update(1)
+            bar.set_postfix(done=len(records) - failed, failed=failed, refresh=True)
+            write_table(out, sweep.keys, rows())
 
 
 def _run_on(client, sweep, todo, out, hashes, records, rows, progress, skipped) -> None:

@@ -39,8 +39,13 @@ def _run_cli(scene_path: str, overrides: tuple, out: Path, model: str | None) ->
     if model:
         argv += ["--model", model]
     args = cli.build_parser().parse_args(argv)
-    logging.getLogger("cdmelt").setLevel(logging.ERROR)      # warnings: see `cdmelt plan`
-    args.func(args)
+    logger = logging.getLogger("cdmelt")
+    level = logger.level
+    logger.setLevel(logging.ERROR)      # warnings: see `cdmelt plan`
+    try:
+        args.func(args)
+    finally:
+        logger.setLevel(level)          # a case run in the caller's process leaves its logging as it was
 
 
 def _run_gasifier_steady(scene_path: str, overrides: tuple, out: Path, model: str | None) -> None:
