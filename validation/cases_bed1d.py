@@ -19,6 +19,8 @@ from .studies import SWEEPS, run_study
 WAX_LAYER = "layer1_wax"
 GRIDS = (14, 28, 56, 120)
 REFERENCE_GRID = 448
+#: The runs of sweeps/wax_bed_heat_laws.toml (case label -> the name the checks give it).
+WAX_BED_RUNS = {"wakao_kaguei": "Wakao-Kaguei", "ranz_marshall": "Ranz-Marshall", "latent_heat_off": "latent heat off"}
 
 
 def _ergun_probe_pressure_Pa(scene) -> float:
@@ -43,44 +45,43 @@ def wax_bed_1d(out: Path) -> CaseResult:
     scene = load_scene(CASES / "wax_bed.toml")
     res.physics[scene.scene.name] = make_plan(scene).active_physics()
     res.setup = (f"{scene.scene.description} {scene.numerics.bed_cells} axial cells, Wakao-Kaguei (the thesis used "
-                 "Ranz-Marshall: shown too). Gas properties of Table 5.1 held constant.")
+                 "Ranz-Marshall: shown too). Gas properties of Table 5.1 held constant. The three runs are the "
+                 "cases of the sweep wax_bed_heat_laws.toml (folders and sweep.csv here).")
     runs = {}
-    for label, overrides in (("Wakao-Kaguei", []), ("Ranz-Marshall", ["physics.nusselt='ranz_marshall'"]),
-                             ("latent heat off", ["physics.latent_heat=false"])):
-        sc = load_scene(CASES / "wax_bed.toml", overrides)
-        t0 = time.perf_counter()
-        runs[label] = run_scene(sc)
-        res.wall_s[f"bed1d {label}"] = time.perf_counter() - t0
+    for c in run_study(SWEEPS / "wax_bed_heat_laws.toml", out):
+        label = WAX_BED_RUNS[c.label]
+        runs[label] = c
+        res.wall_s[f"bed1d {label}"] = float(c.summary["wall_time_s"])
         for q in ("mass", "energy"):
             res.checks.append(check_below(f"{q} ledger closure ({label})", "bed1d",
-                                          runs[label].ledger[f"{q}_closure_error"], 1e-8,
+                                          float(c.summary["ledger"][f"{q}_closure_error"]), 1e-8,
                                           "in = out + stored, every account", "required closure: 1e-8 relative"))
-        res.ledger[f"bed1d {label}"] = runs[label].ledger["energy_closure_error"]
+        res.ledger[f"bed1d {label}"] = float(c.summary["ledger"]["energy_closure_error"])
     r = runs["Wakao-Kaguei"]
     p_ergun = _ergun_probe_pressure_Pa(scene)
-    res.checks.append(check_rel("base pressure at y = 0.05 m [Pa]", "bed1d", r.timeseries["p_probe_Pa"][0], p_ergun,
+    res.checks.append(check_rel("base pressure at y = 0.05 m [Pa]", "bed1d", r.metric("p_probe_base_Pa"), p_ergun,
                                 1e-6, "Ergun summed over the layers above the probe (toolkit.correlations)",
                                 "required: equal to Ergun to 1e-6"))
     base = refdata.stated("wax_bed_base_pressure_mbar")
     melt = refdata.stated("wax_bed_melting_time_s")
-    res.checks.append(reported("base pressure at y = 0.05 m [mbar]", "bed1d", r.metrics["p_probe_base_mbar"],
+    res.checks.append(reported("base pressure at y = 0.05 m [mbar]", "bed1d", r.metric("p_probe_base_mbar"),
                                f"thesis §{base.section}: about 7 mbar (stated_results.csv)", reference=base.value,
                                note="not tuned; Ergun of the stated bed gives this value exactly"))
     for label, run in runs.items():
         res.checks.append(reported(f"wax melting duration [s] ({label})", "bed1d",
-                                   run.metrics[f"melting_duration_s:{WAX_LAYER}"],
+                                   run.metric(f"melting_duration_s:{WAX_LAYER}"),
                                    f"thesis §{melt.section}: melting alone about 500 s in CD-MELT",
                                    reference=melt.value))
-    ratio = (r.metrics[f"melting_duration_s:{WAX_LAYER}"]
-             / runs["latent heat off"].metrics[f"melting_duration_s:{WAX_LAYER}"])
+    ratio = (r.metric(f"melting_duration_s:{WAX_LAYER}")
+             / runs["latent heat off"].metric(f"melting_duration_s:{WAX_LAYER}"))
     res.checks.append(check_true("latent heat lengthens melting (duration on/off) [-]", "bed1d", ratio, ratio > 1.5,
                                  "> 1.5", "thesis §5.2.2: latent heat explains a factor ~2 over Yang et al.",
                                  "latent heat is 2.5x the sensible heat of the range"))
-    rise = r.metrics["holdup_pressure_rise_max_Pa"]
+    rise = r.metric("holdup_pressure_rise_max_Pa")
     res.checks.append(check_true("pressure rise from liquid hold-up [Pa]", "bed1d", rise,
-                                 0 < rise < 0.2 * r.timeseries["p_probe_Pa"][0], "0 < rise < 20 % of base",
+                                 0 < rise < 0.2 * r.metric("p_probe_base_Pa"), "0 < rise < 20 % of base",
                                  "thesis §5.2.2: a small rise once melting starts"))
-    res.checks.append(reported("liquid reaches the outlet [s]", "bed1d", r.metrics["liquid_at_outlet_s"],
+    res.checks.append(reported("liquid reaches the outlet [s]", "bed1d", r.metric("liquid_at_outlet_s"),
                                "no digitised data (Figure 5.3)"))
     ref = run_scene(scene, n_cells=REFERENCE_GRID)
     d_ref = ref.metrics[f"melting_duration_s:{WAX_LAYER}"]
@@ -96,7 +97,7 @@ def wax_bed_1d(out: Path) -> CaseResult:
                                           f"bed1d on {REFERENCE_GRID} cells", "grid error of the scene's grid"))
     fig, (ax1, ax2) = figure(ncols=2)
     for label, run in runs.items():
-        ts = run.timeseries
+        ts = run.timeseries()
         ax1.plot(ts["t_s"], ts["solid_wax_kg"], label=label)
         ax2.plot(ts["t_s"], ts["p_probe_mbar"], label=label)
     ax2.axhline(base.value, color="k", ls=":", lw=0.8, label="thesis: about 7 mbar")

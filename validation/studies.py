@@ -6,7 +6,7 @@ and model: :func:`cdmelt.sweep.case_hash`; the code's version is not in it, so a
 after a change of the models keeps the earlier results of its cases). The cases run one after the other
 in the suite's process (``workers = 1``, the sweep's synchronous mode) or on a local Dask cluster of
 ``workers`` processes. A failed case raises :class:`StudyError` naming it, so the validation case is
-reported as crashed, as a failing run was before.
+reported as crashed, as it is when a model run inside it raises.
 
 What a study compares is read back from each case's ``summary.json`` (floats written in full, so a value
 equals the one the run computed) and, for plots, ``timeseries.csv`` (ten significant digits).

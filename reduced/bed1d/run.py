@@ -500,6 +500,7 @@ def _metrics(setup: BedSetup, ts: dict, events: dict) -> dict:
         m["liquid_at_outlet_s"] = events["liquid_at_outlet"]
         m["liquid_in_bed_max_kg"] = float(ts["liquid_in_bed_kg"].max())
     if "p_probe_Pa" in ts:
+        m["p_probe_base_Pa"] = float(ts["p_probe_Pa"][0])
         m["p_probe_base_mbar"] = float(ts["p_probe_mbar"][0])
         m["p_probe_max_mbar"] = float(ts["p_probe_mbar"].max())
         m["holdup_pressure_rise_max_Pa"] = float(ts["holdup_pressure_rise_Pa"].max())
