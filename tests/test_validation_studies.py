@@ -104,3 +104,23 @@ def test_a_failing_condition_crashes_the_study_by_name_and_is_in_the_table(tmp_p
         run_study(f, tmp_path / "out", model="cfd")
     with pytest.raises(ConfigError, match="in_process"):
         run_sweep(f, tmp_path / "out", in_process=True, workers=2)
+
+
+@pytest.mark.slow
+def test_the_nonfloating_study_runs_its_pairs_through_the_sweep_as_the_direct_full_runs(tmp_path, monkeypatch):
+    """One (K, eta) pair to 0.2 and 0.4 s instead of 50 and 60 s (seconds once the full model is compiled)."""
+    from cdmelt.validation import cases_full_stability as cfs
+
+    monkeypatch.setattr(cfs, "BED_TIMES_S", (0.2, 0.4))
+    label, eta, K, overrides = [r for r in cfs.table_4_3() if r[0] == "eta0.6_K200"][0]
+    study = cfs.nonfloating_study(tmp_path / "study", pairs=[label], log=None)
+    rows = _table(tmp_path / "study")
+    assert [(r["label"], r["status"]) for r in rows] == [(label, "done")]
+    e = study["pairs"][label]
+    assert (e["eta"], e["K_N_m"]) == (eta, K) and e["times_s"] == [0.2, 0.4]
+    direct = cfs.nonfloating_fields(CASES / cfs.NONFLOATING, overrides, tmp_path / "direct", times_s=(0.2, 0.4))
+    for key in ("fields", "ledger_max_relative_error", "packing", "sim_time_s"):
+        assert json.dumps(e[key], default=float) == json.dumps(direct[key], default=float), key
+    assert float(rows[0]["porosity_t0.4"]) == direct["fields"][1]["porosity"]
+    cfs.nonfloating_study(tmp_path / "study", pairs=[label], log=None)      # done: not run again
+    assert _attempts(tmp_path / "study" / label) == 1

@@ -48,6 +48,9 @@ RESULTS = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
 # ------------------------------------------------------------------------------------------ the non-floating bed
 
 NONFLOATING = "ice_bed_nonfloating.toml"
+NONFLOATING_SWEEP = "ice_bed_nonfloating_contacts.toml"
+#: The sweep runner that measures the bed of one pair (cdmelt.sweep.runner) and the file it writes.
+NONFLOATING_RUNNER, BED_FIELDS = "nonfloating_bed_fields", "bed_fields.json"
 #: Thesis §4.3.3: the porosity is taken at t = 50 and 60 s, the interface plotted at 50 s.
 BED_TIMES_S = (50.0, 60.0)
 #: Thesis §4.3.3: "the iso-surface with alpha_f = 0.8 is deemed the best representation of the interface".
@@ -123,19 +126,20 @@ def _nanmean(a: np.ndarray) -> float:
     return float(np.nanmean(a)) if np.isfinite(a).any() else math.nan
 
 
-def nonfloating_pair(label: str, overrides: list[str], out: Path, times_s=BED_TIMES_S, log=None) -> dict:
-    """Run one (K, eta) pair of the non-floating bed with `fullmodel.driver.run_scene` to each time of
-    ``times_s`` in turn (restarting from the checkpoint, which reproduces the uninterrupted run
-    bitwise), and measure the bed on the fluid fraction of each checkpoint."""
+def nonfloating_fields(scene_path, overrides: list[str], folder: Path, times_s=BED_TIMES_S, log=None) -> dict:
+    """Run the non-floating bed (the scene at ``scene_path`` with ``overrides``, one (K, eta) pair) with
+    `fullmodel.driver.run_scene` into ``folder`` to each time of ``times_s`` in turn (restarting from the
+    checkpoint, which reproduces the uninterrupted run bitwise), and measure the bed on the fluid fraction of
+    each checkpoint."""
     from cdmelt.fullmodel import output
     from cdmelt.fullmodel.driver import run_scene
     from cdmelt.fullmodel.setup import build_grid
 
-    folder = Path(out) / f"nonfloating_{label}"
-    entry = {"label": label, "times_s": list(times_s), "fields": [], "wall_s": 0.0}
+    folder = Path(folder)
+    entry = {"times_s": list(times_s), "fields": [], "wall_s": 0.0}
     restart = None
     for t in times_s:
-        scene = load_scene(CASES / NONFLOATING, overrides + ["outputs.fields=false", f"numerics.t_end_s={t}"])
+        scene = load_scene(scene_path, list(overrides) + ["outputs.fields=false", f"numerics.t_end_s={t}"])
         t0 = time.perf_counter()
         summary = run_scene(scene, folder, restart_from=restart, progress=False, stop_when_melted=False, log=log)
         entry["wall_s"] += time.perf_counter() - t0
@@ -155,17 +159,38 @@ def nonfloating_pair(label: str, overrides: list[str], out: Path, times_s=BED_TI
     return entry
 
 
+def write_nonfloating_case(scene_path, overrides, case_dir: Path) -> None:
+    """One case of the sweep runner ``nonfloating_bed_fields`` (:mod:`cdmelt.sweep.runner`): the full run in
+    ``case_dir/run/`` to each time of :data:`BED_TIMES_S`, the bed measures of :func:`nonfloating_fields` in
+    ``case_dir/bed_fields.json`` (JSON, floats in full, NaN where there is no bed) and a ``summary.json``
+    whose metrics are each time's porosity, mean upstream face and interface height, particles and solid
+    mass (for ``sweep.csv``)."""
+    from cdmelt.toolkit import results
+
+    case_dir = Path(case_dir)
+    entry = nonfloating_fields(scene_path, list(overrides), case_dir / "run", times_s=BED_TIMES_S)
+    (case_dir / BED_FIELDS).write_text(json.dumps(entry, default=float))
+    metrics = {f"{key}_t{t:g}": f[key] for t, f in zip(entry["times_s"], entry["fields"])
+               for key in ("porosity", "interface_mean_x_m", "interface_mean_z_m", "particles", "solid_mass_kg")}
+    results.write_summary(case_dir, scene=load_scene(scene_path, list(overrides)), model="full",
+                          wall_time_s=entry["wall_s"], sim_time_s=entry["sim_time_s"],
+                          ledger=entry["ledger_max_relative_error"], metrics=metrics)
+
+
 def nonfloating_study(out: Path, pairs=None, log=print) -> dict:
-    """All pairs of Table 4.3 (or ``pairs``, a list of labels); the table and the charts."""
+    """All pairs of Table 4.3 (the cases of sweeps/ice_bed_nonfloating_contacts.toml, or those labelled in
+    ``pairs``) through the sweep engine, each in ``out/<label>/`` with ``sweep.csv`` beside; the table and
+    the charts."""
+    from .studies import SWEEPS, run_study
+
     out = Path(out)
-    rows = [r for r in table_4_3() if pairs is None or r[0] in pairs]
     found = {}
-    for label, eta, K, overrides in rows:
-        e = nonfloating_pair(label, overrides, out)
-        e.update({"eta": eta, "K_N_m": K})
-        found[label] = e
+    for c in run_study(SWEEPS / NONFLOATING_SWEEP, out, runner=NONFLOATING_RUNNER, labels=pairs):
+        e = {"label": c.label, **json.loads((c.folder / BED_FIELDS).read_text())}
+        e.update({"eta": float(c.values["contacts.0.restitution"]), "K_N_m": float(c.values["contacts.0.spring_N_m"])})
+        found[c.label] = e
         if log:
-            log(f"non-floating {label}: porosity {[f['porosity'] for f in e['fields']]}, interface mean "
+            log(f"non-floating {c.label}: porosity {[f['porosity'] for f in e['fields']]}, interface mean "
                 f"{[f['interface_mean_z_m'] for f in e['fields']]} m, wall {e['wall_s']:.0f} s")
     numbers = {"pairs": found, "spread": bed_spread(found)}
     numbers["plots"] = bed_charts(found, out)

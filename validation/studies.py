@@ -55,19 +55,32 @@ class StudyCase:
         return {name: data[:, j] for j, name in enumerate(rows[0])}
 
 
-def run_study(sweep_file: str | Path, out: str | Path, model: str | None = None, workers: int = 1) -> list[StudyCase]:
+def run_study(sweep_file: str | Path, out: str | Path, model: str | None = None, runner: str | None = None,
+              labels=None, workers: int = 1) -> list[StudyCase]:
     """Run the cases of ``sweep_file`` into ``out`` (``out/<label>``, ``out/sweep.csv``) and return them in
     the sweep file's order. ``model``: the model to run instead of the sweep file's (one of
-    :data:`cdmelt.sweep.design.MODELS`); ``workers``: 1 runs the cases here, more on a local cluster."""
+    :data:`cdmelt.sweep.design.MODELS`); ``runner``: the runner instead of the sweep file's (one of
+    :data:`cdmelt.sweep.runner.RUNNERS`); ``labels``: only the cases with these labels (default all);
+    ``workers``: 1 runs the cases here, more on a local cluster."""
     from cdmelt.sweep import load_sweep, run_sweep
     from cdmelt.sweep.design import MODELS
-    from cdmelt.sweep.runner import read_summary
+    from cdmelt.sweep.runner import RUNNERS, read_summary
 
     sweep = load_sweep(sweep_file)
     if model is not None:
         if model not in MODELS:
             raise ConfigError(f"run_study: model = {model!r}; allowed: {', '.join(MODELS)}")
         sweep = dataclasses.replace(sweep, model=model)
+    if runner is not None:
+        if runner not in RUNNERS:
+            raise ConfigError(f"run_study: runner = {runner!r}; allowed: {', '.join(RUNNERS)}")
+        sweep = dataclasses.replace(sweep, runner=runner)
+    if labels is not None:
+        known = [c.label for c in sweep.cases]
+        unknown = [x for x in labels if x not in known]
+        if unknown or not labels:
+            raise ConfigError(f"run_study: labels = {list(labels)!r}; allowed: a non-empty list of {', '.join(known)}")
+        sweep = dataclasses.replace(sweep, cases=tuple(c for c in sweep.cases if c.label in labels))
     if not isinstance(workers, int) or workers < 1:
         raise ConfigError(f"run_study: workers = {workers!r} is out of range; allowed: an integer >= 1")
     out = Path(out)

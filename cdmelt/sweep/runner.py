@@ -12,6 +12,10 @@ Runners (:data:`RUNNERS`):
 - ``gasifier_steady``: the 1D gasifier (:mod:`reduced.gasifier1d`) from its relaxed start to the steady
   state by the window criterion (as the validation sensitivity study), written by
   :func:`reduced.gasifier1d.run.write_results`; its metrics are (mean, std) over the judged steps.
+- ``nonfloating_bed_fields``: the full model on one (K, eta) pair of the non-floating ice bed to each time
+  at which the validation study measures the bed (porosity, the alpha_f = 0.8 interface):
+  :func:`validation.cases_full_stability.write_nonfloating_case` (the run in ``run/``, the measures in
+  ``bed_fields.json``); the sweep's ``model`` is not used.
 """
 
 from __future__ import annotations
@@ -58,7 +62,14 @@ def _run_gasifier_steady(scene_path: str, overrides: tuple, out: Path, model: st
     g1d.write_results(result, out)
 
 
-RUNNERS = {"run": _run_cli, "gasifier_steady": _run_gasifier_steady}
+def _run_nonfloating_bed_fields(scene_path: str, overrides: tuple, out: Path, model: str | None) -> None:
+    from cdmelt.validation.cases_full_stability import write_nonfloating_case
+
+    write_nonfloating_case(scene_path, overrides, out)
+
+
+RUNNERS = {"run": _run_cli, "gasifier_steady": _run_gasifier_steady,
+           "nonfloating_bed_fields": _run_nonfloating_bed_fields}
 
 
 def one_line(exc: BaseException) -> str:
