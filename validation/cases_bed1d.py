@@ -48,7 +48,7 @@ def wax_bed_1d(out: Path) -> CaseResult:
                  "Ranz-Marshall: shown too). Gas properties of Table 5.1 held constant. The three runs are the "
                  "cases of the sweep wax_bed_heat_laws.toml (folders and sweep.csv here).")
     runs = {}
-    for c in run_study(SWEEPS / "wax_bed_heat_laws.toml", out):
+    for c in run_study(SWEEPS / "wax_bed_heat_laws.toml", out, fixed=("outputs.fields=false",)):
         label = WAX_BED_RUNS[c.label]
         runs[label] = c
         res.wall_s[f"bed1d {label}"] = float(c.summary["wall_time_s"])
@@ -119,7 +119,7 @@ def ice_bed_1d(out: Path) -> CaseResult:
                  "sweep ice_bed_floating_conditions.toml (folders and sweep.csv here).")
     half = {}
     fig, ax = figure()
-    for c in run_study(SWEEPS / "ice_bed_floating_conditions.toml", out, model="bed1d"):
+    for c in run_study(SWEEPS / "ice_bed_floating_conditions.toml", out, model="bed1d", fixed=("outputs.fields=false",)):
         res.ledger[f"bed1d {c.label}"] = float(c.summary["ledger"]["energy_closure_error"])
         half[c.label] = c.metric("half_melted_s:layer0_ice")
         res.checks.append(reported(f"half of the bed melted [s] ({c.label})", "bed1d", half[c.label],

@@ -56,12 +56,13 @@ class StudyCase:
 
 
 def run_study(sweep_file: str | Path, out: str | Path, model: str | None = None, runner: str | None = None,
-              labels=None, workers: int = 1) -> list[StudyCase]:
+              labels=None, workers: int = 1, fixed: tuple[str, ...] = ()) -> list[StudyCase]:
     """Run the cases of ``sweep_file`` into ``out`` (``out/<label>``, ``out/sweep.csv``) and return them in
     the sweep file's order. ``model``: the model to run instead of the sweep file's (one of
     :data:`cdmelt.sweep.design.MODELS`); ``runner``: the runner instead of the sweep file's (one of
     :data:`cdmelt.sweep.runner.RUNNERS`); ``labels``: only the cases with these labels (default all);
-    ``workers``: 1 runs the cases here, more on a local cluster."""
+    ``workers``: 1 runs the cases here, more on a local cluster; ``fixed``: overrides put before every case's
+    own (e.g. ``outputs.fields=false``: a study that reads only the summaries writes no profiles)."""
     from cdmelt.sweep import load_sweep, run_sweep
     from cdmelt.sweep.design import MODELS
     from cdmelt.sweep.runner import RUNNERS, read_summary
@@ -81,6 +82,9 @@ def run_study(sweep_file: str | Path, out: str | Path, model: str | None = None,
         if unknown or not labels:
             raise ConfigError(f"run_study: labels = {list(labels)!r}; allowed: a non-empty list of {', '.join(known)}")
         sweep = dataclasses.replace(sweep, cases=tuple(c for c in sweep.cases if c.label in labels))
+    if fixed:
+        sweep = dataclasses.replace(sweep, cases=tuple(dataclasses.replace(c, overrides=tuple(fixed) + c.overrides)
+                                                       for c in sweep.cases))
     if not isinstance(workers, int) or workers < 1:
         raise ConfigError(f"run_study: workers = {workers!r} is out of range; allowed: an integer >= 1")
     out = Path(out)

@@ -520,7 +520,7 @@ def write_results(result: Result, out_dir) -> Path:
     Files: ``summary.json`` (scene echo, model "bed1d", wall_time_s, sim_time_s,
     ledger with its closure errors, events, headline metrics, warnings),
     ``timeseries.csv`` (first column ``t_s``), ``profiles.csv`` (long format:
-    t_s, z_m, quantity, value), summary last. Events that did not happen are null in
+    t_s, z_m, quantity, value; not with ``outputs.fields = false``), summary last. Events that did not happen are null in
     JSON, other non-finite numbers "nan"/"inf" (toolkit.results); empty fields in CSV.
 
     Returns
@@ -536,13 +536,14 @@ def write_results(result: Result, out_dir) -> Path:
                for k, v in result.metrics.items()}
     results.write_timeseries(out, result.timeseries)
     prof = result.profiles
-    with outdir.atomic_writer(out / "profiles.csv", "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["t_s", "z_m", "quantity", "value"])
-        for k, t in enumerate(prof["t_s"]):
-            for q in PROFILE_QUANTITIES:
-                for z, v in zip(prof["z_m"], prof[q][k]):
-                    w.writerow([_csv(t), _csv(z), q, _csv(v)])
+    if result.scene is None or result.scene.outputs.fields:
+        with outdir.atomic_writer(out / "profiles.csv", "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["t_s", "z_m", "quantity", "value"])
+            for k, t in enumerate(prof["t_s"]):
+                for q in PROFILE_QUANTITIES:
+                    for z, v in zip(prof["z_m"], prof[q][k]):
+                        w.writerow([_csv(t), _csv(z), q, _csv(v)])
     results.write_summary(
         out, scene=result.scene, model="bed1d", wall_time_s=result.wall_time_s, sim_time_s=result.sim_time_s,
         ledger=dict(result.ledger, energy_rel_error=result.ledger["energy_closure_error"],
