@@ -23,11 +23,7 @@ The last line printed is one JSON object with the raw figures and the ratios.
 from __future__ import annotations
 
 import argparse
-import importlib
-import importlib.util
 import json
-import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -35,8 +31,8 @@ from pathlib import Path
 import numba
 import numpy as np
 
-import cdmelt.fullmodel as fullmodel
 import cdmelt.fullmodel.dem as new_dem
+from revision import load_subpackage
 from cdmelt.fullmodel.dem.packing import lattice_insertion
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -46,23 +42,8 @@ COMPARED = ("x", "v", "omega", "pid")
 
 
 def load_revision(rev: str, tmp: Path):
-    """The dem package of git ``rev``, importable as ``fullmodel._dem_rev`` (its relative imports resolve)."""
-    files = subprocess.run(["git", "ls-tree", "--name-only", rev, "fullmodel/dem/"], cwd=ROOT, check=True,
-                           capture_output=True, text=True).stdout.split()
-    pkg = tmp / "_dem_rev"
-    pkg.mkdir()
-    for name in files:
-        if name.endswith(".py"):
-            text = subprocess.run(["git", "show", f"{rev}:{name}"], cwd=ROOT, check=True, capture_output=True,
-                                  text=True).stdout
-            (pkg / Path(name).name).write_text(text)
-    spec = importlib.util.spec_from_file_location(OLD_PACKAGE, pkg / "__init__.py",
-                                                  submodule_search_locations=[str(pkg)])
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[OLD_PACKAGE] = module
-    spec.loader.exec_module(module)
-    fullmodel._dem_rev = module
-    return module
+    """The dem package of git ``rev``, importable as ``cdmelt.fullmodel._dem_rev`` (its relative imports resolve)."""
+    return load_subpackage(rev, "fullmodel/dem/", OLD_PACKAGE.rsplit(".", 1)[1], tmp)
 
 
 def build_engine(dem, seed=3):

@@ -32,20 +32,18 @@ import argparse
 import copy
 import csv
 import dataclasses
-import importlib.util
+import importlib
 import json
-import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
-from cdmelt import fullmodel
 import cdmelt.fullmodel.fluids.solver as new_solver
 from cdmelt.fullmodel.driver import run_scene
 from cdmelt.toolkit.scene import load_scene
+from revision import load_subpackage
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = Path(__file__).parent / "results"
@@ -55,22 +53,8 @@ TOLS = (1e-9, 1e-7, 1e-6)
 
 
 def load_committed_fluids(tmp: Path, rev: str = "HEAD"):
-    """The fluids package of git ``rev``, importable as ``fullmodel._fluids_head`` (its relative imports resolve)."""
-    files = subprocess.run(["git", "ls-tree", "--name-only", rev, "fullmodel/fluids/"], cwd=ROOT, check=True,
-                           capture_output=True, text=True).stdout.split()
-    pkg = tmp / "_fluids_head"
-    pkg.mkdir()
-    for name in files:
-        if name.endswith(".py"):
-            text = subprocess.run(["git", "show", f"{rev}:{name}"], cwd=ROOT, check=True, capture_output=True,
-                                  text=True).stdout
-            (pkg / Path(name).name).write_text(text)
-    spec = importlib.util.spec_from_file_location(OLD_PACKAGE, pkg / "__init__.py",
-                                                  submodule_search_locations=[str(pkg)])
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[OLD_PACKAGE] = module
-    spec.loader.exec_module(module)
-    fullmodel._fluids_head = module
+    """The fluids package of git ``rev``, importable as ``cdmelt.fullmodel._fluids_head``; returns its solver module."""
+    load_subpackage(rev, "fullmodel/fluids/", OLD_PACKAGE.rsplit(".", 1)[1], tmp)
     return importlib.import_module(f"{OLD_PACKAGE}.solver")
 
 

@@ -424,7 +424,8 @@ class ReactingBed:
         return flows
 
     def _parcel_step(self, p, G, fr, dt) -> dict:
-X
+        """Step 4 of the module docstring; returns the ledger flows of the step's solids: 'discarded' (removed
+        at the liquidus with no melt) and, for a held bed, 'solids_renewed'."""
         g, st = self.parts.grid, self.parts.state
         S = self.law_state_array()
         cid = self._class_id()
