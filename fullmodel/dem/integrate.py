@@ -158,6 +158,7 @@ def finish_range(lo, hi, mode, particles, contacts, walls, step, settings, summe
     wall_bad = 0
     speed_bad = 0
     for i in range(lo, hi):
+        # 1. the body terms: the scattered sums (summed), or buoyant weight and the fluid hook
         if summed:
             fx = force[i, 0]
             fy = force[i, 1]
@@ -175,6 +176,7 @@ def finish_range(lo, hi, mode, particles, contacts, walls, step, settings, summe
             cy = 0.0
             cz = 0.0
             k_end = inc_start[i + 1]
+        # 2. the particle's pair forces and couples, gathered from their slots in list order
         for k in range(inc_start[i], k_end):
             p = inc_pair[k]
             sign = inc_sign[k]
@@ -184,6 +186,7 @@ def finish_range(lo, hi, mode, particles, contacts, walls, step, settings, summe
             cx += pair_c[p, 0]
             cy += pair_c[p, 1]
             cz += pair_c[p, 2]
+        # 3. the walls: overlap, the contact point's velocity, the contact law with its tangential history
         r = radius[i]
         for w in range(wall_kinds.shape[0]):
             overlap, nx, ny, nz = wall_contact_nb(wall_kinds[w], wall_params[w], x[i, 0], x[i, 1], x[i, 2], r)
@@ -213,6 +216,7 @@ def finish_range(lo, hi, mode, particles, contacts, walls, step, settings, summe
             wall_hist[i, w, 0] = h0
             wall_hist[i, w, 1] = h1
             wall_hist[i, w, 2] = h2
+        # 4. the torque of the couples at the contact radius; force and torque stored for the next step
         tx = r * cx
         ty = r * cy
         tz = r * cz
@@ -224,6 +228,7 @@ def finish_range(lo, hi, mode, particles, contacts, walls, step, settings, summe
         torque[i, 2] = tz
         if mode == FORCES_ONLY:
             continue
+        # 5. the second half kick (drag implicit), and with FINISH_AND_DRIFT the next step's kick and drift
         _half_kick(i, v, force, drag, u_fluid, 0.5 * dt / mass[i])
         if rotation:
             hr = 0.5 * dt / inertia[i]
