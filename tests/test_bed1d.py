@@ -22,7 +22,7 @@ from cdmelt.reduced.bed1d import build_setup, model, run_scene, run_setup, write
 from cdmelt.reduced.bed1d.grid import cells_per_layer, make_grid, bed_geometry
 from cdmelt.reduced.bed1d.liquid import (DROPLET_DIAMETER_MIN_M, droplet_diameter_nb, liquid_speed_nb,
                                   viscosity_nb, viscosity_table)
-from cdmelt.reduced.bed1d.solids import LAW_BAND_K, solid_rates_nb
+from cdmelt.reduced.bed1d.solids import LAW_BAND_K, SolidLaw, solid_rates_nb
 from cdmelt.reduced.lumped import LAW_ISOTHERMAL, LAW_NONISOTHERMAL, LumpedSetup, integrate
 from cdmelt.toolkit import melting
 from cdmelt.toolkit.correlations import DRAG_PAIR_ID, NUSSELT_ID, droplet_diameter_m, ergun_pressure_gradient_Pa_m
@@ -129,8 +129,8 @@ def test_melt_rates_are_the_small_step_limit_of_the_toolkit_kernels(law):
         m, T_new, acc, q, m_melt, H_melt = melting.nonisothermal_step_nb(
             M, T, 0.0, d0, rho, cp, L, T_s, T_l, h, T_g, dt, melting.NONISO_CONSISTENT)
     d = float(melting.sphere_diameter_m(rho, M))
-    Q, m_dot, H_out, L_out = solid_rates_nb(law, M, M * cp * (T - 298.15), T, d, 1.0, m0, cp, L, T_s, T_l,
-                                            0.95, h, 0.0, 0.0, T_g, LAW_BAND_K)
+    mat = SolidLaw(law, cp, L, T_s, T_l, 0.95, LAW_BAND_K)
+    Q, m_dot, H_out, L_out = solid_rates_nb(mat, M, M * cp * (T - 298.15), T, d, 1.0, m0, h, 0.0, 0.0, T_g)
     assert Q == pytest.approx(q / dt, rel=1e-4)
     assert m_dot == pytest.approx(m_melt / dt, rel=1e-4)
     assert H_out + L_out == pytest.approx(H_melt / dt, rel=1e-4)

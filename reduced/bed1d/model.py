@@ -69,7 +69,7 @@ from .gas import gas_liquid_K_nb, gas_solid_K_nb, heat_transfer_coefficient_nb, 
 from .grid import Grid, LayerSpec
 from .liquid import (ALPHA_L_MIN, DROPLET_DIAMETER_MIN_M, droplet_diameter_nb, gas_liquid_heat_W_nb,
                      liquid_speed_nb, viscosity_nb)
-from .solids import (LAW_BAND_K, is_removed_nb, particle_state_nb, removal_diameter_m, removal_mass_kg,
+from .solids import (LAW_BAND_K, SolidLaw, is_removed_nb, particle_state_nb, removal_diameter_m, removal_mass_kg,
                      solid_rates_nb)
 
 # per-cell state slots
@@ -307,9 +307,8 @@ def evaluate_nb(y, C, S, mu_x0, mu_dx, mu_ln, phi, diag):
                     Q_ls = wetted_h_W_m2K_nb(w, d, alpha_l, a_t, rho_l, mu_l, S[S_KL], cp_l, S[S_SIGL], C[i, C_SIGC],
                                              g) * area * (T_l - T_p)
                 phi[p + P_QLS] = Q_ls
-        Q, m_dot, H_out, L_out = solid_rates_nb(int(C[i, C_LAW]), M_s, H_s, T_p, d, C[i, C_N], M0, cp_s,
-                                                C[i, C_LAT], C[i, C_TS], C[i, C_TL], C[i, C_BETA], h, d_rm,
-                                                h_rm, T_g, S[S_BAND], Q_ls)
+        mat = SolidLaw(int(C[i, C_LAW]), cp_s, C[i, C_LAT], C[i, C_TS], C[i, C_TL], C[i, C_BETA], S[S_BAND])
+        Q, m_dot, H_out, L_out = solid_rates_nb(mat, M_s, H_s, T_p, d, C[i, C_N], M0, h, d_rm, h_rm, T_g, Q_ls)
         phi[p + P_QGS] = Q
         phi[p + P_MM] = m_dot
         phi[p + P_MH] = H_out

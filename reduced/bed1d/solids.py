@@ -76,6 +76,7 @@ Mass and enthalpy rates are returned split into the processes the ledger books
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba as nb
 
@@ -91,6 +92,25 @@ LAW_BAND_K = 0.1
 
 #: removal_beta is capped here so that the removal threshold stays a positive mass.
 MAX_REMOVAL_BETA = 1.0 - 1e-6
+
+
+class SolidLaw(NamedTuple):
+    """Melting law and material of the particles of one cell (the fields :func:`solid_rates_nb` reads)."""
+
+    law: int
+    """LAW_INERT, LAW_ISOTHERMAL or LAW_NONISOTHERMAL (reduced.lumped)."""
+    cp: float
+    """Solid heat capacity [J/(kg K)]."""
+    latent: float
+    """Latent heat [J/kg]."""
+    T_s: float
+    """Solidus [K]."""
+    T_l: float
+    """Liquidus [K]."""
+    beta: float
+    """Removal mass-loss fraction [-]."""
+    band_K: float
+    """Width of the band below the law over which melting sets in [K] (module docstring)."""
 
 
 @nb.njit(cache=True)
@@ -136,31 +156,25 @@ def _law_melt_rate(law, M, T, Q, M0, cp, latent, T_s, T_l):
 
 
 @nb.njit(cache=True)
-def solid_rates_nb(law, M, H, T, d, N, M0, cp, latent, T_s, T_l, beta, h, d_rm, h_rm, T_g, band_K, Q_extra=0.0):
+def solid_rates_nb(mat, M, H, T, d, N, M0, h, d_rm, h_rm, T_g, Q_extra=0.0):
     """Heat, melt and hand-over rates of the particles of one cell (see the module docstring).
 
     Parameters
     ----------
-    law : int
-        LAW_INERT, LAW_ISOTHERMAL or LAW_NONISOTHERMAL (reduced.lumped).
+    mat : SolidLaw
+        Melting law, heat capacity, latent heat, solidus, liquidus, removal fraction and band width.
     M, H : float
         Solid mass [kg] and enthalpy relative to T_ref [J] of the cell.
     T, d : float
         Their temperature [K] and diameter [m] (:func:`particle_state_nb`).
     N, M0 : float
         Particle count and initial solid mass [kg] of the cell.
-    cp, latent, T_s, T_l : float
-        Solid heat capacity [J/(kg K)], latent heat [J/kg], solidus and liquidus [K].
-    beta : float
-        Removal mass-loss fraction [-].
     h : float
         Gas-particle heat-transfer coefficient at the diameter d [W/(m^2 K)].
     d_rm, h_rm : float
         Removal diameter (:func:`removal_diameter_m`) [m] and the coefficient there [W/(m^2 K)].
     T_g : float
         Gas temperature [K].
-    band_K : float
-        Width of the band below the law over which melting sets in [K] (module docstring).
     Q_extra : float
         Heat the particles receive besides the gas's (the melt's, liquid-solid heat) [W]; it drives the
         melting law with Q but is booked as its own process, so it is not part of the returned Q.
@@ -176,6 +190,7 @@ def solid_rates_nb(law, M, H, T, d, N, M0, cp, latent, T_s, T_l, beta, h, d_rm, 
     L_out : float
         Latent heat the melt carries (zero for the hand-over) [W].
     """
+    law, cp, latent, T_s, T_l, beta, band_K = mat
     if law == LAW_INERT:
         if M <= EMPTY_MASS_FRACTION * M0:
             return 0.0, 0.0, 0.0, 0.0
