@@ -10,6 +10,7 @@ round-off; removed mass is handed over 'instant'ly or 'relaxed'. Details: ``docs
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
@@ -20,17 +21,55 @@ from cdmelt.toolkit.errors import ConfigError
 HANDOVER_MODES = ("instant", "relaxed")
 
 
+class MeltHistory(NamedTuple):
+    """Per-particle melting state that :func:`melt_step_nb` advances in place (arrays over the DEM particles)."""
+
+    T_K: np.ndarray
+    """Particle temperature [K]."""
+    reached: np.ndarray
+    """True once the particle has reached its melting law (bool)."""
+    m_start: np.ndarray
+    """Constituent mass when it reached the law [kg] (reference of the removal mass-loss fraction)."""
+    account: np.ndarray
+    """Particle-enthalpy account of the non-isothermal law [J]."""
+    d_solidus: np.ndarray
+    """Constituent diameter at the solidus [m]."""
+
+
+class MeltLaws(NamedTuple):
+    """Melting law and material per particle class, and the scene's law options, for :func:`melt_step_nb`."""
+
+    rho: np.ndarray
+    """Density per class [kg/m^3]."""
+    cp: np.ndarray
+    """Heat capacity per class [J/(kg K)]."""
+    L: np.ndarray
+    """Latent heat per class [J/kg]."""
+    T_s: np.ndarray
+    """Solidus per class [K]."""
+    T_l: np.ndarray
+    """Liquidus per class [K]."""
+    law: np.ndarray
+    """Law per class: 0 inert, 1 isothermal, 2 non-isothermal."""
+    noniso_mode: int
+    """toolkit.melting.NONISO_THESIS or NONISO_CONSISTENT."""
+    beta_removal: float
+    """Mass-loss fraction at which a particle is removed [-]."""
+
+
 @nb.njit(cache=True)
-def melt_step_nb(n_sub, dt, d_m, T_K, cls, n_p, h_W_m2K, T_fluid_K, reached, m_start, account, d_solidus,
-                 rho, cp, L, T_s, T_l, law, noniso_mode, beta_removal):
+def melt_step_nb(n_sub, dt, d_m, cls, n_p, h_W_m2K, T_fluid_K, hist, laws):
     """``n_sub`` sub-steps of ``dt`` [s] of the melting laws for every particle (in place on the
-    per-particle melting state ``T_K, reached, m_start, account, d_solidus``).
+    per-particle melting state ``hist``, a :class:`MeltHistory`; the classes' laws in ``laws``, a
+    :class:`MeltLaws`).
 
     Returns, per DEM particle (extensive values times N_p): new constituent diameter [m], heat
     from the fluid [J], melted mass [kg], melt enthalpy on the solid reference [J], removed (bool),
     time spent melting in the step [s], time of removal within the step [s], remaining mass and its
     solid-reference enthalpy at removal.
     """
+    T_K, reached, m_start, account, d_solidus = hist
+    rho, cp, L, T_s, T_l, law, noniso_mode, beta_removal = laws
     n = d_m.shape[0]
     d_new = d_m.copy()
     heat = np.zeros(n)
@@ -208,10 +247,11 @@ def melt_fluid_step(particles, melt_state: MeltState, laws, h_W_m2K, T_fluid_K, 
     account = melt_state.account_J[pid].copy()
     d_sol = melt_state.d_solidus_m[pid].copy()
     T = p.T_K.copy()
+    class_laws = MeltLaws(laws.density_kg_m3, laws.cp_J_kgK, laws.latent_J_kg, laws.T_solidus_K, laws.T_liquidus_K,
+                          laws.law, noniso_mode, removal_beta)
     d_new, heat, mm, mH, removed, t_melt, t_rem, hand_m, hand_H = melt_step_nb(
-        n_sub, dt_dem_s, p.d_m, T, p.cls, p.n_p, np.asarray(h_W_m2K, float), np.asarray(T_fluid_K, float),
-        reached, m_start, account, d_sol, laws.density_kg_m3, laws.cp_J_kgK, laws.latent_J_kg, laws.T_solidus_K,
-        laws.T_liquidus_K, laws.law, noniso_mode, removal_beta)
+        n_sub, dt_dem_s, p.d_m, p.cls, p.n_p, np.asarray(h_W_m2K, float), np.asarray(T_fluid_K, float),
+        MeltHistory(T, reached, m_start, account, d_sol), class_laws)
     melt_state.reached[pid] = reached
     melt_state.m_start_kg[pid] = m_start
     melt_state.account_J[pid] = account
