@@ -333,9 +333,9 @@ def melting_state(masses, T, account, shrink=1.0):
 
 
 def melt_step(masses, T, account, d0, rho0, cp0, h, Tg, X, dt, f_h, mode):
-    return pl.combustion_melting_step_nb(DATA, masses, T, account, d0, rho0, cp0, LATENT_TEST_J_KG,
-                                         MSW.T_solidus_K, MSW.T_liquidus_K, h, Tg, X, ATM_Pa, dt,
-                                         MSW.char_A, MSW.char_E_J_mol, pl.NO_FILM_LIMIT, f_h, mode)
+    return pl.combustion_melting_step_nb(DATA, MSW, pl.MeltStage(d0, rho0, cp0, LATENT_TEST_J_KG),
+                                         pl.GasAtParticle(h, Tg, X, ATM_Pa, pl.NO_FILM_LIMIT), masses, T, account,
+                                         dt, f_h, mode)
 
 
 @settings(max_examples=200, deadline=None)

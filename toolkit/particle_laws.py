@@ -112,6 +112,34 @@ class ParticleClass(NamedTuple):
     T_liquidus_K: float
 
 
+class MeltStage(NamedTuple):
+    """Melt-stage values of one particle, recorded at its solidus, for :func:`combustion_melting_step_nb`."""
+
+    d_solidus_m: float
+    """Diameter at the solidus [m] (the reference of Eq. 42)."""
+    rho_solidus_kg_m3: float
+    """Density at the solidus [kg/m^3], kept through the melt stage."""
+    cp_solidus_J_kgK: float
+    """Heat capacity at the solidus [J/(kg K)], kept through the melt stage."""
+    latent_J_kg: float
+    """Latent heat of melting [J/kg] (stated by the caller: Table 6.1 gives none for MSW ash or slag)."""
+
+
+class GasAtParticle(NamedTuple):
+    """The gas a particle sees over a step."""
+
+    h_W_m2K: float
+    """Heat-transfer coefficient for the current diameter [W/(m^2 K)]."""
+    T_gas_K: float
+    """Gas temperature [K]."""
+    X: np.ndarray
+    """Mole fractions of the gas species, shape (8,)."""
+    p_Pa: float
+    """Pressure [Pa]."""
+    film_kg_m2sPa: np.ndarray
+    """Film-diffusion conductances of the char reactions, shape (3,) (``inf``: none)."""
+
+
 PARTICLE_CLASS_NAMES = ("msw", "coal", "slag")
 
 
@@ -655,11 +683,10 @@ def surface_reactions_step_nb(data, masses, T_K, rho_c, h_W_m2K, T_gas_K, X, p_P
 
 
 @nb.njit(cache=True)
-def combustion_melting_step_nb(data, masses, T_K, account_J, d_solidus_m, rho_solidus_kg_m3,
-                               cp_solidus_J_kgK, latent_J_kg, T_solidus_K, T_liquidus_K,
-                               h_W_m2K, T_gas_K, X, p_Pa, dt_s, char_A, char_E_J_mol, film_kg_m2sPa, f_h,
-                               mode):
-    """Combustion-melting (Eq. 37, Appendix B) of a particle past its solidus.
+def combustion_melting_step_nb(data, cls, stage, gas, masses, T_K, account_J, dt_s, f_h, mode):
+    """Combustion-melting (Eq. 37, Appendix B) of a particle of class ``cls`` (:class:`ParticleClass`: solidus,
+    liquidus, char kinetics) past its solidus, with its :class:`MeltStage` ``stage`` in the gas ``gas``
+    (:class:`GasAtParticle`).
 
     Char > 0 (Appendix B, steps 1-3): the char reacts at T_p as in
     :func:`surface_reactions_step_nb`; the heat of the step, convection plus
@@ -680,6 +707,9 @@ def combustion_melting_step_nb(data, masses, T_K, account_J, d_solidus_m, rho_so
     masses (4,), T_K, account_J, heat_from_gas_J, dm_gas_kg (8,), gas_enthalpy_J,
     melt_ash_kg, melt_char_kg, melt_enthalpy_J
     """
+    d_solidus_m, rho_solidus_kg_m3, cp_solidus_J_kgK, latent_J_kg = stage
+    h_W_m2K, T_gas_K, X, p_Pa, film_kg_m2sPa = gas
+    T_solidus_K, T_liquidus_K, char_A, char_E_J_mol = cls.T_solidus_K, cls.T_liquidus_K, cls.char_A, cls.char_E_J_mol
     if h_W_m2K <= 0.0:
         raise ConfigError("combustion_melting_step_nb: the heat-transfer coefficient must be > 0")
     m = masses.sum()
@@ -802,10 +832,11 @@ def particle_step_nb(data, cls, state, h_W_m2K, T_gas_K, X, p_Pa, dt_s, film_kg_
     melt_enthalpy = 0.0
     if law == LAW_COMBUSTION_MELTING:
         new, T_new, account, heat, dm_gas, gas_enthalpy, melt_ash, melt_char, melt_enthalpy = \
-            combustion_melting_step_nb(data, masses, T, state[STATE_ACCOUNT_J], state[STATE_D_SOLIDUS_M],
-                                       state[STATE_RHO_SOLIDUS_KG_M3], state[STATE_CP_SOLIDUS_J_KGK], latent_J_kg,
-                                       cls.T_solidus_K, cls.T_liquidus_K, h_W_m2K, T_gas_K, X, p_Pa, dt_s,
-                                       cls.char_A, cls.char_E_J_mol, film_kg_m2sPa, f_h, mode)
+            combustion_melting_step_nb(data, cls,
+                                       MeltStage(state[STATE_D_SOLIDUS_M], state[STATE_RHO_SOLIDUS_KG_M3],
+                                                 state[STATE_CP_SOLIDUS_J_KGK], latent_J_kg),
+                                       GasAtParticle(h_W_m2K, T_gas_K, X, p_Pa, film_kg_m2sPa),
+                                       masses, T, state[STATE_ACCOUNT_J], dt_s, f_h, mode)
         new_state[STATE_ACCOUNT_J] = account
     else:
         if law == LAW_VAPORIZATION:
