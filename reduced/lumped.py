@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
@@ -127,9 +128,72 @@ def _cell_temperature(T_in, T_p, hA_total, conductance):
     return (conductance * T_in + hA_total * T_p) / (conductance + hA_total)
 
 
+class ParticleLaw(NamedTuple):
+    """Material and melting law of the lumped particle, as :func:`_integrate` takes them."""
+
+    rho: float
+    """Density [kg/m^3]."""
+    cp: float
+    """Heat capacity [J/(kg K)]."""
+    L: float
+    """Latent heat [J/kg]."""
+    T_s: float
+    """Solidus [K]."""
+    T_l: float
+    """Liquidus [K]."""
+    law: int
+    """LAW_INERT, LAW_ISOTHERMAL or LAW_NONISOTHERMAL."""
+    mode: int
+    """Non-isothermal mode of toolkit.melting (NONISO_THESIS or NONISO_CONSISTENT)."""
+    beta_rm: float
+    """Removal mass-loss fraction [-]."""
+
+
+class FluidAround(NamedTuple):
+    """The fluid around the lumped particle and its heat-transfer closure, as :func:`_integrate` takes them."""
+
+    rho_f: float
+    """Density [kg/m^3]."""
+    cp_f: float
+    """Heat capacity [J/(kg K)]."""
+    k_f: float
+    """Conductivity [W/(m K)]."""
+    mu_f: float
+    """Viscosity [Pa s]."""
+    slip: float
+    """Slip velocity [m/s]."""
+    sched_t: np.ndarray
+    """Times of the inlet temperature history [s]."""
+    sched_T: np.ndarray
+    """Inlet temperatures at those times [K]."""
+    nu_id: int
+    """toolkit.correlations.NUSSELT_ID, or -1 for a constant Nu."""
+    nu_const: float
+    """The constant Nu."""
+    nu_factor: float
+    """Factor on Nu [-]."""
+    conductance: float
+    """m_dot c_p of the fluid cell around the particle [W/K]; 0 = prescribed fluid."""
+    n_in_cell: float
+    """Particles the parcel stands for in that cell [-]."""
+
+
+class RunTimes(NamedTuple):
+    """Step, end, output interval and pause time of a lumped run [s]."""
+
+    dt: float
+    t_end: float
+    out_dt: float
+    t_pause: float
+
+
 @nb.njit(cache=True)
-def _integrate(state, rho, cp, L, T_s, T_l, law, rho_f, cp_f, k_f, mu_f, slip, sched_t, sched_T,
-               nu_id, nu_const, nu_factor, mode, beta_rm, dt, t_end, out_dt, conductance, n_in_cell, t_pause):
+def _integrate(state, part, fluid, times):
+    """Advance the state (``STATE``) over ``times`` for the particle ``part`` (:class:`ParticleLaw`) in
+    ``fluid`` (:class:`FluidAround`); returns the output rows and the new state."""
+    rho, cp, L, T_s, T_l, law, mode, beta_rm = part
+    rho_f, cp_f, k_f, mu_f, slip, sched_t, sched_T, nu_id, nu_const, nu_factor, conductance, n_in_cell = fluid
+    dt, t_end, out_dt, t_pause = times
     (t, m, T, account, d_s, m_start, reached_f, t_reached, t_removed, H0, heat, latent, melt_m, melt_H,
      hand_m, hand_H, q_last, next_out) = state
     reached = reached_f > 0.5
@@ -219,13 +283,13 @@ def advance(setup: LumpedSetup, state: np.ndarray, t_pause: float = math.inf) ->
     times gives the uninterrupted run's rows bit for bit.
     """
     s = setup
-    return _integrate(
-        np.asarray(state, dtype=float), s.density_kg_m3, s.cp_J_kgK, s.latent_J_kg, s.T_solidus_K,
-        s.T_liquidus_K, LAWS[s.law], s.fluid_density_kg_m3, s.fluid_cp_J_kgK, s.fluid_conductivity_W_mK,
-        s.fluid_viscosity_Pa_s, s.slip_m_s, np.asarray(s.schedule_t_s, dtype=float),
-        np.asarray(s.schedule_T_K, dtype=float), s.nusselt_id, s.nusselt_constant, s.nusselt_factor,
-        s.noniso_mode, s.removal_beta, s.dt_s, s.t_end_s, s.output_interval_s, s.cell_conductance_W_K,
-        s.parcel_factor, float(t_pause))
+    part = ParticleLaw(s.density_kg_m3, s.cp_J_kgK, s.latent_J_kg, s.T_solidus_K, s.T_liquidus_K, LAWS[s.law],
+                       s.noniso_mode, s.removal_beta)
+    fluid = FluidAround(s.fluid_density_kg_m3, s.fluid_cp_J_kgK, s.fluid_conductivity_W_mK, s.fluid_viscosity_Pa_s,
+                        s.slip_m_s, np.asarray(s.schedule_t_s, dtype=float), np.asarray(s.schedule_T_K, dtype=float),
+                        s.nusselt_id, s.nusselt_constant, s.nusselt_factor, s.cell_conductance_W_K, s.parcel_factor)
+    times = RunTimes(s.dt_s, s.t_end_s, s.output_interval_s, float(t_pause))
+    return _integrate(np.asarray(state, dtype=float), part, fluid, times)
 
 
 def result_from_rows(setup: LumpedSetup, rows: np.ndarray, final: np.ndarray) -> LumpedResult:
