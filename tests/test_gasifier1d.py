@@ -13,7 +13,7 @@ from cdmelt.toolkit.errors import ModelRangeError, SolverDivergedError
 from cdmelt.reduced.gasifier1d import GasifierParams, Shaft
 from cdmelt.reduced.gasifier1d import gas as gasmod
 from cdmelt.reduced.gasifier1d.cell import implicit_char_mole_fractions
-from cdmelt.reduced.gasifier1d.cohorts import char_conductance_nb, step_cohorts_nb
+from cdmelt.reduced.gasifier1d.cohorts import CellGas, LawOptions, char_conductance_nb, step_cohorts_nb
 from cdmelt.reduced.gasifier1d.conduction import bed_conduction_W
 from cdmelt.reduced.gasifier1d.grid import build_grid
 from cdmelt.reduced.gasifier1d.liquid import Holdup, Percolation
@@ -63,8 +63,9 @@ def test_char_uptake_of_the_particle_law_is_linear_with_the_cell_conductance(cls
     K = char_conductance_nb(data, cls, states, counts, sel, 1500.0, ct.one_atm, rho, mu, k, cp, 0.5, diff, True)
     dt = 2.0
     out_s, out_r = states.copy(), np.zeros(1, dtype=bool)
-    dm = step_cohorts_nb(data, cls, states, counts, sel, dt, 1500.0, X, ct.one_atm, rho, mu, k, cp, 0.5, diff,
-                         True, 458e3, 0.3, 1, pl.WATER_BOILING_POINT_K, 0.0, out_s, out_r)[0]
+    gas = CellGas(1500.0, X, ct.one_atm, rho, mu, k, cp, 0.5, diff, 0.0)
+    opts = LawOptions(True, 458e3, 0.3, 1, pl.WATER_BOILING_POINT_K)
+    dm = step_cohorts_nb(data, cls, states, counts, sel, dt, gas, opts, out_s, out_r)[0]
     M = gasmod.molar_masses()
     for j, sp in enumerate(("O2", "CO2", "H2O")):
         assert -dm[SP[sp]] / M[SP[sp]] == pytest.approx((K[j] * X[SP[sp]] * dt) * (sp != "CO2")

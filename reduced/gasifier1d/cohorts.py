@@ -9,6 +9,7 @@ exchange implicitly. Heat transfer: Wakao-Kaguei; mass transfer by the heat-mass
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
@@ -74,11 +75,51 @@ def char_conductance_nb(data, cls, states, counts, select, T_gas_K, p_Pa, rho_g,
     return K
 
 
+class CellGas(NamedTuple):
+    """The gas of one cell as its cohorts see it over a step (:func:`step_cohorts_nb`)."""
+
+    T_K: float
+    """Temperature [K]."""
+    X: np.ndarray
+    """Mole fractions, (N_SPECIES,)."""
+    p_Pa: float
+    """Pressure [Pa]."""
+    rho_kg_m3: float
+    """Density [kg/m3]."""
+    mu_Pa_s: float
+    """Viscosity [Pa s]."""
+    k_W_mK: float
+    """Conductivity [W/(m K)]."""
+    cp_J_kgK: float
+    """Heat capacity [J/(kg K)]."""
+    U_sup_m_s: float
+    """Superficial velocity [m/s]."""
+    diff_m2_s: np.ndarray
+    """Diffusivities of O2, CO2, H2O [m2/s], (3,)."""
+    cond_K_s: float
+    """Bed-conduction heat of the cell over its solids' heat capacity [K/s] (:mod:`.conduction`)."""
+
+
+class LawOptions(NamedTuple):
+    """Options of the particle laws that hold for a whole run (:func:`toolkit.particle_laws.particle_step_nb`)."""
+
+    film_on: bool
+    """Film diffusion limits the char reactions."""
+    latent_J_kg: float
+    """Latent heat of melting of the slag-forming classes [J/kg]."""
+    f_h: float
+    """Share of the char reaction heat the particle keeps [-]."""
+    mode: int
+    """Non-isothermal mode of :mod:`toolkit.melting`."""
+    T_boil_K: float
+    """Boiling point of the particles' water [K]."""
+
+
 @nb.njit(cache=True)
-def step_cohorts_nb(data, cls, states, counts, select, dt_s, T_gas_K, X, p_Pa, rho_g, mu_g, k_g, cp_g, U_sup_m_s,
-                    diff_m2_s, film_on, latent_J_kg, f_h, mode, T_boil_K, cond_K_s, new_states, removed):
-    """Advance the cohorts ``select`` by one step against the gas (T_gas_K, X); writes ``new_states`` and
-    ``removed`` at those indices (``states`` untouched).
+def step_cohorts_nb(data, cls, states, counts, select, dt_s, gas, opts, new_states, removed):
+    """Advance the cohorts ``select`` by one step against the cell's gas ``gas`` (:class:`CellGas`) with the
+    laws' options ``opts`` (:class:`LawOptions`); writes ``new_states`` and ``removed`` at those indices
+    (``states`` untouched).
 
     ``cond_K_s`` is the bed-conduction heat of the cell over its solids' heat
     capacity (:mod:`.conduction`): each particle takes m c_p cond_K_s [W] (c_p
@@ -97,6 +138,8 @@ def step_cohorts_nb(data, cls, states, counts, select, dt_s, T_gas_K, X, p_Pa, r
         Sums over the cohorts (count times per particle) for the step; the gas
         energy is sum N (gas_enthalpy - heat_from_gas), what the gas gains.
     """
+    T_gas_K, X, p_Pa, rho_g, mu_g, k_g, cp_g, U_sup_m_s, diff_m2_s, cond_K_s = gas
+    film_on, latent_J_kg, f_h, mode, T_boil_K = opts
     dm = np.zeros(N_SPECIES)
     ge = 0.0
     ma = 0.0

@@ -8,15 +8,37 @@ transient does, with the gas and the bed-conduction rate of each cell frozen. De
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba as nb
 import numpy as np
 
-from cdmelt.reduced.gasifier1d.cohorts import step_cohorts_nb, takes_char_gas_nb
+from cdmelt.reduced.gasifier1d.cohorts import CellGas, step_cohorts_nb, takes_char_gas_nb
 from cdmelt.reduced.gasifier1d.gas import PROP_CP, PROP_K, PROP_MU, PROP_RHO, PROP_U
 from cdmelt.reduced.gasifier1d.column import merge_pieces_nb, pieces_nb, volumes_nb
 
 LIFE_OK, LIFE_TOO_LONG, LIFE_OVERFLOW = 0, 1, 2
 """Status of :func:`march_life_nb`: done; still alive after ``max_ages`` steps; above the shaft top."""
+
+
+class FrozenGas(NamedTuple):
+    """The gas of each of the n cells as the transient's cohorts see it, frozen for :func:`march_life_nb`."""
+
+    T_K: np.ndarray
+    """(n,) temperature [K]."""
+    X: np.ndarray
+    """(n, N_SPECIES) mole fractions for the cohorts that take no gas from their char (:mod:`.cell`: the
+    previous step's; at a steady state the same as ``char_X``)."""
+    char_X: np.ndarray
+    """(n, N_SPECIES) mole fractions for the cohorts that do (:mod:`.cell`: the implicit ones)."""
+    props: np.ndarray
+    """(n, N_PROPS) the :class:`.gas.GasProps` (columns ``PROP_*``)."""
+    diff_m2_s: np.ndarray
+    """(n, 3) diffusivities of O2, CO2, H2O [m2/s]."""
+    cond_K_s: np.ndarray
+    """(n,) bed-conduction rate of each cell [K/s]."""
+    p_Pa: float
+    """Pressure [Pa]."""
 
 
 @nb.njit(cache=True)
@@ -30,9 +52,8 @@ def _bulk_m3_nb(classes, states, counts, voidage):
 
 
 @nb.njit(cache=True)
-def march_life_nb(data, classes, feed_states, feed_counts, cum_m3, voidage, V_total_m3, gas_T_K, gas_X, char_X,
-                  props, diff_m2_s, cond_K_s, p_Pa, dt_s, film_on, latent_J_kg, f_h, mode, T_boil_K, max_ages,
-                  max_rows):
+def march_life_nb(data, classes, feed_states, feed_counts, cum_m3, voidage, V_total_m3, frozen, dt_s, opts,
+                  max_ages, max_rows):
     """March a feed layer through its life in the frozen gas field (model notes).
 
     Parameters
@@ -41,13 +62,8 @@ def march_life_nb(data, classes, feed_states, feed_counts, cum_m3, voidage, V_to
     feed_states : (3, N_STATE) fed particle states; feed_counts : (3,) particles fed per step
     cum_m3 : (n + 1,) cumulative cell volumes from the main tuyeres [m3]; voidage : bed voidage [-]
     V_total_m3 : bulk volume of the column at the start of a step, the new layer included [m3]
-    gas_T_K, gas_X, char_X, props, diff_m2_s : (n,), (n, N_SPECIES), (n, N_SPECIES), (n, N_PROPS),
-        (n, 3) gas of each cell as the
-        transient's cohorts see it: temperature [K], mole fractions for the cohorts that take no gas from
-        their char and for those that do (:mod:`.cell`: the previous step's and the implicit ones; the same
-        at a steady state), the :class:`.gas.GasProps` (columns ``PROP_*``), diffusivities of O2, CO2, H2O [SI]
-    cond_K_s : (n,) bed-conduction rate of each cell [K/s]
-    p_Pa, dt_s, film_on, latent_J_kg, f_h, mode, T_boil_K : as :func:`.cohorts.step_cohorts_nb`
+    frozen : :class:`FrozenGas`, the gas of each cell as the transient's cohorts see it
+    dt_s : step [s]; opts : :class:`.cohorts.LawOptions`
     max_ages, max_rows : limits of the life (steps) and of the sub-layers stored
 
     Returns
@@ -59,6 +75,7 @@ def march_life_nb(data, classes, feed_states, feed_counts, cum_m3, voidage, V_to
     status : int
         ``LIFE_OK``, ``LIFE_TOO_LONG`` or ``LIFE_OVERFLOW``.
     """
+    gas_T_K, gas_X, char_X, props, diff_m2_s, cond_K_s, p_Pa = frozen
     N = feed_states.shape[1]
     out_states = np.zeros((max_rows, 3, N))
     out_counts = np.zeros((max_rows, 3))
@@ -107,10 +124,9 @@ def march_life_nb(data, classes, feed_states, feed_counts, cum_m3, voidage, V_to
                 i = cell[q]
                 one[0] = q
                 X = char_X[i] if takes_char_gas_nb(st[q]) else gas_X[i]
-                step_cohorts_nb(data, classes[c], st, cnt, one, dt_s, gas_T_K[i], X, p_Pa, props[i, PROP_RHO],
-                                props[i, PROP_MU], props[i, PROP_K], props[i, PROP_CP], props[i, PROP_U],
-                                diff_m2_s[i], film_on,
-                                latent_J_kg, f_h, mode, T_boil_K, cond_K_s[i], new, removed)
+                gas = CellGas(gas_T_K[i], X, p_Pa, props[i, PROP_RHO], props[i, PROP_MU], props[i, PROP_K],
+                              props[i, PROP_CP], props[i, PROP_U], diff_m2_s[i], cond_K_s[i])
+                step_cohorts_nb(data, classes[c], st, cnt, one, dt_s, gas, opts, new, removed)
             o, oc = np.zeros((G, N)), np.zeros(G)
             om, omc = np.zeros((G, N)), np.zeros(G)
             merge_pieces_nb(data, classes[c], new, cnt, removed, starts, o, oc, om, omc)
@@ -138,4 +154,4 @@ def march_life_nb(data, classes, feed_states, feed_counts, cum_m3, voidage, V_to
     return out_states[:R], out_counts[:R], out_age[:R], V_found, LIFE_TOO_LONG
 
 
-__all__ = ["march_life_nb", "LIFE_OK", "LIFE_TOO_LONG", "LIFE_OVERFLOW"]
+__all__ = ["FrozenGas", "march_life_nb", "LIFE_OK", "LIFE_TOO_LONG", "LIFE_OVERFLOW"]

@@ -19,7 +19,8 @@ from cdmelt.toolkit.particle_laws import N_MASSES
 from cdmelt.toolkit.errors import SolverDivergedError
 from cdmelt.reduced.gasifier1d.column import CLASSES
 from cdmelt.reduced.gasifier1d.ledger import Ledger
-from cdmelt.reduced.gasifier1d.life import LIFE_OK, LIFE_OVERFLOW, march_life_nb
+from cdmelt.reduced.gasifier1d.cohorts import LawOptions
+from cdmelt.reduced.gasifier1d.life import LIFE_OK, LIFE_OVERFLOW, FrozenGas, march_life_nb
 from cdmelt.reduced.gasifier1d.liquid import ClogError
 from cdmelt.reduced.gasifier1d.transient import Shaft
 
@@ -69,11 +70,12 @@ def _life(sh: Shaft, V_total_m3: float, gas: GasField):
     counts = sh.feed_rate_1_s * p.dt_s
     max_ages = int(np.ceil(p.steady_t_max_s / p.dt_s))
     X = np.ascontiguousarray(gas.X)
+    frozen = FrozenGas(np.ascontiguousarray(gas.T_K), X, X, np.ascontiguousarray(gas.props),
+                       np.ascontiguousarray(gas.diff_m2_s), np.ascontiguousarray(gas.conduction_K_s), p.pressure_Pa)
+    opts = LawOptions(p.film_diffusion, p.slag_latent_J_kg, p.f_h, sh.mode, pl.WATER_BOILING_POINT_K)
     states, cnt, age, V_found, status = march_life_nb(
-        sh.data, sh.classes, np.ascontiguousarray(sh.feed_state), counts, cum, p.bed_voidage, V_total_m3,
-        np.ascontiguousarray(gas.T_K), X, X, np.ascontiguousarray(gas.props), np.ascontiguousarray(gas.diff_m2_s),
-        np.ascontiguousarray(gas.conduction_K_s), p.pressure_Pa, p.dt_s, p.film_diffusion, p.slag_latent_J_kg,
-        p.f_h, sh.mode, pl.WATER_BOILING_POINT_K, max_ages, 8 * max_ages)
+        sh.data, sh.classes, np.ascontiguousarray(sh.feed_state), counts, cum, p.bed_voidage, V_total_m3, frozen,
+        p.dt_s, opts, max_ages, 8 * max_ages)
     if status == LIFE_OVERFLOW:
         raise SolverDivergedError(f"gasifier1d steady sweep: the feed layer's life overflows the shaft (bulk "
                                   f"volume above {cum[-1]:.3g} m3) in the current gas field")
