@@ -77,6 +77,15 @@ def random_inputs(rng, grid, d):
                 dt=0.1, relax=0.7, gravity_m_s2=(0.0, 0.0, -9.81))
 
 
+def assemble(grid, d, kw):
+    """`momentum.assemble_component` of the keyword inputs of `random_inputs` (and a variant's additions)."""
+    fields = momentum.PhaseFields(*(kw.get(k) for k in momentum.PhaseFields._fields))
+    step = momentum.StepControls(*(kw[k] for k in ("dt", "relax", "gravity_m_s2")), kw.get("consistent", True),
+                                 kw.get("alpha_floor", 0.0))
+    faces = momentum.FaceTerms(*(kw.get(k) for k in momentum.FaceTerms._fields))
+    return momentum.assemble_component(grid, d, fields, kw["p"], kw["coupling"], step, faces)
+
+
 def same(x, y) -> bool:
     x, y = np.asarray(x), np.asarray(y)
     return x.shape == y.shape and x.dtype == y.dtype and x.tobytes() == y.tobytes()
@@ -111,10 +120,10 @@ def test_system_kernel_is_bitwise_the_numpy_form(variant, monkeypatch):
         if variant == "gas_face_terms":
             kw.update(rho=rng.random(S) + 1.0, rho_old=rng.random(S) + 1.0, alpha_face=rng.random(S),
                       particle_K_face=rng.random(S))
-        compiled = momentum.assemble_component(grid, d, **kw)
+        compiled = assemble(grid, d, kw)
         with monkeypatch.context() as m:
             m.setattr(momentum, "_is_grid_field", lambda x: False)  # the numpy form
-            reference = momentum.assemble_component(grid, d, **kw)
+            reference = assemble(grid, d, kw)
         for name in ("b", "d_coef", "denom", "weight", "fixed"):
             assert same(getattr(compiled, name), getattr(reference, name)), name
         assert same(compiled.A.diag, reference.A.diag)

@@ -402,27 +402,67 @@ def _pressure_difference_nb(p, axis, lo_fixed, lo_p, hi_fixed, hi_p):
     return out
 
 
-def assemble_component(grid: Grid, d: int, *, rho: float, alpha: np.ndarray, alpha_old: np.ndarray,
-                       mu_eff: np.ndarray, mass_flux: list[np.ndarray], u_old: np.ndarray, u_prev: np.ndarray,
-                       p: np.ndarray, coupling, dt: float, relax: float, gravity_m_s2,
-                       consistent: bool = True, extra_diag: np.ndarray | None = None,
-                       alpha_floor: float = 0.0, drag_weight: np.ndarray | None = None,
-                       alpha_face: np.ndarray | None = None,
-                       particle_K_face: np.ndarray | None = None,
-                       geometry: ComponentGeometry | None = None,
-                       rho_old: np.ndarray | None = None) -> MomentumSystem:
-    """Assemble the momentum equation for velocity component ``d`` of one phase (``consistent``: SIMPLEC d).
+class PhaseFields(NamedTuple):
+    """The fields of one phase that :func:`assemble_component` reads."""
 
-    ``extra_diag`` [kg/s] per face is added to a_P after relaxation (the interphase drag sum_r K_qr V, whose
-    links to the other phases are not relaxed either);
-    ``alpha_floor`` bounds the volume fraction of the inertia term from below;
-    ``drag_weight`` per cell weights the two sides of a face when the particle K is put on it;
-    ``alpha_face`` replaces the cell-average alpha of the pressure and gravity force (and of d);
-    ``particle_K_face`` [kg/(m^3 s)] per face replaces the coupling's cell K (`particle_drag`);
-    ``geometry``: `component_geometry` of ``grid`` and ``d``, if the caller keeps it;
-    ``rho`` may be an array per face (a variable-density phase), whose inertia then takes ``rho_old``
-    per face, the density at the step's start (the non-conservative form of a variable density).
+    rho: float | np.ndarray
+    """Density [kg/m^3]: a number, or an array per face (a variable-density phase)."""
+    alpha: np.ndarray
+    """Volume fraction per cell [-]."""
+    alpha_old: np.ndarray
+    """Volume fraction per cell at the step's start [-]."""
+    mu_eff: np.ndarray
+    """Effective viscosity per cell [Pa s]."""
+    mass_flux: list[np.ndarray]
+    """Face mass fluxes of the three directions [kg/s]."""
+    u_old: np.ndarray
+    """Velocity component per face at the step's start [m/s]."""
+    u_prev: np.ndarray
+    """Velocity component per face of the last iterate [m/s]."""
+    rho_old: np.ndarray | None = None
+    """Density per face at the step's start, for the inertia of a variable-density phase (None: ``rho``)."""
+
+
+class StepControls(NamedTuple):
+    """Step, relaxation and options of one momentum assembly."""
+
+    dt: float
+    """Time step [s]."""
+    relax: float
+    """Under-relaxation factor of the velocity [-]."""
+    gravity_m_s2: tuple
+    """Gravity vector [m/s^2]."""
+    consistent: bool = True
+    """SIMPLEC d coefficients (False: SIMPLE)."""
+    alpha_floor: float = 0.0
+    """Lower bound of the volume fraction of the inertia term [-]."""
+
+
+class FaceTerms(NamedTuple):
+    """Optional per-face and per-cell terms of one momentum assembly (None: not used)."""
+
+    extra_diag: np.ndarray | None = None
+    """[kg/s] per face, added to a_P after relaxation (the interphase drag sum_r K_qr V, whose links to the
+    other phases are not relaxed either)."""
+    drag_weight: np.ndarray | None = None
+    """Per cell, weights the two sides of a face when the particle K is put on it."""
+    alpha_face: np.ndarray | None = None
+    """Per face, replaces the cell-average alpha of the pressure and gravity force (and of d)."""
+    particle_K_face: np.ndarray | None = None
+    """[kg/(m^3 s)] per face, replaces the coupling's cell K (`particle_drag`)."""
+
+
+def assemble_component(grid: Grid, d: int, fields: PhaseFields, p: np.ndarray, coupling, step: StepControls,
+                       faces: FaceTerms = FaceTerms(), geometry: ComponentGeometry | None = None) -> MomentumSystem:
+    """Assemble the momentum equation for velocity component ``d`` of one phase (:class:`PhaseFields`) in the
+    pressure ``p`` [Pa] per cell with its particle ``coupling``, under ``step`` (:class:`StepControls`) and the
+    optional ``faces`` terms (:class:`FaceTerms`); ``geometry``: `component_geometry` of ``grid`` and ``d``, if
+    the caller keeps it. A per-face ``rho`` (a variable-density phase) takes ``rho_old`` per face in its
+    inertia, the density at the step's start (the non-conservative form of a variable density).
     """
+    rho, alpha, alpha_old, mu_eff, mass_flux, u_old, u_prev, rho_old = fields
+    dt, relax, gravity_m_s2, consistent, alpha_floor = step
+    extra_diag, drag_weight, alpha_face, particle_K_face = faces
     S = grid.face_shape(d)
     geo = component_geometry(grid, d) if geometry is None else geometry
     fixed, value, vol = geo.fixed, geo.value, geo.vol

@@ -959,6 +959,7 @@ class FluidSolver:
             force_alpha[0] = self._face_alpha(0, state.phases[0].name, alpha0, state.fields[0].vel_m_s, void)
         r2, b2 = np.zeros(N), np.zeros(N)
         D = [[None] * 3 for _ in range(N)]
+        controls = momentum.StepControls(dt, s.relax_u, s.gravity_m_s2, s.algorithm == "simplec", s.alpha_floor)
         for d in range(3):
             vol = g.cell_volume_m3 * face_weight(g, d)
             K_faces = {(q, r): to_faces_weighted(k, d, wet[q] * wet[r]) * vol for (q, r), k in K_cells.items()}
@@ -974,14 +975,12 @@ class FluidSolver:
                                            alpha=f.alpha, mu_Pa_s=mus[q], rho_kg_m3=rho,
                                            vel=f.vel_m_s, v_p=c.v_p_m_s, axis=d,
                                            take_lo=None if q == 0 else donors[q][d])
-                systems.append(momentum.assemble_component(
-                    views[q], d, rho=rho, alpha=f.alpha, alpha_old=fo.alpha, mu_eff=mus[q],
-                    mass_flux=f.mass_flux_kg_s, u_old=fo.vel_m_s[d], u_prev=f.vel_m_s[d], p=state.p_Pa,
-                    coupling=c, dt=dt, relax=s.relax_u, gravity_m_s2=s.gravity_m_s2,
-                    consistent=s.algorithm == "simplec", extra_diag=extra, alpha_floor=s.alpha_floor,
-                    drag_weight=wet[q] if q > 0 else None,
-                    alpha_face=force_alpha[q][d] if N > 1 else None, particle_K_face=K_p,
-                    geometry=self._geometry(q, ph.name, d), rho_old=rho_old))
+                fields = momentum.PhaseFields(rho, f.alpha, fo.alpha, mus[q], f.mass_flux_kg_s, fo.vel_m_s[d],
+                                              f.vel_m_s[d], rho_old)
+                faces = momentum.FaceTerms(extra, wet[q] if q > 0 else None, force_alpha[q][d] if N > 1 else None,
+                                           K_p)
+                systems.append(momentum.assemble_component(views[q], d, fields, state.p_Pa, c, controls, faces,
+                                                           self._geometry(q, ph.name, d)))
             A = [sy.A for sy in systems]
             b = [sy.b for sy in systems]
             x = [f.vel_m_s[d].ravel() for f in state.fields]
