@@ -151,14 +151,17 @@ def force_scale_nb(m_i, n_i, m_j, n_j):
 
 
 @njit(cache=True, inline="always")
-def contact_nb(row, s, m12, overlap, nx, ny, nz, vrx, vry, vrz, hx, hy, hz, law, clip, dt):
-    """Force of one contact on body i, with n = unit normal from i to the other body.
+def contact_nb(row, s, m12, overlap, n, vr, h, law, clip, dt):
+    """Force of one contact on body i, with n = (nx, ny, nz) the unit normal from i to the other body.
 
-    vr is the velocity of i's contact point relative to the other's [m/s]; h the
-    tangential history [m] (history law). Returns (Fx, Fy, Fz, cx, cy, cz, hx, hy,
+    vr = (vrx, vry, vrz) is the velocity of i's contact point relative to the other's [m/s]; h = (hx, hy, hz)
+    the tangential history [m] (history law). Returns (Fx, Fy, Fz, cx, cy, cz, hx, hy,
     hz, Fn): the force on i [N], c = n x F_t (torque on i is r_i c, on the other
     body r_j c), the new history and the normal force magnitude.
     """
+    nx, ny, nz = n
+    vrx, vry, vrz = vr
+    hx, hy, hz = h
     k = s * row[KN]
     gamma = s * row[GAMMA_ABS]
     if row[C_ETA] != 0.0:
@@ -271,8 +274,8 @@ def _pair_pass(lo, hi, particles, contacts, settings, out_f, out_c, scatter):
             vrz += wx * ny - wy * nx
         s, m12 = force_scale_nb(mass[i], n_p[i], mass[j], n_p[j])
         fx, fy, fz, cx, cy, cz, h0, h1, h2, fn = contact_nb(
-            table[cls[i], cls[j]], s, m12, overlap, nx, ny, nz, vrx, vry, vrz,
-            hist[p, 0], hist[p, 1], hist[p, 2], law, clip, dt)
+            table[cls[i], cls[j]], s, m12, overlap, (nx, ny, nz), (vrx, vry, vrz),
+            (hist[p, 0], hist[p, 1], hist[p, 2]), law, clip, dt)
         if scatter:
             out_f[i, 0] += fx
             out_f[i, 1] += fy

@@ -202,8 +202,8 @@ def finish_range(lo, hi, mode, particles, contacts, walls, step, settings, summe
                 vry += r * (omega[i, 2] * nx - omega[i, 0] * nz)
                 vrz += r * (omega[i, 0] * ny - omega[i, 1] * nx)
             wfx, wfy, wfz, wcx, wcy, wcz, h0, h1, h2, fn = contact_nb(
-                table[cls[i], wall_class], n_p[i], mass[i], overlap, nx, ny, nz, vrx, vry, vrz,
-                wall_hist[i, w, 0], wall_hist[i, w, 1], wall_hist[i, w, 2], law, clip, dt)
+                table[cls[i], wall_class], n_p[i], mass[i], overlap, (nx, ny, nz), (vrx, vry, vrz),
+                (wall_hist[i, w, 0], wall_hist[i, w, 1], wall_hist[i, w, 2]), law, clip, dt)
             fx += wfx
             fy += wfy
             fz += wfz
