@@ -77,6 +77,14 @@ def test_doc_links_resolve_inside_the_repository(page):
         assert outside not in text, f"{page.name} cites {outside!r}, a path outside the repository"
 
 
+def test_the_data_cite_no_path_outside_the_repository():
+    for f in sorted((REPO / "data").iterdir()):
+        if f.suffix in (".csv", ".md", ".yaml"):
+            text = f.read_text(encoding="utf-8")
+            for outside in ("/work/", "shared/seed", "../shared", "DESIGN.md"):
+                assert outside not in text, f"data/{f.name} cites {outside!r}, a path outside the repository"
+
+
 def test_every_model_has_a_theory_page_with_its_assumptions():
     for name in ("single_particle", "bed1d", "gasifier1d", "fullmodel", "fullmodel_gasifier"):
         text = (REPO / "docs" / "theory" / f"{name}.md").read_text(encoding="utf-8")

@@ -218,7 +218,8 @@ def test_design_figures_carry_their_source():
     design = [key for key in refdata.stated_keys() if refdata.stated(key).kind == "design_figure"]
     assert {refdata.stated(key).value for key in design} == {1800, 900, 1100, 2}
     for key in design:
-        assert refdata.stated(key).source == "DESIGN.md §8 (public shaft-furnace design figures)"
+        assert refdata.stated(key).source == ("docs/design.md §8 (design figures for this kind of shaft furnace; "
+                                              "no published source named)")
 
 
 def test_unknown_stated_key_names_the_closest():
