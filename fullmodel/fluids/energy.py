@@ -21,7 +21,7 @@ import numpy as np
 
 from ..grid import T_REF_K, Grid, sl
 from . import transport
-from .linsolve import assemble, solve
+from .linsolve import assemble
 from .state import FluidPhase
 
 
@@ -89,14 +89,6 @@ def floor_energy_J(grid: Grid, phase: FluidPhase, *, alpha, h, h_old, alpha_floo
     """
     hold = phase.rho_kg_m3 * np.maximum(alpha_floor - alpha, 0.0) * grid.cell_volume_m3
     return -float(np.sum(np.where(grid.fluid, hold * (h - h_old), 0.0)))
-
-
-def solve_enthalpy(grid: Grid, phase: FluidPhase, *, alpha, alpha_old, h_old, mass_flux, k_eff, coupling,
-                   dt: float, method: str = "direct") -> np.ndarray:
-    """New enthalpy h [J/kg] per cell (masked cells keep h_old)."""
-    A, b = assemble_enthalpy(grid, phase, alpha=alpha, alpha_old=alpha_old, h_old=h_old, mass_flux=mass_flux,
-                             k_eff=k_eff, coupling=coupling, dt=dt)
-    return solve(A, b, method=method, what=f"enthalpy of {phase.name}").reshape(grid.shape)
 
 
 def boundary_energy_flow_W(grid: Grid, phase: FluidPhase, *, alpha, h, mass_flux, k_eff) -> tuple[float, float]:

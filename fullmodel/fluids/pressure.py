@@ -39,12 +39,6 @@ def volume_imbalance(grid: Grid, alphas, alphas_old, vels, S_mass_vol, dt: float
     return np.where(grid.fluid, r, 0.0)
 
 
-def solve_correction(grid: Grid, alphas, d_coefs, residual: np.ndarray, *, method: str = "direct") -> np.ndarray:
-    """Pressure correction p' [Pa] for the summed phases' coefficients ``d_coefs[phase][axis]``."""
-    C = [sum(to_faces(al, a) * grid.face_area_m2(a) * dc[a] for al, dc in zip(alphas, d_coefs)) for a in range(3)]
-    return solve_correction_faces(grid, C, residual, method=method)
-
-
 def solve_correction_faces(grid: Grid, C: list[np.ndarray], residual: np.ndarray, *,
                            method: str = "direct") -> np.ndarray:
     """Pressure correction p' [Pa] for face coefficients C [m^3/(s Pa)]: volume flux' = -C (p'_hi - p'_lo).
