@@ -16,7 +16,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cdmelt.fullmodel.gasifier.build import build_parts, normal_flow_kg_s
+from cdmelt.fullmodel.gasifier.build import build_parts
+from cdmelt.toolkit.composition import normal_flow_kg_s
 from cdmelt.fullmodel.gasifier.run import run_scene
 from cdmelt.toolkit import particle_laws as pl
 from cdmelt.toolkit.checkpoint import CheckpointError

@@ -118,3 +118,20 @@ def mole_fraction_of(species: str, fractions, basis: str, key: str) -> float:
     vector = vector / vector.sum()
     X = mole_from_mass(vector) if basis == "mass" else vector
     return float(X[SPECIES.index(species)])
+
+
+NORMAL_T_K = 273.15
+"""Temperature of the normal state of a flow given in Nm3 [K] (DIN 1343)."""
+NORMAL_P_PA = 101325.0
+"""Pressure of that normal state [Pa]."""
+R_J_MOL_K = 8.31446261815324
+"""Molar gas constant [J/(mol K)] (2019 SI, exact)."""
+
+
+def normal_flow_kg_s(Nm3_h: float, mass_fractions: dict) -> float:
+    """Mass flow [kg/s] of an ideal-gas flow of ``Nm3_h`` normal cubic metres per hour of the composition
+    ``mass_fractions`` (species -> mass fraction, summing to 1): p_N M / (R T_N) per Nm3."""
+    Y = fraction_vector(mass_fractions, "normal flow composition", "mass")
+    M = 1.0 / float(np.sum(Y / MOLAR_MASS_KG_MOL))
+    return Nm3_h / 3600.0 * NORMAL_P_PA * M / (R_J_MOL_K * NORMAL_T_K)
+

@@ -242,17 +242,22 @@ def _sample(sample: dict, scene_data) -> list[Case]:
     return cases
 
 
+def _read_toml(path: Path, cannot: str) -> dict:
+    """The TOML file ``path``; an unreadable or invalid one is refused in one line starting with ``cannot``."""
+    try:
+        return tomllib.loads(path.read_text())
+    except OSError as exc:
+        raise ConfigError(f"{cannot} {str(path)!r}: {exc.strerror}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+
+
 def load_sweep(path: str | Path, check_scenes: bool = True) -> Sweep:
     """Read and check a sweep file; with ``check_scenes`` every case's scene is built (one-line errors)."""
     from .runner import RUNNERS
 
     path = Path(path).resolve()
-    try:
-        data = tomllib.loads(path.read_text())
-    except OSError as exc:
-        raise ConfigError(f"cannot read sweep file {str(path)!r}: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+    data = _read_toml(path, "cannot read sweep file")
     unknown = [k for k in data if k not in TOP_KEYS]
     if unknown:
         raise ConfigError(f"sweep: unknown key {unknown[0]!r} in {path.name}; allowed: {', '.join(TOP_KEYS)}")
@@ -273,12 +278,7 @@ def load_sweep(path: str | Path, check_scenes: bool = True) -> Sweep:
         raise ConfigError(f"sweep: {path.name} must give exactly one design ([[set]], [grid] or [sample]); "
                           f"found {len(designs)}" + (f": {', '.join(designs)}" if designs else ""))
     design = designs[0]
-    try:
-        scene_data = tomllib.loads(scene_path.read_text())
-    except OSError as exc:
-        raise ConfigError(f"sweep: cannot read scene {str(scene_path)!r}: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{scene_path}: not valid TOML: {exc}") from None
+    scene_data = _read_toml(scene_path, "sweep: cannot read scene")
     base = apply_overrides(copy.deepcopy(scene_data), fixed)
     make = {"set": _explicit, "grid": _grid, "sample": _sample}[design]
     cases = make(data[design], base)

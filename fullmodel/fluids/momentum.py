@@ -46,6 +46,17 @@ def to_faces(c: np.ndarray, axis: int) -> np.ndarray:
     return 0.5 * (pad[sl(axis, slice(None, -1))] + pad[sl(axis, slice(1, None))])
 
 
+@njit(cache=True, inline="always")
+def _cells_beside_face_nb(c, axis, i, j, k):
+    """The values of ``c`` in the two cells beside face (i, j, k) of ``axis``, the end cell's at a boundary face."""
+    n0, n1, n2 = c.shape
+    if axis == 0:
+        return c[max(i - 1, 0), j, k], c[min(i, n0 - 1), j, k]
+    if axis == 1:
+        return c[i, max(j - 1, 0), k], c[i, min(j, n1 - 1), k]
+    return c[i, j, max(k - 1, 0)], c[i, j, min(k, n2 - 1)]
+
+
 @njit(cache=True)
 def _to_faces_nb(c, axis):
     """`to_faces` of a float64 (n0, n1, n2) field: one pass, no padded copy."""
@@ -55,15 +66,7 @@ def _to_faces_nb(c, axis):
     for i in range(m[0]):
         for j in range(m[1]):
             for k in range(m[2]):
-                if axis == 0:
-                    lo = c[max(i - 1, 0), j, k]
-                    hi = c[min(i, n0 - 1), j, k]
-                elif axis == 1:
-                    lo = c[i, max(j - 1, 0), k]
-                    hi = c[i, min(j, n1 - 1), k]
-                else:
-                    lo = c[i, j, max(k - 1, 0)]
-                    hi = c[i, j, min(k, n2 - 1)]
+                lo, hi = _cells_beside_face_nb(c, axis, i, j, k)
                 out[i, j, k] = 0.5 * (lo + hi)
     return out
 
@@ -385,15 +388,7 @@ def _pressure_difference_nb(p, axis, lo_fixed, lo_p, hi_fixed, hi_p):
         for j in range(m[1]):
             for k in range(m[2]):
                 f = i if axis == 0 else (j if axis == 1 else k)
-                if axis == 0:
-                    a = p[max(i - 1, 0), j, k]
-                    b = p[min(i, n - 1), j, k]
-                elif axis == 1:
-                    a = p[i, max(j - 1, 0), k]
-                    b = p[i, min(j, n - 1), k]
-                else:
-                    a = p[i, j, max(k - 1, 0)]
-                    b = p[i, j, min(k, n - 1)]
+                a, b = _cells_beside_face_nb(p, axis, i, j, k)
                 if f == 0 and lo_fixed:
                     a = lo_p
                 if f == n and hi_fixed:

@@ -22,8 +22,8 @@ import numpy as np
 from cdmelt.toolkit import derived, melting
 from cdmelt.toolkit import particle_laws as pl
 from cdmelt.toolkit.errors import ConfigError
+from cdmelt.toolkit.composition import normal_flow_kg_s
 from cdmelt.toolkit.gas_thermo import MIXTURE_PROPERTY_FIELDS, mixture_properties
-from cdmelt.toolkit.gasmix import SPECIES
 
 from ..dem.engine import Engine
 from ..dem.feed import feed_from_scene
@@ -31,7 +31,7 @@ from ..dem.forces import pair_table_from_scene
 from ..dem.particles import Particles
 from ..dem.radiation import radiation_data_from_scene
 from ..fluids import FlowState, FluidPhase, FluidSolver, SolverSettings
-from ..fluids.gas import AIR, R_J_molK, IdealGas
+from ..fluids.gas import AIR, IdealGas
 from ..fluids.interphase import PhasePair, gas_liquid_drag, gas_liquid_heat
 from ..grid import Grid, Patch
 from ..reactive_particles import CLASS_NAMES, ParcelLawSettings
@@ -41,33 +41,12 @@ from ..tap import slag_tap
 from .bed import ReactingBedParts
 from .boundaries import GasSource, WallLoss, lateral_wall_area_m2
 
-NORMAL_T_K, NORMAL_P_PA = 273.15, 101325.0
-"""Normal conditions of a flow in Nm3/h (DIN 1343)."""
 GAS_REFERENCE_T_K = 1000.0
 """Temperature of the gas phase's constant mu and k (used where no per-cell value is taken) [K]."""
 SLAG_CP_J_KGK = 1200.0
 """c_p of the molten slag [J/(kg K)]: the ash c_p of Table 6.1 near its liquidus (``materials.csv``)."""
 SLAG_K_W_MK = 1.0
 """Conductivity of the molten slag [W/(m K)] (order of silicate melts; the slag's heat moves by flow)."""
-
-
-def enriched_air_mass_fractions(O2_mole_fraction: float) -> dict:
-    """O2 + N2 at the given O2 mole fraction, as mass fractions."""
-    M = {"O2": 31.998, "N2": 28.014}
-    x = float(O2_mole_fraction)
-    m_o2, m_n2 = x * M["O2"], (1.0 - x) * M["N2"]
-    return {"O2": m_o2 / (m_o2 + m_n2), "N2": m_n2 / (m_o2 + m_n2)}
-
-
-def normal_flow_kg_s(Nm3_h: float, mass_fractions: dict) -> float:
-    """Mass flow [kg/s] of a flow in Nm3/h of the given composition (ideal gas at 273.15 K, 101325 Pa)."""
-    M = sum(mass_fractions[s] / _molar_mass_kg_mol(s) for s in mass_fractions) ** -1
-    return Nm3_h / 3600.0 * NORMAL_P_PA * M / (R_J_molK * NORMAL_T_K)
-
-
-def _molar_mass_kg_mol(species: str) -> float:
-    from ..fluids.gas import nasa_thermo
-    return float(nasa_thermo().molar_mass_kg_mol[SPECIES.index(species)])
 
 
 def gas_phase(p_op_Pa: float, composition: dict) -> FluidPhase:
@@ -225,5 +204,4 @@ def build_parts(scene, seed: int = 0) -> ReactingBedParts:
                             radiation=radiation_data_from_scene(scene))
 
 
-__all__ = ["gas_phase", "build_parts", "build_grid", "build_feed", "start_up_bed", "tuyere_sources", "normal_flow_kg_s",
-           "enriched_air_mass_fractions"]
+__all__ = ["gas_phase", "build_parts", "build_grid", "build_feed", "start_up_bed", "tuyere_sources", "tuyere_cells"]

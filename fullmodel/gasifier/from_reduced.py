@@ -17,7 +17,8 @@ import math
 
 import numpy as np
 
-from cdmelt.toolkit import melting
+from cdmelt.toolkit import composition, melting
+from cdmelt.toolkit.composition import normal_flow_kg_s
 from cdmelt.toolkit import particle_laws as pl
 from cdmelt.toolkit.errors import ConfigError
 from cdmelt.toolkit.gasmix import SPECIES
@@ -25,7 +26,6 @@ from cdmelt.toolkit.gasmix import SPECIES
 from ..dem.particles import Particles
 from ..dem.radiation import radiation_data
 from ..fluids import FlowState, FluidPhase, FluidSolver, SolverSettings
-from ..fluids.gas import nasa_thermo
 from ..fluids.interphase import PhasePair, gas_liquid_drag, gas_liquid_heat
 from ..fluids.state import LiquidOutlet
 from ..grid import Grid, Patch
@@ -33,7 +33,7 @@ from ..reactive_particles import CLASS_NAMES, ParcelLawSettings
 from ..reacting.mixture_viscosity import MixtureTransport
 from .bed import ReactingBedParts
 from .boundaries import GasSource, WallLoss
-from .build import SLAG_CP_J_KGK, SLAG_K_W_MK, enriched_air_mass_fractions, gas_phase, normal_flow_kg_s
+from .build import SLAG_CP_J_KGK, SLAG_K_W_MK, gas_phase
 
 MIN_PARCEL_PARTICLES = 1.0
 """Pieces of a layer holding fewer particles than this are left out (a DEM parcel holds at least one)."""
@@ -53,12 +53,6 @@ class FixedParcels:
 
     def remove(self, mask) -> None:
         self.p.permute(np.flatnonzero(~np.asarray(mask, bool)))
-
-
-def _mass_fractions(X: np.ndarray) -> np.ndarray:
-    M = nasa_thermo().molar_mass_kg_mol
-    y = np.maximum(X, 0.0) * M
-    return y / y.sum(axis=-1, keepdims=True)
 
 
 def column_from_shaft(shaft, dt_s: float = 0.01, hold_solids: bool = False) -> tuple[ReactingBedParts, dict]:
@@ -81,7 +75,7 @@ def column_from_shaft(shaft, dt_s: float = 0.01, hold_solids: bool = False) -> t
     grid = Grid((1, 1, n), (side, side, z1 - z0), (-0.5 * side, -0.5 * side, z0), patches)
     if not np.allclose(grid.h[2], g1.z_hi_m - g1.z_lo_m):
         raise ConfigError("the 1D shaft's cells are not uniform: the column needs uniform cells")
-    Y = _mass_fractions(shaft.gas.X_out)
+    Y = composition.mass_from_mole(np.maximum(shaft.gas.X_out, 0.0))
     gas = gas_phase(prm.pressure_Pa, {sp: float(y) for sp, y in zip(SPECIES, Y[0]) if y > 0.0})
     slag = FluidPhase("slag", prm.liquid_slag_density_kg_m3, prm.liquid_slag_viscosity_Pa_s, SLAG_CP_J_KGK, SLAG_K_W_MK)
     tap = np.zeros(grid.shape, bool)
@@ -122,8 +116,9 @@ def column_from_shaft(shaft, dt_s: float = 0.01, hold_solids: bool = False) -> t
     f.Y = np.moveaxis(Y, -1, 0).reshape((len(SPECIES),) + grid.shape).copy()
     f.h_J_kg = gas.ideal_gas.thermo.enthalpy_J_kg(f.T_K, f.Y)
     f.rho_kg_m3 = gas.ideal_gas.density_kg_m3(f.T_K, f.Y)
-    main_Y = enriched_air_mass_fractions(prm.main_tuyere_O2_mole_fraction)
-    air_Y = enriched_air_mass_fractions(prm.secondary_air_O2_mole_fraction)
+    main_Y, air_Y = (composition.mass_fraction_table({"O2": x, "N2": 1.0 - x}, "mole", key) for x, key in
+                     ((prm.main_tuyere_O2_mole_fraction, "main_tuyere_O2_mole_fraction"),
+                      (prm.secondary_air_O2_mole_fraction, "secondary_air_O2_mole_fraction")))
     # the main-tuyere gas into the cells the 1D shaft spreads it over (its blast height), each cell its share
     share = np.asarray(shaft.main_tuyere_share, float)
     main_kg_s = normal_flow_kg_s(prm.main_tuyere_Nm3_h, main_Y)

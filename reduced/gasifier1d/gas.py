@@ -22,7 +22,7 @@ from cdmelt.toolkit import chemistry
 from cdmelt.toolkit.errors import SolverDivergedError
 from cdmelt.toolkit.gasmix import SPECIES
 from cdmelt.reduced.gasifier1d.grid import zone_fractions
-from cdmelt.reduced.gasifier1d.params import NORMAL_P_PA, NORMAL_T_K
+from cdmelt.toolkit.composition import NORMAL_P_PA, NORMAL_T_K
 
 O2, N2 = SPECIES.index("O2"), SPECIES.index("N2")
 CHAR_REACTANTS = np.array([SPECIES.index(s) for s in ("O2", "CO2", "H2O")])

@@ -13,10 +13,6 @@ from dataclasses import dataclass
 
 from cdmelt.toolkit.errors import ConfigError
 
-NORMAL_T_K = 273.15
-"""Normal conditions of a normal cubic metre (DIN 1343): 273.15 K, 101325 Pa."""
-NORMAL_P_PA = 101325.0
-
 
 @dataclass(frozen=True)
 class GasifierParams:
