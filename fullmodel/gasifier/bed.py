@@ -557,7 +557,8 @@ class ReactingBed:
         if data is None:
             return None
         from ..dem.radiation import bed_radiation_J
-        cp = np.array([pl.particle_cp_J_kgK(s[:N_MASSES], s[STATE_T_K]) for s in S])
+        masses = S[:, :N_MASSES]
+        cp = np.sum(masses * pl.component_cp_J_kgK(S[:, STATE_T_K]), axis=1) / masses.sum(axis=1)
         cp = np.where(S[:, STATE_M_SOLIDUS_KG] > 0, S[:, pl.STATE_CP_SOLIDUS_J_KGK], cp)
         C = p.n_p * S[:, :N_MASSES].sum(axis=1) * cp
         return bed_radiation_J(self.parts.grid, self.kernel, p.x, p.d_m, p.n_p, p.T_K, C, data, dt).heat_J
