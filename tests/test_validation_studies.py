@@ -10,6 +10,7 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from cdmelt.reduced import bed1d, single
@@ -124,3 +125,28 @@ def test_the_nonfloating_study_runs_its_pairs_through_the_sweep_as_the_direct_fu
     assert float(rows[0]["porosity_t0.4"]) == direct["fields"][1]["porosity"]
     cfs.nonfloating_study(tmp_path / "study", pairs=[label], log=None)      # done: not run again
     assert _attempts(tmp_path / "study" / label) == 1
+
+
+def test_the_lifted_assumptions_table_holds_each_switch_as_its_direct_1d_run(tmp_path):
+    from cdmelt.validation.cases_bed1d import LIFTED_RUNS
+    from cdmelt.validation.registry import REGISTRY, load_all
+    from cdmelt.validation.report import _case_html as case_html
+
+    sweep = load_sweep(SWEEPS / "wax_bed_lifted_assumptions.toml")
+    load_all()
+    res = REGISTRY["wax_bed_1d_lifted_assumptions"].run(tmp_path)
+    assert res.passed
+    table = {row[0]: row for row in res.tables[0].rows}
+    assert list(table) == [c.label for c in sweep.cases] == list(LIFTED_RUNS)
+    for c in sweep.cases:
+        direct = bed1d.run_scene(load_scene(CASES / "wax_bed.toml", c.overrides))
+        row = table[c.label]
+        assert row[3] == direct.metrics["melting_duration_s:layer1_wax"]
+        # the case reads timeseries.csv, which holds 10 significant digits
+        assert row[6] == pytest.approx(float(np.max(direct.timeseries["p_probe_mbar"])), rel=1e-9)
+    # the switches do what they say: liquid-solid heat changes the melting, softening the pressure only
+    assert table["liquid_solid_heat"][3] != table["thesis"][3]
+    assert table["softening"][3] == table["thesis"][3] and table["softening"][6] > table["thesis"][6]
+    assert table["liquidus_337"][2] == 337.15 and table["liquidus_337"][3] < table["thesis"][3]
+    html = case_html(res, 1.0)
+    assert "What each switch changes" in html and html.count("<tr>") >= len(sweep.cases) + 1

@@ -5,6 +5,8 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+import numpy as np
+
 from cdmelt.reduced.bed1d import run_scene
 from cdmelt.toolkit import derived, refdata
 from cdmelt.toolkit.correlations import ergun_pressure_gradient_Pa_m
@@ -13,7 +15,7 @@ from cdmelt.toolkit.scene import load_scene
 
 from .cases_particle import CASES
 from .plotting import figure, save
-from .registry import CaseResult, PerfPoint, case, check_below, check_rel, check_true, reported
+from .registry import CaseResult, PerfPoint, Table, case, check_below, check_rel, check_true, reported
 from .studies import SWEEPS, run_study
 
 WAX_LAYER = "layer1_wax"
@@ -106,6 +108,66 @@ def wax_bed_1d(out: Path) -> CaseResult:
     res.plots.append(save(fig, out, "wax_bed_1d.png"))
     res.notes.append("After the layer melts the 1D bed keeps the gap it leaves (solids do not settle), so the "
                      "probe pressure falls below the base; in the thesis the glass settles into it.")
+    return res
+
+
+#: the runs of sweeps/wax_bed_lifted_assumptions.toml: label -> (what it lifts, wax liquidus [K])
+LIFTED_RUNS = {
+    "thesis": ("none (the thesis's assumptions)", 347.15),
+    "softening": ("softening, scene defaults", 347.15),
+    "softening_no_load": ("softening without load dependence", 347.15),
+    "liquid_solid_heat": ("liquid-solid heat", 347.15),
+    "all_lifted": ("softening and liquid-solid heat", 347.15),
+    "liquidus_337": ("none, appendix liquidus", 337.15),
+    "liquidus_337_all_lifted": ("softening and liquid-solid heat, appendix liquidus", 337.15),
+}
+
+
+@case("wax_bed_1d_lifted_assumptions", "Wax layer (thesis §5.2), 1D bed: what each lifted assumption of the thesis "
+      "changes (softening, liquid-solid heat) and its two liquidus readings", scenes=("wax_bed.toml",),
+      models=("bed1d",))
+def wax_bed_1d_lifted_assumptions(out: Path) -> CaseResult:
+    res = CaseResult("wax_bed_1d_lifted_assumptions",
+                     "Wax layer in a glass bed (thesis §5.2), 1D bed: the thesis's assumptions lifted one at a time")
+    scene = load_scene(CASES / "wax_bed.toml")
+    res.setup = (f"{scene.scene.description} {scene.numerics.bed_cells} axial cells, one run per switch on the same "
+                 "grid (sweep wax_bed_lifted_assumptions.toml; its folders and sweep.csv here). Softening parameters "
+                 "are the scene defaults, ASSUMED and not tuned (docs/scene_reference.md gives their ranges).")
+    base, peak, melt = (refdata.stated(k) for k in ("wax_bed_base_pressure_mbar",
+                                                    "wax_bed_peak_pressure_experiment_mbar", "wax_bed_melting_time_s"))
+    table = Table("What each switch changes (probe at y = 0.05 m)",
+                  ["run", "lifted", "wax liquidus [K]", "melting duration [s]", "largest liquid hold-up [kg]",
+                   "probe base [mbar]", "probe peak [mbar]", "peak at [s]", "largest shrinkage [-]"], [])
+    fig, ax = figure()
+    for c in run_study(SWEEPS / "wax_bed_lifted_assumptions.toml", out, fixed=("outputs.fields=false",)):
+        lifted, T_l = LIFTED_RUNS[c.label]
+        ts = c.timeseries()
+        k = int(np.nanargmax(ts["p_probe_mbar"]))
+        duration = c.metric(f"melting_duration_s:{WAX_LAYER}")
+        res.wall_s[f"bed1d {c.label}"] = float(c.summary["wall_time_s"])
+        for q in ("mass", "energy"):
+            res.checks.append(check_below(f"{q} ledger closure ({c.label})", "bed1d",
+                                          float(c.summary["ledger"][f"{q}_closure_error"]), 1e-8,
+                                          "in = out + stored, every account", "required closure: 1e-8 relative"))
+        res.checks.append(reported(f"wax melting duration [s] ({c.label})", "bed1d", duration,
+                                   f"thesis §{melt.section}: about 500 s in CD-MELT", reference=melt.value))
+        res.checks.append(reported(f"probe peak pressure [mbar] ({c.label})", "bed1d", float(ts["p_probe_mbar"][k]),
+                                   f"thesis §{peak.section}: the experiment peaks near 30 mbar", reference=peak.value,
+                                   note="not tuned"))
+        table.rows.append([c.label, lifted, T_l, duration, c.metric("liquid_in_bed_max_kg"),
+                           float(ts["p_probe_mbar"][0]), float(ts["p_probe_mbar"][k]), float(ts["t_s"][k]),
+                           float(c.summary["metrics"].get("shrinkage_max") or 0.0)])
+        ax.plot(ts["t_s"], ts["p_probe_mbar"], label=c.label)
+    res.tables.append(table)
+    ax.axhline(base.value, color="k", ls=":", lw=0.8, label=f"thesis: base about {base.value:g} mbar")
+    ax.axhline(peak.value, color="k", ls="--", lw=0.8, label=f"experiment: peak about {peak.value:g} mbar")
+    ax.set_xlabel("t [s]"), ax.set_ylabel("pressure at y = 0.05 m [mbar]"), ax.legend(fontsize=7)
+    res.plots.append(save(fig, out, "wax_bed_1d_lifted_assumptions.png"))
+    shortest = min(table.rows, key=lambda row: row[3])
+    highest = max(table.rows, key=lambda row: row[6])
+    res.notes.append(f"Shortest melting: {shortest[3]:.0f} s ({shortest[0]}), against the thesis's about "
+                     f"{melt.value:g} s; highest probe peak: {highest[6]:.2f} mbar ({highest[0]}), against the "
+                     f"experiment's about {peak.value:g} mbar. The full model's switches are in docs/results.md.")
     return res
 
 

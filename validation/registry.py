@@ -76,6 +76,15 @@ class PerfPoint:
 
 
 @dataclass
+class Table:
+    """A table of figures the report shows as it is (its numbers are also checks or reported figures)."""
+
+    title: str
+    columns: list[str]
+    rows: list[list]
+
+
+@dataclass
 class CaseResult:
     name: str
     title: str
@@ -88,6 +97,7 @@ class CaseResult:
     physics: dict[str, dict[str, str]] = field(default_factory=dict)  # scene -> plan topic -> choice
     stability: list[dict] = field(default_factory=list)     # rows: sweep, x, y, outcome
     notes: list[str] = field(default_factory=list)
+    tables: list[Table] = field(default_factory=list)       # tables the report shows below the checks
     error: str = ""                                         # set when the case itself crashed
 
     @property

@@ -54,6 +54,11 @@ def _case_html(r, wall_s: float) -> str:
                        f"<td>{_fmt(c.reference)}</td><td>{e(c.tolerance)}</td><td class=\"{c.kind}\">{c.kind}</td>"
                        f"<td>{e(c.source)}</td><td>{e(c.rationale)}</td></tr>")
         out.append("</table>")
+    for t in r.tables:
+        head = "".join(f"<th>{e(c)}</th>" for c in t.columns)
+        body = "".join("<tr>" + "".join(f"<td>{_fmt(v) if isinstance(v, float) else e(str(v))}</td>" for v in row)
+                       + "</tr>" for row in t.rows)
+        out.append(f"<p><b>{e(t.title)}</b></p><table><tr>{head}</tr>{body}</table>")
     if r.ledger:
         rows = "".join(f"<tr><td>{e(k)}</td><td>{v:.3g}</td></tr>" for k, v in r.ledger.items())
         out.append(f"<table><tr><th>run</th><th>energy ledger relative error</th></tr>{rows}</table>")
