@@ -186,9 +186,17 @@ class Engine:
     def run(self, n_steps):
         """Advance `n_steps` steps; raises SolverDivergedError before the state goes bad.
 
-        Uses numba's current thread count (`numba.set_num_threads`); one thread runs
-        the serial kernels. Results do not depend on the thread count.
+        Uses numba's current thread count (`numba.set_num_threads`), or one thread while
+        there are fewer than `parallel_min_particles` per thread. Results do not depend
+        on the thread count.
         """
+        threads = numba.get_num_threads()
+        if threads > 1 and len(self.p) < threads * self.parallel_min_particles:
+            numba.set_num_threads(1)   # the chunked kernels on this thread alone: the same bits, no parallel launches
+            try:
+                return self.run(n_steps)
+            finally:
+                numba.set_num_threads(threads)
         todo = int(n_steps)
         started = False
         while todo > 0:
