@@ -70,6 +70,7 @@ from cdmelt.toolkit.plan import make_plan
 from . import output
 from .coupling import CellSources, ParticleExchange, build_coupling, fluid_at_particles, make_kernel
 from .coupling.liquid_forces import LiquidBuoyancy
+from .dem.softening import Softening, flattened_diameters_m
 from .fluids.solver import fluid_inventory, phase_inventory
 from .grid import AXES, sl
 from .heat_sources import HeatSources, fold, laws_input, liquid_heat_fields, shares_J
@@ -83,6 +84,9 @@ COLUMNS = ["t_s", "solid_mass_kg", "n_particles", "mean_diameter_m", "mean_T_par
            "wall_coupling_s", "wall_melt_s", "dem_time_fraction"]
 #: Extra columns of a three-fluid run: the liquid held in the domain and removed so far.
 LIQUID_COLUMNS = ["liquid_mass_kg", "liquid_removed_kg", "liquid_removed_energy_J", "liquid_drag_on_particles_N"]
+#: Extra columns of a run with softening (`dem.softening`), over the parcels of the softening classes: the largest
+#: and the mean shrinkage, and the mean load they carry.
+SOFTENING_COLUMNS = ["softening_shrinkage_max", "softening_shrinkage_mean", "softening_load_mean_Pa"]
 #: Timers of the step's parts, reported in the summary and the benchmark.
 PARTS = ("fluid", "dem", "coupling", "melt", "output")
 
@@ -144,7 +148,8 @@ class FullRun:
         self.probe_z_m = scene.bed.pressure_probe_height_m if getattr(scene, "bed", None) is not None else None
         self.columns = (COLUMNS + (LIQUID_COLUMNS if self.three else [])
                         + ([f"solid_mass_{c.name}_kg" for c in scene.solids] if len(scene.solids) > 1 else [])
-                        + (["p_probe_Pa"] if self.probe_z_m is not None else []))
+                        + (["p_probe_Pa"] if self.probe_z_m is not None else [])
+                        + (SOFTENING_COLUMNS if scene.physics.softening else []))
         self.kernel = make_kernel(s.grid, scene.grid.kernel, gaussian_factor=scene.grid.gaussian_factor,
                                   particle_diameter_m=max(derived.parcel_diameter_m(c) for c in scene.solids))
         self.exchange = ParticleExchange(drag=drag_law(scene, self.three), nusselt=scene.physics.nusselt,
@@ -183,6 +188,8 @@ class FullRun:
         # (`heat_sources`), the melt's pressure force on the particles (`coupling.liquid_forces`)
         self.heat_sources = HeatSources.from_scene(scene, s, implicit=self.implicit_heat)
         self.liquid_buoyancy = LiquidBuoyancy(s.phase.rho_kg_m3) if scene.physics.liquid_buoyancy else None
+        # softening of the parcels under their contacts' load (`dem.softening`; None: off)
+        self.softening = Softening.from_scene(scene) if scene.physics.softening else None
         self.liquid_G = None           # the liquid-solid conductances of the step [W/K] (implicit heat)
         self.wall_conduction_J = 0.0   # heat the walls conducted into the particles in the step [J]
 
@@ -251,7 +258,7 @@ class FullRun:
         n = len(p)
         if n:
             fa = fluid_at_particles(self.kernel, p.x, s.state)
-            c = self.exchange.drag_coefficient_kg_s(p, fa)
+            c = self.exchange.drag_coefficient_kg_s(p, fa, self.flow_diameters_m(p))
             G = self.exchange.heat_conductance_W_K(p, fa)
             h = G / (np.pi * p.d_m ** 2 * p.n_p)
             T_f = fa.T_K
@@ -310,10 +317,13 @@ class FullRun:
     def _run_dem(self):
         """The DEM over one fluid step: all of it, or with ``dem.quasi_static_window_s`` window by window
         until no particle moved more than ``dem.rest_displacement_m`` in the last window (the bed rests
-        for the rest of the step, positions and velocities kept for the next). Counts the DEM steps run."""
+        for the rest of the step, positions and velocities kept for the next). Counts the DEM steps run.
+        With softening, the first window starts with the DEM steps over which the parcels' contact radii
+        move to the shrinkage their laws ask for (`dem.softening.Softening.ramp`)."""
         s = self.s
         limit_m2 = s.scene.dem.rest_displacement_m ** 2
         done = 0
+        ramped = 0
         while done < s.n_sub:
             n = min(s.n_window, s.n_sub - done)
             p = s.engine.p
@@ -321,7 +331,11 @@ class FullRun:
             if n < s.n_sub and len(p):           # the engine may re-sort and drop particles: keep by pid
                 start = np.empty((int(p.pid.max()) + 1, 3))
                 start[p.pid] = p.x
-            s.engine.run(n)
+            if done == 0 and self.softening is not None and len(p):
+                ramped = self.softening.ramp(s.engine, self.kernel.sample(p.x, self.alpha_s), n)
+            if n - ramped > 0:
+                s.engine.run(n - ramped)
+            ramped = 0
             done += n
             p = s.engine.p
             if start is None or not len(p):
@@ -331,6 +345,24 @@ class FullRun:
                 break
         self.dem_steps["run"] += done
         self.dem_steps["of"] += s.n_sub
+
+    def flow_diameters_m(self, p):
+        """Diameter of each particle in the packed-bed drag laws: the flattened one of a softened parcel
+        (`dem.softening`); None without softening (the laws take d_m)."""
+        if self.softening is None:
+            return None
+        return flattened_diameters_m(p.d_m, p.softening_shrinkage)
+
+    def softening_row(self, p) -> list[float]:
+        """`SOFTENING_COLUMNS` over the parcels of the classes with a softening law (nan without any)."""
+        on = self.softening.data.softens[p.cls] > 0.0 if len(p) else np.zeros(0, bool)
+        if not on.any():
+            return [math.nan] * len(SOFTENING_COLUMNS)
+        from .dem.softening import parcel_loads_Pa
+
+        s_on = p.softening_shrinkage[on]
+        return [float(s_on.max()), float(np.average(s_on, weights=p.mass_kg[on])),
+                float(np.mean(parcel_loads_Pa(self.s.engine)[on]))]
 
     @property
     def dem_time_fraction(self) -> float:
@@ -408,7 +440,7 @@ class FullRun:
         clock = time.perf_counter()
         if len(p):
             fa = fluid_at_particles(self.kernel, p.x, s.state)
-            p.drag_coef_kg_s[:] = self.exchange.drag_coefficient_kg_s(p, fa)
+            p.drag_coef_kg_s[:] = self.exchange.drag_coefficient_kg_s(p, fa, self.flow_diameters_m(p))
             p.u_fluid_m_s[:] = fa.u_m_s
         t1 = time.perf_counter()
         self.timers["coupling"] += t1 - clock
@@ -507,7 +539,9 @@ class FullRun:
         the implicit exchange with the particles' conductances ``liquid_G`` (`heat_sources`)."""
         g = self.s.grid
         vol = self.kernel.deposit(p.x, p.volume_m3) if len(p) else np.zeros(g.shape)
-        per_d = self.kernel.deposit(p.x, p.volume_m3 / p.d_m) if len(p) else np.zeros(g.shape)
+        d_flow = self.flow_diameters_m(p) if len(p) else None
+        per_d = (self.kernel.deposit(p.x, p.volume_m3 / (p.d_m if d_flow is None else d_flow)) if len(p)
+                 else np.zeros(g.shape))
         d32 = np.where(per_d > 0, vol / np.where(per_d > 0, per_d, 1.0), 0.0)
         scale = 1.0 / (g.cell_volume_m3 * dt)
         zero = np.zeros(g.shape)
@@ -547,6 +581,8 @@ class FullRun:
             row += list(np.bincount(p.cls, weights=p.mass_kg, minlength=len(self.scene.solids)).astype(float))
         if self.probe_z_m is not None:
             row.append(plane_mean_pressure_Pa(g, st.p_Pa, g.origin_m[2] + self.probe_z_m))
+        if self.softening is not None:
+            row += self.softening_row(p)
         return row
 
     def finished(self) -> bool:

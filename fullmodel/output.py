@@ -18,7 +18,7 @@ import numpy as np
 from cdmelt.toolkit import checkpoint, results
 from cdmelt.toolkit.errors import ConfigError
 
-from .dem.particles import STATE_ARRAYS
+from .dem.particles import SOFTENING_ARRAYS, STATE_ARRAYS
 from .dem.vtk import PvdSeries
 from .vtk_fields import flow_fields, write_pvd, write_vtr
 
@@ -123,7 +123,10 @@ def restore_fluid(state, arrays: dict):
 
 def restore_particles(particles, arrays: dict, info: dict):
     for name in STATE_ARRAYS:
-        setattr(particles, name, arrays[f"particles_{name}"])
+        key = f"particles_{name}"
+        if key not in arrays and name in SOFTENING_ARRAYS:   # a checkpoint written before softening: none
+            arrays[key] = np.zeros(arrays["particles_pid"].shape[0])
+        setattr(particles, name, arrays[key])
     particles._next_pid = int(info["next_pid"])
     particles._update_derived()
 

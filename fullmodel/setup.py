@@ -223,9 +223,12 @@ RUN_ONLY_DEM_KEYS = ("quasi_static_window_s", "rest_displacement_m")
 
 
 def packing_key(scene, seed: int) -> str:
-    """Hash of everything the settled packing depends on (not the DEM keys of the run only)."""
+    """Hash of everything the settled packing depends on (not the DEM keys of the run only, nor the
+    classes' softening laws)."""
     dem = {k: v for k, v in asdict(scene.dem).items() if k not in RUN_ONLY_DEM_KEYS}
-    parts = {"solids": [asdict(s) for s in scene.solids], "contacts": [asdict(c) for c in scene.contacts],
+    # the softening law acts during a run only (the pour and the settling are below its onset or without it)
+    parts = {"solids": [{**asdict(s), "softening": None} for s in scene.solids],
+             "contacts": [asdict(c) for c in scene.contacts],
              "dem": dem, "geometry": asdict(scene.geometry), "fluid": scene.fluid.material,
              "fluid_props": scene.fluid.properties, "g": scene.physics.gravity_m_s2, "seed": seed,
              "version": 1}
@@ -448,9 +451,10 @@ def three_fluid_solver(scene, grid: Grid, inlet: str) -> FluidSolver:
 
 def check_built(scene, three_fluids: bool):
     """Refuse, by name, what the full model does not build yet."""
-    if scene.physics.softening:
-        raise ModelNotAvailableError("physics.softening = true is not in the full model yet (the 1D bed has "
-                                     "softening); allowed: false")
+    if scene.physics.softening and scene.scene.kind != "packed_bed":
+        raise ModelNotAvailableError(f"physics.softening = true: a parcel softens under the load of its DEM contacts, "
+                                     f"which a {scene.scene.kind!r} scene (particles held fixed) does not have; "
+                                     "allowed with scene.kind = 'packed_bed'")
     for key in ("liquid_solid_heat", "liquid_buoyancy"):
         if getattr(scene.physics, key) and not three_fluids:
             raise ConfigError(f"physics.{key} = true needs the melt as its own phase (three fluids: "

@@ -102,15 +102,16 @@ def _slip(u, v, i):
 
 
 @njit(cache=True)
-def drag_coefficients_nb(law, d_m, n_p, rho_p, v, u, alpha_f, alpha_s, rho_f, mu_f, out):
+def drag_coefficients_nb(law, d_m, d_flow, n_p, rho_p, v, u, alpha_f, alpha_s, rho_f, mu_f, out):
     """c_i [kg/s] per particle into `out`.
 
     Morsi–Alexander (law -1): c = m / tau_r with tau_r of thesis Eq. 44 and C_d of
     Eq. 46 (Stokes, c = 3 pi mu d_m n_p, at zero slip). Pairwise laws (the ids of
     DRAG_PAIR_ID): c = K(alpha_s, alpha_f, ...) V_p / alpha_s, the particle's share
-    of the cell's exchange K (v_p - u_f) by volume; alpha_s is the solid's own fraction
-    (1 - alpha_f with one fluid, less where a second fluid shares the void). rho_f and mu_f are the
-    fluid's at each particle, (n,).
+    of the cell's exchange K (v_p - u_f) by volume, K on the diameter ``d_flow`` (the constituent's
+    d_m, or the flattened diameter of a softened one, `dem.softening`); alpha_s is the solid's own
+    fraction (1 - alpha_f with one fluid, less where a second fluid shares the void). rho_f and mu_f
+    are the fluid's at each particle, (n,). The volume V_p is always the solid's, from d_m.
     """
     for i in range(d_m.shape[0]):
         slip = _slip(u, v, i)
@@ -121,7 +122,7 @@ def drag_coefficients_nb(law, d_m, n_p, rho_p, v, u, alpha_f, alpha_s, rho_f, mu
             out[i] = rho_p[i] * volume / relaxation_time_s_nb(rho_p[i], d_m[i], mu_f[i], Re, Cd)
         else:
             a_s = max(alpha_s[i], ALPHA_P_FLOOR)
-            out[i] = drag_pair_K_nb(law, a_s, alpha_f[i], rho_f[i], mu_f[i], d_m[i], slip) * volume / a_s
+            out[i] = drag_pair_K_nb(law, a_s, alpha_f[i], rho_f[i], mu_f[i], d_flow[i], slip) * volume / a_s
 
 
 @njit(cache=True)
@@ -172,8 +173,9 @@ class ParticleExchange:
         self._drag_id = MORSI_ALEXANDER if drag == "morsi_alexander" else DRAG_PAIR_ID[drag]
         self._nusselt_id = NU_CONSTANT if nusselt == "constant" else NUSSELT_ID[nusselt]
 
-    def drag_coefficient_kg_s(self, particles, fa: FluidAtParticles) -> np.ndarray:
-        """c_i >= 0 [kg/s], F_drag_i = c_i (u_f - v_i) on the whole DEM particle (`drag_coefficients_nb`)."""
+    def drag_coefficient_kg_s(self, particles, fa: FluidAtParticles, flow_diameter_m=None) -> np.ndarray:
+        """c_i >= 0 [kg/s], F_drag_i = c_i (u_f - v_i) on the whole DEM particle (`drag_coefficients_nb`);
+        the pairwise laws take ``flow_diameter_m`` per particle when given (softened parcels), else d_m."""
         if self._drag_id != MORSI_ALEXANDER:
             bad = ~((fa.alpha_f > 0.0) & (fa.alpha_f <= 1.0))
             if np.any(bad):
@@ -181,7 +183,8 @@ class ParticleExchange:
                 raise ModelRangeError(f"alpha_f = {fa.alpha_f[i]:g} at particle {i} (pid {particles.pid[i]}) is "
                                       f"outside (0, 1] for drag = {self.drag!r}")
         out = np.empty(len(particles))
-        drag_coefficients_nb(self._drag_id, particles.d_m, particles.n_p, particles.rho, particles.v,
+        d_flow = particles.d_m if flow_diameter_m is None else np.ascontiguousarray(flow_diameter_m, dtype=float)
+        drag_coefficients_nb(self._drag_id, particles.d_m, d_flow, particles.n_p, particles.rho, particles.v,
                              np.ascontiguousarray(fa.u_m_s), np.ascontiguousarray(fa.alpha_f),
                              np.ascontiguousarray(fa.solid_fraction()), fa.per_particle("rho_kg_m3"),
                              fa.per_particle("mu_Pa_s"), out)

@@ -32,7 +32,7 @@ from cdmelt.toolkit import derived
 from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
 
 from .engine import Engine
-from .particles import STATE_ARRAYS, Particles
+from .particles import SOFTENING_ARRAYS, STATE_ARRAYS, Particles
 from .walls import Cylinder, Plane
 
 PACKING_FORMAT = "cdmelt-dem-packing-1"
@@ -275,7 +275,7 @@ def load_packing(path):
         for name in STATE_ARRAYS:
             if name in f.files:
                 setattr(p, name, f[name].copy())
-            elif name in COUPLING_ARRAYS:  # a packing saved before the fluid coupling existed: no fluid yet
+            elif name in COUPLING_ARRAYS + SOFTENING_ARRAYS:  # saved before these existed: no fluid, no softening
                 setattr(p, name, np.zeros((n,) + getattr(p, name).shape[1:]))
             else:
                 raise ConfigError(f"{path}: the packing has no array {name!r}")

@@ -8,6 +8,9 @@ A DEM particle may be a parcel of ``n_p`` constituent particles (thesis §5.3,
 Eq. 55): it moves and collides as one sphere of diameter d_p N_p^(1/3) and mass
 N_p m_p, while heat transfer and melting are computed on the constituent
 diameter ``d_m`` (see ``toolkit.contact.parcel_contact_force_scale``).
+
+A softening parcel (`dem.softening`) keeps its solid volume and mass and collides as a smaller
+sphere: its contact radius is that of its solid times (1 - s), s its ``softening_shrinkage``.
 """
 
 from __future__ import annotations
@@ -19,7 +22,9 @@ from cdmelt.toolkit.errors import ConfigError
 #: Per-particle arrays, in the order `permute` applies them. Derived arrays
 #: (radius, mass, inertia) are recomputed from these, never stored apart.
 STATE_ARRAYS = ("pid", "x", "v", "omega", "d_m", "rho", "n_p", "cls", "T_K", "beta",
-                "F_fluid_N", "rho_fluid_kg_m3", "drag_coef_kg_s", "u_fluid_m_s")
+                "F_fluid_N", "rho_fluid_kg_m3", "drag_coef_kg_s", "u_fluid_m_s", "softening_shrinkage")
+#: Arrays a packing or checkpoint written without softening lacks; they start at zero (no shrinkage).
+SOFTENING_ARRAYS = ("softening_shrinkage",)
 
 
 class Particles:
@@ -53,9 +58,13 @@ class Particles:
         [kg/s]; the integrator takes it implicitly (`integrate`); 0 = no drag.
     u_fluid_m_s : ndarray, (N, 3)
         Fluid velocity at the particle that the drag pulls toward [m/s].
+    softening_shrinkage : ndarray, (N,)
+        Shrinkage s of the softening law the particle has undergone [-], in [0, 1); it
+        only grows (`soften`); 0 = none.
     radius_m, mass_kg, inertia_kg_m2 : ndarray, (N,)
-        Derived: contact radius d_m N_p^(1/3) / 2, mass N_p rho pi d_m^3 / 6, and
-        moment of inertia of a solid sphere 2/5 m r^2.
+        Derived: contact radius d_m N_p^(1/3) (1 - s) / 2, mass N_p rho pi d_m^3 / 6
+        (the solid's, whatever s), and moment of inertia of a solid sphere 2/5 m r^2 on
+        the contact radius.
     """
 
     def __init__(self):
@@ -73,6 +82,7 @@ class Particles:
         self.rho_fluid_kg_m3 = np.zeros(0)
         self.drag_coef_kg_s = np.zeros(0)
         self.u_fluid_m_s = np.zeros((0, 3))
+        self.softening_shrinkage = np.zeros(0)
         self._next_pid = 0
         self._update_derived()
 
@@ -85,7 +95,8 @@ class Particles:
         return self.n_p * np.pi * self.d_m**3 / 6.0
 
     def _update_derived(self):
-        self.radius_m = 0.5 * self.d_m * np.cbrt(self.n_p)
+        # 1 - 0 is exactly 1: without softening the radius is bitwise d_m N_p^(1/3) / 2
+        self.radius_m = 0.5 * self.d_m * np.cbrt(self.n_p) * (1.0 - self.softening_shrinkage)
         self.mass_kg = self.rho * self.volume_m3
         self.inertia_kg_m2 = 0.4 * self.mass_kg * self.radius_m**2
 
@@ -145,6 +156,7 @@ class Particles:
         self.rho_fluid_kg_m3 = np.concatenate([self.rho_fluid_kg_m3, np.zeros(k)])
         self.drag_coef_kg_s = np.concatenate([self.drag_coef_kg_s, np.zeros(k)])
         self.u_fluid_m_s = np.concatenate([self.u_fluid_m_s, np.zeros((k, 3))])
+        self.softening_shrinkage = np.concatenate([self.softening_shrinkage, np.zeros(k)])
         self._update_derived()
         return new_pid
 
@@ -167,6 +179,24 @@ class Particles:
             raise ConfigError(f"diameter_m must lie in (0, current diameter]; got {np.ravel(d_new)[:3]} "
                               f"for current {np.ravel(d_old)[:3]}")
         self.d_m[index] = d_new
+        self._update_derived()
+
+    def soften(self, shrinkage):
+        """Set the softening shrinkage s of every particle [-] (`dem.softening`): the contact radius
+        becomes that of the solid times (1 - s); mass and solid volume stay.
+
+        The shrinkage can only grow (softening is irreversible, and the neighbour list stays valid
+        when contact radii fall, not when they grow) and must stay below 1.
+        """
+        s_new = np.asarray(shrinkage, dtype=float)
+        if s_new.shape != self.softening_shrinkage.shape:
+            raise ConfigError(f"shrinkage has shape {s_new.shape}; expected {self.softening_shrinkage.shape}")
+        bad = ~((s_new >= self.softening_shrinkage) & (s_new < 1.0))
+        if np.any(bad):
+            i = int(np.flatnonzero(bad)[0])
+            raise ConfigError(f"shrinkage = {s_new[i]!r} of particle pid {self.pid[i]} must lie in "
+                              f"[{self.softening_shrinkage[i]!r}, 1): softening never springs back")
+        self.softening_shrinkage = s_new.copy()
         self._update_derived()
 
     def index_of(self, pid):

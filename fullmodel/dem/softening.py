@@ -1,0 +1,221 @@
+"""Softening of DEM parcels under the load they carry (the law of `toolkit.softening` in DEM form).
+
+A parcel of a class with a softening law (``[solids.softening]``, ``physics.softening``) shrinks by
+the law's s(T, sigma) of toolkit.softening -- the same function the 1D bed takes
+(`toolkit.softening.layer_shrinkage_nb`) -- with
+
+- T its temperature (``Particles.T_K``, from the melting laws);
+- sigma the load it carries: half the sum of the elastic normal forces of its contacts (pairs and
+  walls, k s delta with the Sakai scale s of `forces`; the dashpot's share is the damping of motion,
+  nil in a bed at rest) over the cross-section pi r^2 of its solid (r = d_m N_p^(1/3) / 2, the
+  radius before softening: the law's load is a force per area of the layer, whose area does not
+  shrink with the parcels; on the contact radius the load would rise as the parcel shrinks),
+
+      sigma_i = sum_c |F_n,c| / (2 pi r^2).
+
+  A parcel pressed by a weight W onto a floor carries W on both sides: sigma = W / (pi r^2), the
+  stress of a softening-under-load test on that parcel; in a column it is the load of the parcels
+  above plus half its own weight, the load the 1D bed takes for a layer. The mean compressive
+  stress of the parcel's contact stress tensor, (1/V) sum_c |F_n,c| r / 3 = sum |F_n| / (4 pi r^2),
+  is half of it: it averages into the load the horizontal stresses, which a confined layer under a
+  vertical load carries only in part, and would apply the law's reference load (the vertical load
+  of the tests) at twice the test's force.
+- the voidage floor: alpha the solid fraction of the coupling field at the parcel (`coupling`); a
+  parcel with shrinkage s_old sits in a layer of initial solid fraction alpha (1 - s_old), whose
+  cap is that of the law (`toolkit.softening.shrinkage_cap_nb`): no parcel shrinks further once
+  the solid around it has compacted to 1 - eps_min.
+
+The shrinkage is irreversible: s = max(s_old, s(T, sigma)); it never springs back when the load or
+the temperature falls (`Particles.soften` refuses a smaller s).
+
+Applied as: the parcel keeps its mass and solid volume (the fluid sees the same alpha_s), and its
+contact radius becomes r_c = r (1 - s), r the radius of its solid. A parcel between two loaded
+contacts then has the law's flattened height (1 - s) d, and a layer whose contact network compresses
+along the load without rearranging (friction holds it; the parcels keep their lateral places and
+the gaps between them open) has the law's height H0 (1 - s) and solid fraction alpha0 / (1 - s):
+the law's uniaxial compaction at fixed cross-section. (A contact radius r (1 - s)^(1/3), the volume
+of the contact sphere falling by 1 - s, compacts such a network by only (1 - s)^(1/3); it would
+match the law only in a bed that rearranges into the packing fraction it had. Measured in a
+settled frictional column of 80 parcels: tests/test_softening_full.py.)
+
+Stability: the contact radius changes between DEM steps, by at most `MAX_RADIUS_STEP` (1e-4) of
+itself per step: the change for a fluid step is spread over as many of its first DEM steps as
+that needs (at most the steps of one quasi-static window, `Softening.ramp`); what is left waits
+for the next fluid step. A radius that falls lowers the overlaps by as much: the loads relax by
+k dr per step, against equilibrium overlaps delta = F/k (0.1-1 mm in the wax bed for 9 mm
+parcels, 1e-4 r = 0.9 um), so the bed follows the shrinking parcels quasi-statically. Radii only
+fall, so the neighbour list stays valid.
+
+Drag: the pairwise (packed-bed) laws take per parcel the flattened diameter the law implies,
+`toolkit.softening.flattened_diameter_m` (d_m, s) (`coupling.ParticleExchange`); the
+Morsi–Alexander drag of one sphere, the heat exchange and the melting laws keep d_m.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from cdmelt.toolkit import softening as law
+from cdmelt.toolkit.errors import ConfigError
+
+from .forces import KN, force_scale_nb
+from .walls import wall_contact_nb
+
+#: Largest fall of a contact radius in one DEM step, over the radius [-] (module docstring).
+MAX_RADIUS_STEP = 1e-4
+
+
+class SofteningData(NamedTuple):
+    """Softening laws per solid class as plain arrays (index = class); ``softens`` 0 = no law."""
+
+    softens: np.ndarray              # (n_classes,) 1.0 where the class has a law
+    onset_K: np.ndarray
+    liquidus_K: np.ndarray
+    max_shrinkage: np.ndarray
+    reference_load_Pa: np.ndarray
+    load_exponent: np.ndarray
+    min_void_fraction: np.ndarray
+
+
+def softening_data(laws) -> SofteningData:
+    """SofteningData from one `toolkit.softening.SofteningLaw` (checked) or None per class."""
+    rows = []
+    for k, lw in enumerate(laws):
+        if lw is None:
+            rows.append((0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.5))
+        else:
+            law.check_law(lw, f"softening law of class {k}")
+            rows.append((1.0, lw.onset_K, lw.liquidus_K, lw.max_shrinkage, lw.reference_load_Pa, lw.load_exponent,
+                         lw.min_void_fraction))
+    if not any(r[0] for r in rows):
+        raise ConfigError("softening: no class has a softening law; give [solids.softening] to a melting class")
+    return SofteningData(*(np.array(c, dtype=float) for c in zip(*rows)))
+
+
+def softening_data_from_scene(scene) -> SofteningData:
+    """The laws of the scene's classes with a ``softening`` table (toolkit.softening.law_from_scene)."""
+    return softening_data([law.law_from_scene(scene, s, f"solids[{i}].softening") if s.softening is not None else None
+                           for i, s in enumerate(scene.solids)])
+
+
+@njit(cache=True)
+def normal_load_sums_nb(x, radius, mass, n_p, cls, pair_i, pair_j, table, wall_class, wall_kinds, wall_params, out):
+    """Add to ``out`` [N] each particle's sum of the elastic normal forces k s delta of its overlapping
+    pair and wall contacts (the contact law of `forces`, without its dashpot)."""
+    for p in range(pair_i.shape[0]):
+        i, j = pair_i[p], pair_j[p]
+        dx = x[j, 0] - x[i, 0]
+        dy = x[j, 1] - x[i, 1]
+        dz = x[j, 2] - x[i, 2]
+        overlap = radius[i] + radius[j] - math.sqrt(dx * dx + dy * dy + dz * dz)
+        if overlap <= 0.0:
+            continue
+        s, _ = force_scale_nb(mass[i], n_p[i], mass[j], n_p[j])
+        f = s * table[cls[i], cls[j], KN] * overlap
+        out[i] += f
+        out[j] += f
+    for i in range(x.shape[0]):
+        for w in range(wall_kinds.shape[0]):
+            overlap = wall_contact_nb(wall_kinds[w], wall_params[w], x[i, 0], x[i, 1], x[i, 2], radius[i])[0]
+            if overlap > 0.0:
+                out[i] += n_p[i] * table[cls[i], wall_class, KN] * overlap
+
+
+def parcel_loads_Pa(engine) -> np.ndarray:
+    """The load each particle of ``engine`` carries, sum |F_n| / (2 pi r^2) [Pa], r the radius of its solid
+    (module docstring).
+
+    Pairs are the engine's current list (valid between rebuilds, as for the forces).
+    """
+    p = engine.p
+    sums = np.zeros(len(p))
+    normal_load_sums_nb(p.x, p.radius_m, p.mass_kg, p.n_p, p.cls, engine.pair_i, engine.pair_j, engine.table.table,
+                        engine.table.wall, engine.wall_kinds, engine.wall_params, sums)
+    r_solid = 0.5 * p.d_m * np.cbrt(p.n_p)
+    return sums / (2.0 * np.pi * r_solid**2)
+
+
+@njit(cache=True)
+def target_shrinkage_nb(T_K, load_Pa, alpha_solid, s_old, cls, data, out):
+    """Shrinkage each particle's law asks for, max(s_old, s(T, sigma)) capped at the voidage floor of
+    a layer of initial solid fraction alpha (1 - s_old) (module docstring), into ``out`` [-]."""
+    for i in range(T_K.shape[0]):
+        c = cls[i]
+        out[i] = s_old[i]
+        if data.softens[c] <= 0.0:
+            continue
+        alpha0 = min(max(alpha_solid[i], 0.0), 1.0) * (1.0 - s_old[i])
+        s = law.layer_shrinkage_nb(T_K[i], load_Pa[i], alpha0, data.onset_K[c], data.liquidus_K[c],
+                                   data.max_shrinkage[c], data.reference_load_Pa[c], data.load_exponent[c],
+                                   data.min_void_fraction[c])
+        if s > out[i]:
+            out[i] = s
+
+
+@njit(cache=True)
+def flattened_diameters_m(d_m, shrinkage):
+    """`toolkit.softening.flattened_diameter_m` per particle [m] (d_m itself where s = 0)."""
+    out = np.empty(d_m.shape[0])
+    for i in range(d_m.shape[0]):
+        out[i] = law.flattened_diameter_m(d_m[i], shrinkage[i])
+    return out
+
+
+class Softening:
+    """The softening of an engine's parcels, one fluid step at a time (module docstring).
+
+    ``ramp(engine, alpha_solid, n_available)`` computes the shrinkage the laws ask for at the
+    current state (T, the loads of the current contacts, the solid fraction at each parcel) and runs
+    the engine through the DEM steps that move the contact radii there, at most `MAX_RADIUS_STEP`
+    of a radius per step and at most ``n_available`` steps; returns the DEM steps it ran.
+    """
+
+    def __init__(self, data: SofteningData, max_radius_step: float = MAX_RADIUS_STEP):
+        if not 0.0 < max_radius_step < 1.0:
+            raise ConfigError(f"max_radius_step = {max_radius_step!r} is outside the allowed range (0, 1)")
+        self.data = data
+        self.max_radius_step = float(max_radius_step)
+
+    @classmethod
+    def from_scene(cls, scene):
+        return cls(softening_data_from_scene(scene))
+
+    def target(self, engine, alpha_solid) -> np.ndarray:
+        """Shrinkage the laws ask for at the current state, per particle of ``engine.p`` [-]."""
+        p = engine.p
+        out = np.empty(len(p))
+        target_shrinkage_nb(p.T_K, parcel_loads_Pa(engine), np.ascontiguousarray(alpha_solid, dtype=float),
+                            p.softening_shrinkage, p.cls, self.data, out)
+        return out
+
+    def ramp(self, engine, alpha_solid, n_available: int) -> int:
+        p = engine.p
+        if not len(p) or n_available < 1:
+            return 0
+        s_old = p.softening_shrinkage
+        s_new = self.target(engine, alpha_solid)
+        c_old = 1.0 - s_old                   # contact radius over the solid's
+        c_new = 1.0 - s_new
+        fall = float(np.max((c_old - c_new) / c_old))
+        if fall <= 0.0:
+            return 0
+        n = min(int(math.ceil(fall / self.max_radius_step)), int(n_available))
+        c_new = np.maximum(c_new, c_old * (1.0 - n * self.max_radius_step))   # what n steps allow
+        by_pid_old = np.empty(int(p.pid.max()) + 1)
+        by_pid_new = np.empty_like(by_pid_old)
+        by_pid_old[p.pid], by_pid_new[p.pid] = c_old, c_new
+        for k in range(1, n + 1):
+            p = engine.p                         # the engine may re-sort the particles at a list rebuild
+            c0, c1 = by_pid_old[p.pid], by_pid_new[p.pid]
+            c = c1 if k == n else c0 + (c1 - c0) * (k / n)
+            p.soften(np.maximum(1.0 - c, p.softening_shrinkage))
+            engine.run(1)
+        return n
+
+
+__all__ = ["MAX_RADIUS_STEP", "SofteningData", "softening_data", "softening_data_from_scene", "parcel_loads_Pa",
+           "target_shrinkage_nb", "flattened_diameters_m", "Softening"]

@@ -1,0 +1,218 @@
+"""Softening in the full model's DEM (fullmodel.dem.softening): a parcel under a known load shrinks as the law of
+toolkit.softening says, never springs back, and a heated column of softening parcels compacts at constant mass."""
+
+import math
+
+import numpy as np
+import pytest
+
+from cdmelt.fullmodel import driver
+from cdmelt.fullmodel.dem import Engine, PairTable, Particles, Plane
+from cdmelt.fullmodel.dem.softening import MAX_RADIUS_STEP, Softening, parcel_loads_Pa, softening_data
+from cdmelt.fullmodel.setup import box_walls
+from cdmelt.toolkit.errors import ConfigError
+from cdmelt.toolkit.scene import load_scene
+from cdmelt.toolkit.softening import SofteningLaw, layer_shrinkage_nb
+
+from test_fullmodel_lifted import bed, energy_residual
+
+G = 9.81
+WAX, GLASS = 0, 1
+RHO = {WAX: 900.0, GLASS: 2500.0}
+LAW = SofteningLaw(onset_K=320.0, liquidus_K=340.0, max_shrinkage=0.4, reference_load_Pa=1000.0, load_exponent=1.0,
+                   min_void_fraction=0.1)
+
+
+def _table():
+    t = PairTable(2)
+    for a in (WAX, GLASS):
+        for b in (WAX, GLASS, t.wall):
+            t.set(a, b, 1000.0, 0.3, friction=0.3)
+    return t
+
+
+def _damped(p, c_kg_s):
+    """Drag towards still fluid, c [kg/s] per particle (the integrator takes it implicitly): the bed comes to rest."""
+    p.drag_coef_kg_s[:] = c_kg_s
+
+
+def _pressed_parcel():
+    """A wax parcel (d = 10 mm) on the floor under a glass sphere (d = 20 mm) resting on it, nearly at rest (the
+    loaded contacts keep a chatter of about 1e-9 J at this step, 0.5 % of the load)."""
+    p = Particles()
+    d_w, d_g = 0.01, 0.02
+    p.add([[0.0, 0.0, 0.5 * d_w]], d_w, RHO[WAX], WAX)
+    p.add([[0.0, 0.0, d_w + 0.5 * d_g]], d_g, RHO[GLASS], GLASS)
+    e = Engine(p, _table(), 5e-5, walls=[Plane((0.0, 0.0, 0.0), (0.0, 0.0, 1.0))], gravity_m_s2=(0.0, 0.0, -G))
+    _damped(p, 1.0)
+    e.run(4000)
+    return e
+
+
+def _analytic_load_Pa(p):
+    """The wax parcel carries the glass's weight on both sides and its own on the floor: (2 W_g + W_w) / (2 pi r^2)."""
+    w = p.mass_kg * G
+    i_w, i_g = int(np.flatnonzero(p.cls == WAX)[0]), int(np.flatnonzero(p.cls == GLASS)[0])
+    return (2.0 * w[i_g] + w[i_w]) / (2.0 * math.pi * (0.5 * p.d_m[i_w]) ** 2), i_w
+
+
+def test_a_parcel_under_a_known_load_shrinks_as_the_law_says():
+    """T half-way between onset and liquidus, sigma = 1337 Pa from the glass's weight (the DEM's contacts give it
+    to 1 %): the ramp takes the parcel to the law's s(T, sigma) at the DEM's load to 1e-9 and its contact radius to
+    r (1 - s), at most 1e-4 of the radius per DEM step; after settling again the shrinkage is the law's at the
+    weight's load to 2 % (the irreversible maximum over the contacts' chatter), the mass is bitwise unchanged, and
+    the glass has come down by the diameter the parcel lost (2 %)."""
+    e = _pressed_parcel()
+    p = e.p
+    sigma, i = _analytic_load_Pa(p)
+    sigma_dem = parcel_loads_Pa(e)[i]
+    assert sigma_dem == pytest.approx(sigma, rel=1e-2)
+    T = 0.5 * (LAW.onset_K + LAW.liquidus_K)
+    p.T_K[:] = T
+    alpha = np.full(len(p), 0.6)
+    s_law = layer_shrinkage_nb(T, sigma_dem, 0.6, *LAW)
+    assert 0.2 < s_law < 0.3                                    # the load, not the voidage floor, sets it
+    soft = Softening(softening_data([LAW, None]))
+    mass0, r0, z_top0 = p.mass_kg.copy(), p.radius_m.copy(), float(p.x[p.cls == GLASS, 2][0])
+    fall = s_law                                                # the contact radius falls by s
+    ran = soft.ramp(e, alpha, 5000)
+    assert ran == math.ceil(fall / MAX_RADIUS_STEP)
+    p = e.p
+    i = int(np.flatnonzero(p.cls == WAX)[0])
+    assert p.softening_shrinkage[i] == pytest.approx(s_law, rel=1e-9)
+    assert p.radius_m[i] == pytest.approx(r0[0] * (1.0 - s_law), rel=1e-12)
+    e.run(4000)
+    soft.ramp(e, alpha, 5000)
+    e.run(4000)
+    p = e.p
+    i = int(np.flatnonzero(p.cls == WAX)[0])
+    assert p.softening_shrinkage[i] == pytest.approx(layer_shrinkage_nb(T, sigma, 0.6, *LAW), rel=2e-2)
+    assert p.softening_shrinkage[p.cls == GLASS][0] == 0.0
+    assert np.array_equal(np.sort(p.mass_kg), np.sort(mass0))
+    assert z_top0 - float(p.x[p.cls == GLASS, 2][0]) == pytest.approx(2.0 * (r0[0] - p.radius_m[i]), rel=2e-2)
+
+
+def test_the_voidage_floor_caps_the_shrinkage():
+    """Where the solid around the parcel is already dense (alpha = 0.85, eps_min = 0.1) the shrinkage stops at the
+    law's cap 1 - 0.85/0.9."""
+    e = _pressed_parcel()
+    e.p.T_K[:] = LAW.liquidus_K
+    s = Softening(softening_data([LAW, None])).target(e, np.full(len(e.p), 0.85))
+    assert s[e.p.cls == WAX][0] == pytest.approx(1.0 - 0.85 / 0.9, rel=1e-12)
+
+
+def test_softening_is_irreversible_and_a_radius_step_is_bounded():
+    """The parcel softened at T = 330 K keeps its shrinkage once cooled below the onset and unloaded; a smaller
+    shrinkage is refused naming the particle; with 100 DEM steps available the radius falls by at most 100 x 1e-4."""
+    e = _pressed_parcel()
+    p = e.p
+    p.T_K[:] = 330.0
+    soft = Softening(softening_data([LAW, None]))
+    alpha = np.full(len(p), 0.6)
+    r0 = dict(zip(p.pid, p.radius_m))
+    assert soft.ramp(e, alpha, 100) == 100
+    p = e.p
+    r_before = np.array([r0[k] for k in p.pid])
+    assert np.all(p.radius_m >= r_before * (1.0 - 100 * MAX_RADIUS_STEP) * (1.0 - 1e-12))
+    assert np.any(p.radius_m < r_before * (1.0 - 99 * MAX_RADIUS_STEP))
+    e.run(4000)
+    soft.ramp(e, alpha, 100000)
+    e.run(4000)
+    s_hot, r_hot = e.p.softening_shrinkage.copy(), e.p.radius_m.copy()
+    assert s_hot.max() > 0.2
+    e.p.T_K[:] = 300.0
+    e.gravity[:] = 0.0                                          # the load gone
+    e.run(2000)
+    assert soft.ramp(e, np.full(len(e.p), 0.6), 5000) == 0
+    assert np.array_equal(e.p.softening_shrinkage, s_hot) and np.array_equal(e.p.radius_m, r_hot)
+    with pytest.raises(ConfigError, match=r"never springs back"):
+        e.p.soften(0.5 * e.p.softening_shrinkage)
+
+
+def _column(n_side=4, layers=5, width_d=4.5, d=0.01):
+    """n_side^2 x layers wax parcels (d = 10 mm) dropped from a jittered lattice into a box width_d d across and
+    settled with friction 0.3."""
+    rng = np.random.default_rng(1)
+    L = width_d * d
+    sp = L / n_side
+    i, j, k = np.meshgrid(np.arange(n_side), np.arange(n_side), np.arange(layers), indexing="ij")
+    x = np.column_stack([(i.ravel() + 0.5) * sp, (j.ravel() + 0.5) * sp, (k.ravel() + 0.5) * 1.2 * d])
+    x[:, :2] += rng.uniform(-1.0, 1.0, size=(len(x), 2)) * 0.495 * (sp - d)   # no two overlap
+    p = Particles()
+    p.add(x, d, RHO[WAX], WAX)
+    e = Engine(p, _table(), 5e-5, walls=box_walls((0.0, 0.0, 0.0), (L, L, 1.0)), gravity_m_s2=(0.0, 0.0, -G))
+    _damped(p, 0.02)
+    e.run(12000)
+    return e, L
+
+
+def _solid_fraction(e, L):
+    """Solid volume over the bed's volume L^2 H, H = twice the mass centroid's height (a uniform layer)."""
+    p = e.p
+    H = 2.0 * float(np.average(p.x[:, 2], weights=p.mass_kg))
+    return float(p.volume_m3.sum()) / (L * L * H), H
+
+
+def test_a_heated_column_of_softening_parcels_compacts_at_constant_mass():
+    """80 parcels heated uniformly to 3/4 of the way to the liquidus with a load-free law (m = 0: s = 0.3 for all):
+    the shrinkage is the law's everywhere, the solid mass is bitwise unchanged, and the bed compacts as the law's
+    layer: height (1 - s) H0 and solid fraction alpha0 / (1 - s) to 2 % (measured 0.696 and 1.437 against 0.7 and
+    1.429)."""
+    e, L = _column()
+    phi0, H0 = _solid_fraction(e, L)
+    mass0 = e.p.mass_kg.sum()
+    lw = LAW._replace(load_exponent=0.0)
+    soft = Softening(softening_data([lw, None]))
+    e.p.T_K[:] = lw.onset_K + 0.75 * (lw.liquidus_K - lw.onset_K)
+    s_law = layer_shrinkage_nb(float(e.p.T_K[0]), 0.0, 0.5, *lw)
+    assert s_law == pytest.approx(0.3, rel=1e-12)
+    for _ in range(3):
+        soft.ramp(e, np.full(len(e.p), 0.5), 5000)
+        e.run(6000)
+    phi1, H1 = _solid_fraction(e, L)
+    assert np.allclose(e.p.softening_shrinkage, s_law, rtol=1e-12)
+    assert e.p.mass_kg.sum() == mass0
+    assert H1 / H0 == pytest.approx(1.0 - s_law, rel=2e-2)
+    assert phi1 / phi0 == pytest.approx(1.0 / (1.0 - s_law), rel=2e-2)
+
+
+def test_softening_on_in_a_full_run_keeps_the_ledger_and_the_solid_volume(cache):
+    """The floating ice bed with a softening law on the ice (onset 250 K, m = 0, s_max = 0.02, reached within the
+    100 DEM steps of a fluid step): the run steps, its parcels shrink by the law at their temperature, the solid
+    volume the fluid sees is that of the particles' mass, and the energy ledger closes as with softening off; off,
+    the runs have no softening columns."""
+    law_on = ["physics.softening=true", "solids.ice.softening={onset_K=250.0,load_exponent=0.0,max_shrinkage=0.02}",
+              "solids.ice.T_initial_K=272.0"]
+    run = driver.FullRun(bed(0.4, *law_on), packing_cache=cache)
+    assert run.softening is not None and "softening_shrinkage_max" in run.columns
+    for _ in range(2):
+        run.step()
+    p = run.particles
+    s_expected = 0.02 * (p.T_K - 250.0) / (273.15 - 250.0)
+    assert np.all(p.softening_shrinkage > 0.0)
+    assert np.allclose(p.softening_shrinkage, s_expected, rtol=0.05)   # the law at a temperature one step older
+    assert run.alpha_s.sum() * run.s.grid.cell_volume_m3 == pytest.approx(p.volume_m3.sum(), rel=1e-9)
+    assert energy_residual(run) < 1e-8
+    row = dict(zip(run.columns, run.row()))
+    assert row["softening_shrinkage_max"] == pytest.approx(p.softening_shrinkage.max())
+    off = driver.FullRun(bed(0.4), packing_cache=cache)
+    assert off.softening is None and "softening_shrinkage_max" not in off.columns
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("packings")
+
+
+def test_softening_refused_where_the_full_model_has_no_contacts():
+    """A single fixed particle has no contact load: physics.softening there is refused by name."""
+    from pathlib import Path
+
+    from cdmelt.toolkit.errors import ModelNotAvailableError
+
+    scene = load_scene(Path(__file__).resolve().parents[1] / "validation" / "cases" / "wax_parcel.toml",
+                       ["scene.model=full", "geometry.shape=box", "geometry.size_m=[0.09,0.03,0.3]",
+                        "geometry.flow_axis=z", "grid.cell_size_m=0.03", "physics.softening=true",
+                        "solids.wax.softening={}"])
+    with pytest.raises(ModelNotAvailableError, match=r"physics\.softening = true.*packed_bed"):
+        driver.FullRun(scene, packing_cache=None)
