@@ -69,11 +69,14 @@ def test_run_writes_the_results_folder_and_restarts(tmp_path, capsys):
 
 
 def test_run_of_a_model_not_yet_built_says_so(tmp_path, capsys):
-    # Softening has a law in the 1D bed but none in the full model: the full run is refused by name.
-    assert main(["run", str(CASES / "wax_bed_full.toml"), "--set", "physics.softening=true",
-                 "--set", "solids.wax.softening.onset_K=330", "--out", str(tmp_path / "x")]) == 2
+    # The full model softens parcels under the load of their DEM contacts: a single fixed particle has none, and
+    # its full run is refused by name.
+    more = ["scene.model=full", "geometry.shape=box", "geometry.size_m=[0.09,0.03,0.3]", "geometry.flow_axis=z",
+            "grid.cell_size_m=0.03", "physics.softening=true", "solids.wax.softening.onset_K=330"]
+    assert main(["run", str(CASES / "wax_parcel.toml"), *[a for m in more for a in ("--set", m)],
+                 "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err[-1].startswith("cdmelt: error: physics.softening = true is not in the full model yet")
+    assert err[-1].startswith("cdmelt: error: physics.softening = true: a parcel softens under the load of its DEM")
 
 
 def test_run_gasifier_scene_writes_a_complete_folder_and_refuses_restart(tmp_path):

@@ -110,12 +110,15 @@ def test_liquid_outlet_is_the_bottom_cell_layer_below_3_cm():
     assert setup.liquid_outlet_cells(scene4, g)[:, :, 1].any() and not setup.liquid_outlet_cells(scene4, g)[:, :, 2].any()
 
 
-def test_softening_is_refused_by_name():
-    # Softening has a law in the 1D bed only; the full model refuses it before building anything.
-    with pytest.raises(ModelNotAvailableError, match="physics.softening = true is not in the full model yet"):
-        setup.build_setup(load_scene(CASES / "wax_bed_full.toml",
-                                     ["physics.softening=true", "solids.wax.softening.onset_K=330"]),
-                          packing_cache=None)
+def test_softening_is_refused_by_name_where_there_are_no_contacts():
+    # The full model softens parcels under their DEM contacts' load: a single fixed particle is refused before
+    # anything is built; a packed bed passes the check.
+    soft = ["physics.softening=true", "solids.wax.softening.onset_K=330"]
+    parcel = ["scene.model=full", "geometry.shape=box", "geometry.size_m=[0.09,0.03,0.3]", "geometry.flow_axis=z",
+              "grid.cell_size_m=0.03"]
+    with pytest.raises(ModelNotAvailableError, match=r"physics\.softening = true: .* allowed with scene\.kind = 'packed_bed'"):
+        setup.build_setup(load_scene(CASES / "wax_parcel.toml", parcel + soft), packing_cache=None)
+    setup.check_built(load_scene(CASES / "wax_bed_full.toml", soft), True)
 
 
 def _small_wax_bed(extra=()):

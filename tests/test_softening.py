@@ -182,8 +182,11 @@ def test_models_without_the_lifted_assumptions_refuse_them_by_name():
     from cdmelt.toolkit.errors import ModelNotAvailableError
 
     full = WAX.parent / "wax_bed_full.toml"
-    with pytest.raises(ModelNotAvailableError, match=r"physics\.softening = true is not in the full model"):
-        full_setup.check_built(load_scene(full, SOFT), True)
+    parcel = ["scene.model=full", "geometry.shape=box", "geometry.size_m=[0.09,0.03,0.3]", "geometry.flow_axis=z",
+              "grid.cell_size_m=0.03"]
+    with pytest.raises(ModelNotAvailableError, match=r"physics\.softening = true: a parcel softens under the load"):
+        full_setup.check_built(load_scene(WAX.parent / "wax_parcel.toml", parcel + SOFT), True)
+    full_setup.check_built(load_scene(full, SOFT), True)     # packed beds soften (fullmodel.dem.softening)
     full_setup.check_built(load_scene(full, ["physics.contact_conduction=true", "physics.liquid_solid_heat=true",
                                              "physics.liquid_buoyancy=true"]), True)
     for key in ("liquid_solid_heat", "liquid_buoyancy"):

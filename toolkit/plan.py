@@ -159,7 +159,8 @@ def make_plan(scene) -> Plan:
     if scene.physics.softening:
         soft = [s.name for s in scene.solids if s.softening is not None]
         plan.add("softening", "on", f"classes {soft} shrink under load between their onset and liquidus "
-                 "(toolkit.softening; lifts a thesis assumption)")
+                 "(toolkit.softening; the full model's parcels by their contact radius under their contacts' load, "
+                 "fullmodel.dem.softening; lifts a thesis assumption)")
     if scene.physics.liquid_solid_heat:
         plan.add("liquid-solid heat", "on", "Onda's wetted area, Ranz-Marshall in the melt (toolkit.liquid_solid_heat; "
                  "§3.2 assumption ii lifted)")
