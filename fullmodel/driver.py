@@ -361,8 +361,8 @@ class FullRun:
         from .dem.softening import parcel_loads_Pa
 
         s_on = p.softening_shrinkage[on]
-        return [float(s_on.max()), float(np.average(s_on, weights=p.mass_kg[on])),
-                float(np.mean(parcel_loads_Pa(self.s.engine)[on]))]
+        loads = parcel_loads_Pa(self.s.engine, self.kernel.sample(p.x, self.alpha_s))
+        return [float(s_on.max()), float(np.average(s_on, weights=p.mass_kg[on])), float(np.mean(loads[on]))]
 
     @property
     def dem_time_fraction(self) -> float:

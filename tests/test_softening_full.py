@@ -49,47 +49,50 @@ def _pressed_parcel():
     return e
 
 
-def _analytic_load_Pa(p):
-    """The wax parcel carries the glass's weight on both sides and its own on the floor: (2 W_g + W_w) / (2 pi r^2)."""
+def _analytic_load_Pa(p, alpha):
+    """The wax parcel's share of a vertical stress, alpha / V sum |F_n| l: the glass's weight W_g on its top contact
+    (branch length r - delta_pair / 2) and W_g + W_w on the floor (r - delta_floor)."""
     w = p.mass_kg * G
-    i_w, i_g = int(np.flatnonzero(p.cls == WAX)[0]), int(np.flatnonzero(p.cls == GLASS)[0])
-    return (2.0 * w[i_g] + w[i_w]) / (2.0 * math.pi * (0.5 * p.d_m[i_w]) ** 2), i_w
+    i, k = int(np.flatnonzero(p.cls == WAX)[0]), int(np.flatnonzero(p.cls == GLASS)[0])
+    r = p.radius_m[i]
+    d_floor = r - p.x[i, 2]
+    d_pair = r + p.radius_m[k] - (p.x[k, 2] - p.x[i, 2])
+    return alpha * (w[k] * (r - 0.5 * d_pair) + (w[k] + w[i]) * (r - d_floor)) / p.volume_m3[i], i
 
 
 def test_a_parcel_under_a_known_load_shrinks_as_the_law_says():
-    """T half-way between onset and liquidus, sigma = 1337 Pa from the glass's weight (the DEM's contacts give it
-    to 1 %): the ramp takes the parcel to the law's s(T, sigma) at the DEM's load to 1e-9 and its contact radius to
-    r (1 - s), at most 1e-4 of the radius per DEM step; after settling again the shrinkage is the law's at the
-    weight's load to 2 % (the irreversible maximum over the contacts' chatter), the mass is bitwise unchanged, and
-    the glass has come down by the diameter the parcel lost (2 %)."""
+    """T half-way between onset and liquidus, the glass's weight on the parcel in a layer of solid fraction 0.6:
+    sigma = 1.20 kPa (the DEM's contacts give it to 1 %, their chatter); the ramp takes the parcel to the law's
+    s(T, sigma) at the DEM's load to 1e-9 and its contact radius to r (1 - s), at most 1e-4 of the radius per DEM
+    step; the mass is bitwise unchanged and the glass comes down by the diameter the parcel lost (2 %). After
+    settling again the shrinkage stays (the load's estimate falls with the branch length r (1 - s))."""
     e = _pressed_parcel()
     p = e.p
-    sigma, i = _analytic_load_Pa(p)
-    sigma_dem = parcel_loads_Pa(e)[i]
+    alpha = np.full(len(p), 0.6)
+    sigma, i = _analytic_load_Pa(p, 0.6)
+    sigma_dem = parcel_loads_Pa(e, alpha)[i]
     assert sigma_dem == pytest.approx(sigma, rel=1e-2)
+    assert sigma == pytest.approx(0.6 * (2.0 * p.mass_kg[1 - i] + p.mass_kg[i]) * G * 0.005 / p.volume_m3[i], rel=3e-2)
     T = 0.5 * (LAW.onset_K + LAW.liquidus_K)
     p.T_K[:] = T
-    alpha = np.full(len(p), 0.6)
     s_law = layer_shrinkage_nb(T, sigma_dem, 0.6, *LAW)
     assert 0.2 < s_law < 0.3                                    # the load, not the voidage floor, sets it
     soft = Softening(softening_data([LAW, None]))
     mass0, r0, z_top0 = p.mass_kg.copy(), p.radius_m.copy(), float(p.x[p.cls == GLASS, 2][0])
-    fall = s_law                                                # the contact radius falls by s
     ran = soft.ramp(e, alpha, 5000)
-    assert ran == math.ceil(fall / MAX_RADIUS_STEP)
+    assert ran == math.ceil(s_law / MAX_RADIUS_STEP)            # the contact radius falls by s
     p = e.p
     i = int(np.flatnonzero(p.cls == WAX)[0])
     assert p.softening_shrinkage[i] == pytest.approx(s_law, rel=1e-9)
     assert p.radius_m[i] == pytest.approx(r0[0] * (1.0 - s_law), rel=1e-12)
     e.run(4000)
-    soft.ramp(e, alpha, 5000)
-    e.run(4000)
     p = e.p
-    i = int(np.flatnonzero(p.cls == WAX)[0])
-    assert p.softening_shrinkage[i] == pytest.approx(layer_shrinkage_nb(T, sigma, 0.6, *LAW), rel=2e-2)
+    assert z_top0 - float(p.x[p.cls == GLASS, 2][0]) == pytest.approx(2.0 * (r0[0] - p.radius_m[i]), rel=2e-2)
+    assert soft.ramp(e, alpha, 5000) == 0
+    p = e.p
+    assert p.softening_shrinkage[i] == pytest.approx(s_law, rel=1e-9)
     assert p.softening_shrinkage[p.cls == GLASS][0] == 0.0
     assert np.array_equal(np.sort(p.mass_kg), np.sort(mass0))
-    assert z_top0 - float(p.x[p.cls == GLASS, 2][0]) == pytest.approx(2.0 * (r0[0] - p.radius_m[i]), rel=2e-2)
 
 
 def test_the_voidage_floor_caps_the_shrinkage():

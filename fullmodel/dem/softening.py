@@ -5,21 +5,25 @@ the law's s(T, sigma) of toolkit.softening -- the same function the 1D bed takes
 (`toolkit.softening.layer_shrinkage_nb`) -- with
 
 - T its temperature (``Particles.T_K``, from the melting laws);
-- sigma the load it carries: half the sum of the elastic normal forces of its contacts (pairs and
-  walls, k s delta with the Sakai scale s of `forces`; the dashpot's share is the damping of motion,
-  nil in a bed at rest) over the cross-section pi r^2 of its solid (r = d_m N_p^(1/3) / 2, the
-  radius before softening: the law's load is a force per area of the layer, whose area does not
-  shrink with the parcels; on the contact radius the load would rise as the parcel shrinks),
+- sigma the load it carries: its share of the layer's vertical stress. By the stress average of a
+  granular assembly (Christoffersen et al. 1981), the bulk stress of a region is n sum_c f_c (x) l_c
+  over its particles, n their number per volume and l_c the branch vector from a particle's centre to
+  its contact c. A parcel's share of the stress along gravity g is then
 
-      sigma_i = sum_c |F_n,c| / (2 pi r^2).
+      sigma_i = alpha_i / V_i  sum_c |F_n,c| (n_c . g/|g|)^2 l_c,
 
-  A parcel pressed by a weight W onto a floor carries W on both sides: sigma = W / (pi r^2), the
-  stress of a softening-under-load test on that parcel; in a column it is the load of the parcels
-  above plus half its own weight, the load the 1D bed takes for a layer. The mean compressive
-  stress of the parcel's contact stress tensor, (1/V) sum_c |F_n,c| r / 3 = sum |F_n| / (4 pi r^2),
-  is half of it: it averages into the load the horizontal stresses, which a confined layer under a
-  vertical load carries only in part, and would apply the law's reference load (the vertical load
-  of the tests) at twice the test's force.
+  F_n,c the elastic normal force k s delta of contact c (pairs and walls, the Sakai scale s of
+  `forces`; the dashpot's share is the damping of motion, nil in a bed at rest), n_c its normal, l_c
+  = r_c - delta/2 (pair) or r_c - delta (wall), V_i the parcel's solid volume and alpha_i the solid
+  fraction of the coupling field at it (so that alpha_i / V_i is the parcels' number per volume).
+  Averaged over a layer, this is the load the 1D bed takes (the weight above per area): in the wax
+  bed's poured packing the wax parcels average 5.94 kPa against 5.79 kPa of glass above the wax
+  layer's mid-plane, and slabs 40 mm thick at z = 0.14, 0.19, 0.24 m give 6.29 / 5.97 / 5.47 kPa against
+  overburdens of 6.49 / 5.98 / 5.50 kPa. Single parcels differ with the force chains through them
+  (10th-90th percentile 1.9-10.7 kPa). Half the sum of the force magnitudes over the cross-section,
+  sum |F_n| / (2 pi r^2) -- the stress of one parcel pressed by a weight onto a floor -- averages
+  18.8 kPa there, 3.2 times the overburden: it counts the oblique contacts' full force and the
+  stress inside the solid, not the layer's. Without gravity the mean stress (trace / 3) is taken.
 - the voidage floor: alpha the solid fraction of the coupling field at the parcel (`coupling`); a
   parcel with shrinkage s_old sits in a layer of initial solid fraction alpha (1 - s_old), whose
   cap is that of the law (`toolkit.softening.shrinkage_cap_nb`): no parcel shrinks further once
@@ -103,40 +107,50 @@ def softening_data_from_scene(scene) -> SofteningData:
 
 
 @njit(cache=True)
-def normal_load_sums_nb(x, radius, mass, n_p, cls, pair_i, pair_j, table, wall_class, wall_kinds, wall_params, out):
-    """Add to ``out`` [N] each particle's sum of the elastic normal forces k s delta of its overlapping
-    pair and wall contacts (the contact law of `forces`, without its dashpot)."""
+def vertical_stress_sums_nb(x, radius, mass, n_p, cls, pair_i, pair_j, table, wall_class, wall_kinds, wall_params,
+                            g_hat, out):
+    """Add to ``out`` [N m] each particle's sum over its overlapping pair and wall contacts of
+    |F_n| (n . g_hat)^2 l, F_n = k s delta the elastic normal force of `forces` (no dashpot), l the branch
+    length to the contact point; with g_hat = 0 the mean, |F_n| l / 3."""
+    mean = g_hat[0] == 0.0 and g_hat[1] == 0.0 and g_hat[2] == 0.0
     for p in range(pair_i.shape[0]):
         i, j = pair_i[p], pair_j[p]
         dx = x[j, 0] - x[i, 0]
         dy = x[j, 1] - x[i, 1]
         dz = x[j, 2] - x[i, 2]
-        overlap = radius[i] + radius[j] - math.sqrt(dx * dx + dy * dy + dz * dz)
-        if overlap <= 0.0:
+        dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+        overlap = radius[i] + radius[j] - dist
+        if overlap <= 0.0 or dist == 0.0:
             continue
         s, _ = force_scale_nb(mass[i], n_p[i], mass[j], n_p[j])
         f = s * table[cls[i], cls[j], KN] * overlap
-        out[i] += f
-        out[j] += f
+        c = (dx * g_hat[0] + dy * g_hat[1] + dz * g_hat[2]) / dist
+        w = 1.0 / 3.0 if mean else c * c
+        out[i] += f * w * (radius[i] - 0.5 * overlap)
+        out[j] += f * w * (radius[j] - 0.5 * overlap)
     for i in range(x.shape[0]):
-        for w in range(wall_kinds.shape[0]):
-            overlap = wall_contact_nb(wall_kinds[w], wall_params[w], x[i, 0], x[i, 1], x[i, 2], radius[i])[0]
+        for k in range(wall_kinds.shape[0]):
+            overlap, nx, ny, nz = wall_contact_nb(wall_kinds[k], wall_params[k], x[i, 0], x[i, 1], x[i, 2], radius[i])
             if overlap > 0.0:
-                out[i] += n_p[i] * table[cls[i], wall_class, KN] * overlap
+                c = nx * g_hat[0] + ny * g_hat[1] + nz * g_hat[2]
+                w = 1.0 / 3.0 if mean else c * c
+                out[i] += n_p[i] * table[cls[i], wall_class, KN] * overlap * w * (radius[i] - overlap)
 
 
-def parcel_loads_Pa(engine) -> np.ndarray:
-    """The load each particle of ``engine`` carries, sum |F_n| / (2 pi r^2) [Pa], r the radius of its solid
-    (module docstring).
+def parcel_loads_Pa(engine, alpha_solid) -> np.ndarray:
+    """The load each particle of ``engine`` carries, alpha / V sum_c |F_n| (n . g/|g|)^2 l [Pa] (module
+    docstring); ``alpha_solid`` the solid fraction at each particle [-].
 
     Pairs are the engine's current list (valid between rebuilds, as for the forces).
     """
     p = engine.p
+    g = np.asarray(engine.gravity, float)
+    norm = float(np.linalg.norm(g))
+    g_hat = g / norm if norm > 0.0 else np.zeros(3)
     sums = np.zeros(len(p))
-    normal_load_sums_nb(p.x, p.radius_m, p.mass_kg, p.n_p, p.cls, engine.pair_i, engine.pair_j, engine.table.table,
-                        engine.table.wall, engine.wall_kinds, engine.wall_params, sums)
-    r_solid = 0.5 * p.d_m * np.cbrt(p.n_p)
-    return sums / (2.0 * np.pi * r_solid**2)
+    vertical_stress_sums_nb(p.x, p.radius_m, p.mass_kg, p.n_p, p.cls, engine.pair_i, engine.pair_j, engine.table.table,
+                            engine.table.wall, engine.wall_kinds, engine.wall_params, g_hat, sums)
+    return np.asarray(alpha_solid, float) * sums / p.volume_m3
 
 
 @njit(cache=True)
@@ -188,8 +202,8 @@ class Softening:
         """Shrinkage the laws ask for at the current state, per particle of ``engine.p`` [-]."""
         p = engine.p
         out = np.empty(len(p))
-        target_shrinkage_nb(p.T_K, parcel_loads_Pa(engine), np.ascontiguousarray(alpha_solid, dtype=float),
-                            p.softening_shrinkage, p.cls, self.data, out)
+        alpha = np.ascontiguousarray(alpha_solid, dtype=float)
+        target_shrinkage_nb(p.T_K, parcel_loads_Pa(engine, alpha), alpha, p.softening_shrinkage, p.cls, self.data, out)
         return out
 
     def ramp(self, engine, alpha_solid, n_available: int) -> int:
