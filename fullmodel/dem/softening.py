@@ -16,14 +16,12 @@ the law's s(T, sigma) of toolkit.softening -- the same function the 1D bed takes
   `forces`; the dashpot's share is the damping of motion, nil in a bed at rest), n_c its normal, l_c
   = r_c - delta/2 (pair) or r_c - delta (wall), V_i the parcel's solid volume and alpha_i the solid
   fraction of the coupling field at it (so that alpha_i / V_i is the parcels' number per volume).
-  Averaged over a layer, this is the load the 1D bed takes (the weight above per area): in the wax
-  bed's poured packing the wax parcels average 5.94 kPa against 5.79 kPa of glass above the wax
-  layer's mid-plane, and slabs 40 mm thick at z = 0.14, 0.19, 0.24 m give 6.29 / 5.97 / 5.47 kPa against
-  overburdens of 6.49 / 5.98 / 5.50 kPa. Single parcels differ with the force chains through them
-  (10th-90th percentile 1.9-10.7 kPa). Half the sum of the force magnitudes over the cross-section,
-  sum |F_n| / (2 pi r^2) -- the stress of one parcel pressed by a weight onto a floor -- averages
-  18.8 kPa there, 3.2 times the overburden: it counts the oblique contacts' full force and the
-  stress inside the solid, not the layer's. Without gravity the mean stress (trace / 3) is taken.
+  Averaged over a layer it is the load the 1D bed takes, the weight above per area (checked on the
+  wax bed's packing in docs/theory/fullmodel.md); as the layer compacts, alpha rises by 1/(1 - s) and
+  l falls by (1 - s), so it keeps the layer's load. Half the sum of the force magnitudes over the
+  cross-section, sum |F_n| / (2 pi r^2), is the stress of one parcel pressed onto a floor, not the
+  layer's: in a bed it counts the oblique contacts' whole force and the stress inside the solid, about
+  three times the overburden. Without gravity the mean stress (trace / 3) is taken.
 - the voidage floor: alpha the solid fraction of the coupling field at the parcel (`coupling`); a
   parcel with shrinkage s_old sits in a layer of initial solid fraction alpha (1 - s_old), whose
   cap is that of the law (`toolkit.softening.shrinkage_cap_nb`): no parcel shrinks further once
@@ -37,18 +35,18 @@ contact radius becomes r_c = r (1 - s), r the radius of its solid. A parcel betw
 contacts then has the law's flattened height (1 - s) d, and a layer whose contact network compresses
 along the load without rearranging (friction holds it; the parcels keep their lateral places and
 the gaps between them open) has the law's height H0 (1 - s) and solid fraction alpha0 / (1 - s):
-the law's uniaxial compaction at fixed cross-section. (A contact radius r (1 - s)^(1/3), the volume
-of the contact sphere falling by 1 - s, compacts such a network by only (1 - s)^(1/3); it would
-match the law only in a bed that rearranges into the packing fraction it had. Measured in a
-settled frictional column of 80 parcels: tests/test_softening_full.py.)
+the law's uniaxial compaction at fixed cross-section (a settled frictional column of 80 parcels:
+tests/test_softening_full.py). A contact radius r (1 - s)^(1/3), the volume of the contact sphere
+falling by 1 - s, compacts such a network by only (1 - s)^(1/3); it would match the law only in a
+bed that rearranges into the packing fraction it had.
 
 Stability: the contact radius changes between DEM steps, by at most `MAX_RADIUS_STEP` (1e-4) of
 itself per step: the change for a fluid step is spread over as many of its first DEM steps as
 that needs (at most the steps of one quasi-static window, `Softening.ramp`); what is left waits
 for the next fluid step. A radius that falls lowers the overlaps by as much: the loads relax by
-k dr per step, against equilibrium overlaps delta = F/k (0.1-1 mm in the wax bed for 9 mm
-parcels, 1e-4 r = 0.9 um), so the bed follows the shrinking parcels quasi-statically. Radii only
-fall, so the neighbour list stays valid.
+k dr per step, small against the contacts' equilibrium overlaps delta = F/k (in the wax bed
+0.1-1 mm for 9 mm parcels, against 1e-4 r = 0.9 um), so the bed follows the shrinking parcels
+quasi-statically. Radii only fall, so the neighbour list stays valid.
 
 Drag: the pairwise (packed-bed) laws take per parcel the flattened diameter the law implies,
 `toolkit.softening.flattened_diameter_m` (d_m, s) (`coupling.ParticleExchange`); the
