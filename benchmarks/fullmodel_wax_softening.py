@@ -5,8 +5,8 @@ softening off (default: the committed ``benchmarks/results/fullmodel_wax_layer``
 (``--set physics.softening=true --set 'solids.wax.softening={}'``: the scene's ASSUMED law defaults of
 toolkit.scene, not tuned). Writes ``fullmodel_wax_softening.csv`` (the two histories at the on run's output
 times), ``.png`` (pressure at y = 0.05 m against time, with the experiment's base and peak of
-data/stated_results.csv as reference lines) and ``.md`` (the figures: base, peak height and time, melting times,
-shrinkage). Run:
+data/stated_results.csv as reference lines), ``.json`` and ``.md`` (the figures: base, peak height and time, melting
+times, shrinkage; the history every 50 s). Run:
 
 ``PYTHONPATH=. python benchmarks/fullmodel_wax_softening.py ON_DIR [--off OFF_DIR] [--out benchmarks/results]``
 """
@@ -95,22 +95,77 @@ def main(argv=None):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7, 4))
-    keep = off["t_s"] <= t_end + 1e-9
-    ax.plot(off["t_s"][keep], off["p_probe_Pa"][keep] / 100.0, label="full model, softening off")
-    ax.plot(t, on["p_probe_Pa"] / 100.0, label="full model, softening on (ASSUMED law defaults)")
+    fig, (ax, zoom) = plt.subplots(1, 2, figsize=(11, 4))
+    keep = (off["t_s"] <= t_end + 1e-9) & (off["t_s"] > 0)     # t = 0: the fluid at rest, no pressure yet
+    t_off, p_off, p_on = off["t_s"][keep], off["p_probe_Pa"][keep] / 100.0, on["p_probe_Pa"][t > 0] / 100.0
+    for a in (ax, zoom):
+        a.plot(t_off, p_off, label="full model, softening off")
+        a.plot(t[t > 0], p_on, label="full model, softening on (ASSUMED law defaults)")
+        a.set_xlabel("t [s]"), a.set_ylabel("pressure at y = 0.05 m [mbar]")
     ax.axhline(base, ls=":", c="k", label=f"experiment: base about {base:g} mbar (thesis §5.2.2)")
     ax.axhline(peak, ls="--", c="k", label=f"experiment: peak about {peak:g} mbar (thesis §5.2.2)")
-    ax.set_xlabel("t [s]"), ax.set_ylabel("pressure at y = 0.05 m [mbar]"), ax.set_ylim(0, 1.1 * peak)
+    ax.set_ylim(0, 1.1 * peak)
     ax.legend(fontsize=7)
+    zoom.set_title("the same, zoomed", fontsize=9)
     fig.tight_layout()
     fig.savefig(out / "fullmodel_wax_softening.png", dpi=110)
     plt.close(fig)
     result = {"off": f_off, "on": f_on, "experiment": {"base_mbar": base, "peak_mbar": peak},
               "on_dir": str(args.on_dir), "off_dir": str(args.off)}
     (out / "fullmodel_wax_softening.json").write_text(json.dumps(result, indent=1))
+    (out / "fullmodel_wax_softening.md").write_text(page(result, on, off, args))
     print(json.dumps(result, indent=1))
     return result
+
+
+def page(result: dict, on: dict, off: dict, args) -> str:
+    """The results page: the figures of both runs and the probe history every 50 s."""
+    f_on, f_off, exp = result["on"], result["off"], result["experiment"]
+
+    def fmt(v, nd=3):
+        return "not reached" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.{nd}f}"
+
+    rows = [("pressure at y = 0.05 m at 10 s [mbar]", "p_base_mbar", 3), ("peak pressure [mbar]", "p_peak_mbar", 3),
+            ("time of the peak [s]", "p_peak_time_s", 0), (f"pressure at {f_on['t_end_s']:g} s [mbar]", "p_end_mbar", 3),
+            ("half the wax melted [s]", "half_melted_s", 1), ("95 % of the wax melted [s]", "melted_95_s", 1),
+            ("99 % of the wax melted [s]", "melted_99_s", 1), (f"solid wax at {f_on['t_end_s']:g} s [kg]", "wax_end_kg", 3)]
+    lines = ["| quantity | softening off | softening on | experiment (thesis §5.2.2) |", "|---|---|---|---|"]
+    for label, key, nd in rows:
+        ref = {"p_base_mbar": f"about {exp['base_mbar']:g}", "p_peak_mbar": f"about {exp['peak_mbar']:g}"}.get(key, "")
+        lines.append(f"| {label} | {fmt(f_off[key], nd)} | {fmt(f_on[key], nd)} | {ref} |")
+    for label, key in (("largest shrinkage of a wax parcel [-]", "shrinkage_max"),
+                       ("largest mass-weighted mean shrinkage of the wax [-]", "shrinkage_mean_max"),
+                       ("mean load on the wax parcels at the start [Pa]", "load_mean_start_Pa")):
+        lines.append(f"| {label} | – | {f_on[key]:.4g} | |")
+    hist = ["| t [s] | " + " | ".join(f"{t:g}" for t in range(0, int(f_on["t_end_s"]) + 1, 50)) + " |",
+            "|---|" + "---|" * len(range(0, int(f_on["t_end_s"]) + 1, 50))]
+    for name, ts in (("off", off), ("on", on)):
+        vals = [np.interp(t, ts["t_s"], ts["p_probe_Pa"]) / 100.0 for t in range(0, int(f_on["t_end_s"]) + 1, 50)]
+        hist.append(f"| p, softening {name} [mbar] | " + " | ".join(f"{v:.3f}" for v in vals) + " |")
+    vals = [np.interp(t, on["t_s"], on["softening_shrinkage_max"]) for t in range(0, int(f_on["t_end_s"]) + 1, 50)]
+    hist.append("| largest wax shrinkage, on [-] | " + " | ".join(f"{v:.4f}" for v in vals) + " |")
+    return "\n".join([
+        "# Wax layer (§5.2) in the full three-fluid model: softening on and off",
+        "",
+        f"Command: `PYTHONPATH=. python benchmarks/fullmodel_wax_softening.py ON_DIR --off OFF_DIR` on two results "
+        f"folders of `python -m cdmelt.validation.cases_wax_layer OUT --t-end {f_on['t_end_s']:g} --threads 2 --no-bed1d`, "
+        "the on run with `--set physics.softening=true --set 'solids.wax.softening={}'`: the scene's ASSUMED law defaults "
+        "(toolkit.scene: s_max 0.4 at the reference load 49033 Pa, load exponent 1, voidage floor 0.1, onset at the "
+        "solidus 320.15 K, linear to the liquidus 347.15 K), **not tuned** to the experiment. DEM form of the law: "
+        "`fullmodel.dem.softening`, docs/theory/fullmodel.md. Experiment (Chew et al., as the thesis §5.2.2 states it; "
+        "data/stated_results.csv `wax_bed_base_pressure_mbar`, `wax_bed_peak_pressure_experiment_mbar`): base about "
+        f"{exp['base_mbar']:g} mbar, a peak of about {exp['peak_mbar']:g} mbar as the wax softens.",
+        "",
+        f"Files: `fullmodel_wax_softening.csv` (both histories at the on run's outputs), `.png`, `.json`. Runs: on "
+        f"`{Path(args.on_dir).name}`, off `{Path(args.off).name}`.",
+        "",
+        *lines,
+        "",
+        "Probe pressure every 50 s:",
+        "",
+        *hist,
+        "",
+    ])
 
 
 if __name__ == "__main__":
