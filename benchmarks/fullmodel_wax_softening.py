@@ -73,17 +73,22 @@ def main(argv=None):
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results"))
     args = ap.parse_args(argv)
     on, off = series(args.on_dir), series(args.off)
-    t_end = float(on["t_s"][-1])
+    t_end = min(float(on["t_s"][-1]), float(off["t_s"][-1]))     # the window both runs cover
     f_on, f_off = figures(on, t_end), figures(off, t_end)
+    f_on_all = figures(on, float(on["t_s"][-1]))
     base, peak = refdata.stated(BASE_KEY).value, refdata.stated(PEAK_KEY).value
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t = on["t_s"]
-    cols = {"t_s": t, "p_probe_off_mbar": np.interp(t, off["t_s"], off["p_probe_Pa"]) / 100.0,
+
+    def off_at(key):   # the off run at the on run's outputs; nan past its end
+        return np.where(t <= off["t_s"][-1] + 1e-9, np.interp(t, off["t_s"], off[key]), np.nan)
+
+    cols = {"t_s": t, "p_probe_off_mbar": off_at("p_probe_Pa") / 100.0,
             "p_probe_on_mbar": on["p_probe_Pa"] / 100.0,
-            "solid_wax_off_kg": np.interp(t, off["t_s"], off["solid_mass_wax_kg"]),
+            "solid_wax_off_kg": off_at("solid_mass_wax_kg"),
             "solid_wax_on_kg": on["solid_mass_wax_kg"],
-            "liquid_held_off_kg": np.interp(t, off["t_s"], off["liquid_mass_kg"]), "liquid_held_on_kg": on["liquid_mass_kg"],
+            "liquid_held_off_kg": off_at("liquid_mass_kg"), "liquid_held_on_kg": on["liquid_mass_kg"],
             "shrinkage_max_on": on["softening_shrinkage_max"], "shrinkage_mean_on": on["softening_shrinkage_mean"],
             "load_mean_on_Pa": on["softening_load_mean_Pa"]}
     with open(out / "fullmodel_wax_softening.csv", "w", newline="") as f:
@@ -96,7 +101,7 @@ def main(argv=None):
     import matplotlib.pyplot as plt
 
     fig, (ax, zoom) = plt.subplots(1, 2, figsize=(11, 4))
-    keep = (off["t_s"] <= t_end + 1e-9) & (off["t_s"] > 0)     # t = 0: the fluid at rest, no pressure yet
+    keep = off["t_s"] > 0                                       # t = 0: the fluid at rest, no pressure yet
     t_off, p_off, p_on = off["t_s"][keep], off["p_probe_Pa"][keep] / 100.0, on["p_probe_Pa"][t > 0] / 100.0
     for a in (ax, zoom):
         a.plot(t_off, p_off, label="full model, softening off")
@@ -110,7 +115,7 @@ def main(argv=None):
     fig.tight_layout()
     fig.savefig(out / "fullmodel_wax_softening.png", dpi=110)
     plt.close(fig)
-    result = {"off": f_off, "on": f_on, "experiment": {"base_mbar": base, "peak_mbar": peak},
+    result = {"off": f_off, "on": f_on, "on_whole_run": f_on_all, "experiment": {"base_mbar": base, "peak_mbar": peak},
               "on_dir": str(args.on_dir), "off_dir": str(args.off)}
     (out / "fullmodel_wax_softening.json").write_text(json.dumps(result, indent=1))
     (out / "fullmodel_wax_softening.md").write_text(page(result, on, off, args))
@@ -120,35 +125,42 @@ def main(argv=None):
 
 def page(result: dict, on: dict, off: dict, args) -> str:
     """The results page: the figures of both runs and the probe history every 50 s."""
-    f_on, f_off, exp = result["on"], result["off"], result["experiment"]
+    f_on, f_off, f_all, exp = result["on"], result["off"], result["on_whole_run"], result["experiment"]
 
     def fmt(v, nd=3):
         return "not reached" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.{nd}f}"
 
     rows = [("pressure at y = 0.05 m at 10 s [mbar]", "p_base_mbar", 3), ("peak pressure [mbar]", "p_peak_mbar", 3),
-            ("time of the peak [s]", "p_peak_time_s", 0), (f"pressure at {f_on['t_end_s']:g} s [mbar]", "p_end_mbar", 3),
+            ("time of the peak [s]", "p_peak_time_s", 0), ("pressure at the window's end [mbar]", "p_end_mbar", 3),
             ("half the wax melted [s]", "half_melted_s", 1), ("95 % of the wax melted [s]", "melted_95_s", 1),
-            ("99 % of the wax melted [s]", "melted_99_s", 1), (f"solid wax at {f_on['t_end_s']:g} s [kg]", "wax_end_kg", 3)]
-    lines = ["| quantity | softening off | softening on | experiment (thesis §5.2.2) |", "|---|---|---|---|"]
+            ("99 % of the wax melted [s]", "melted_99_s", 1), ("solid wax at the window's end [kg]", "wax_end_kg", 3)]
+    whole = f_all["t_end_s"] > f_on["t_end_s"]
+    lines = [f"Both runs to {f_on['t_end_s']:g} s" + (f"; the on run alone to {f_all['t_end_s']:g} s in the last column."
+                                                       if whole else "."), "",
+             "| quantity (to the end of each column's window) | softening off | softening on |"
+             + (f" softening on, to {f_all['t_end_s']:g} s |" if whole else "") + " experiment (thesis §5.2.2) |",
+             "|---|---|---|" + ("---|" if whole else "") + "---|"]
     for label, key, nd in rows:
         ref = {"p_base_mbar": f"about {exp['base_mbar']:g}", "p_peak_mbar": f"about {exp['peak_mbar']:g}"}.get(key, "")
-        lines.append(f"| {label} | {fmt(f_off[key], nd)} | {fmt(f_on[key], nd)} | {ref} |")
+        lines.append(f"| {label} | {fmt(f_off[key], nd)} | {fmt(f_on[key], nd)} |"
+                     + (f" {fmt(f_all[key], nd)} |" if whole else "") + f" {ref} |")
     for label, key in (("largest shrinkage of a wax parcel [-]", "shrinkage_max"),
                        ("largest mass-weighted mean shrinkage of the wax [-]", "shrinkage_mean_max"),
                        ("mean load on the wax parcels at the start [Pa]", "load_mean_start_Pa")):
-        lines.append(f"| {label} | – | {f_on[key]:.4g} | |")
-    hist = ["| t [s] | " + " | ".join(f"{t:g}" for t in range(0, int(f_on["t_end_s"]) + 1, 50)) + " |",
-            "|---|" + "---|" * len(range(0, int(f_on["t_end_s"]) + 1, 50))]
+        lines.append(f"| {label} | – | {f_on[key]:.4g} |" + (f" {f_all[key]:.4g} |" if whole else "") + " |")
+    times = range(0, int(f_all["t_end_s"]) + 1, 50)
+    hist = ["| t [s] | " + " | ".join(f"{t:g}" for t in times) + " |", "|---|" + "---|" * len(times)]
     for name, ts in (("off", off), ("on", on)):
-        vals = [np.interp(t, ts["t_s"], ts["p_probe_Pa"]) / 100.0 for t in range(0, int(f_on["t_end_s"]) + 1, 50)]
-        hist.append(f"| p, softening {name} [mbar] | " + " | ".join(f"{v:.3f}" for v in vals) + " |")
-    vals = [np.interp(t, on["t_s"], on["softening_shrinkage_max"]) for t in range(0, int(f_on["t_end_s"]) + 1, 50)]
+        vals = [np.interp(t, ts["t_s"], ts["p_probe_Pa"]) / 100.0 if t <= ts["t_s"][-1] else math.nan for t in times]
+        hist.append(f"| p, softening {name} [mbar] | " + " | ".join("–" if math.isnan(v) else f"{v:.3f}" for v in vals)
+                    + " |")
+    vals = [np.interp(t, on["t_s"], on["softening_shrinkage_max"]) for t in times]
     hist.append("| largest wax shrinkage, on [-] | " + " | ".join(f"{v:.4f}" for v in vals) + " |")
     return "\n".join([
         "# Wax layer (§5.2) in the full three-fluid model: softening on and off",
         "",
         f"Command: `PYTHONPATH=. python benchmarks/fullmodel_wax_softening.py ON_DIR --off OFF_DIR` on two results "
-        f"folders of `python -m cdmelt.validation.cases_wax_layer OUT --t-end {f_on['t_end_s']:g} --threads 2 --no-bed1d`, "
+        f"folders of `python -m cdmelt.validation.cases_wax_layer OUT --t-end T --threads 2 --no-bed1d`, "
         "the on run with `--set physics.softening=true --set 'solids.wax.softening={}'`: the scene's ASSUMED law defaults "
         "(toolkit.scene: s_max 0.4 at the reference load 49033 Pa, load exponent 1, voidage floor 0.1, onset at the "
         "solidus 320.15 K, linear to the liquidus 347.15 K), **not tuned** to the experiment. DEM form of the law: "
