@@ -64,7 +64,7 @@ def test_char_uptake_of_the_particle_law_is_linear_with_the_cell_conductance(cls
     dt = 2.0
     out_s, out_r = states.copy(), np.zeros(1, dtype=bool)
     gas = CellGas(1500.0, X, ct.one_atm, rho, mu, k, cp, 0.5, diff, 0.0)
-    opts = LawOptions(True, 458e3, 0.3, 1, pl.WATER_BOILING_POINT_K)
+    opts = LawOptions(True, 458e3, 0.3, 1, pl.WATER_BOILING_POINT_K, 1)
     dm = step_cohorts_nb(data, cls, states, counts, sel, dt, gas, opts, out_s, out_r)[0]
     M = gasmod.molar_masses()
     for j, sp in enumerate(("O2", "CO2", "H2O")):

@@ -8,7 +8,7 @@ from cdmelt.toolkit import particle_laws as pl
 from cdmelt.reduced.gasifier1d import GasifierParams, Shaft
 from cdmelt.reduced.gasifier1d import steady
 from cdmelt.reduced.gasifier1d.ledger import steady_residual, window_residual
-from cdmelt.reduced.gasifier1d.cohorts import LawOptions
+from cdmelt.reduced.gasifier1d.cohorts import LawOptions, particle_substeps
 from cdmelt.reduced.gasifier1d.life import LIFE_TOO_LONG, FrozenGas, march_life_nb
 from cdmelt.reduced.gasifier1d.model import SETTLE_STEPS, WINDOW_STEPS, run_to_steady
 
@@ -136,7 +136,8 @@ def test_life_march_takes_the_feed_layer_step_exactly_as_the_transient():
     g = sh.gas
     frozen = FrozenGas(g.T_K, X_before, np.ascontiguousarray(g.X), np.ascontiguousarray(g.props),
                        np.ascontiguousarray(g.diff_m2_s), sh.conduction_K_s, p.pressure_Pa)
-    opts = LawOptions(p.film_diffusion, p.slag_latent_J_kg, p.f_h, sh.mode, pl.WATER_BOILING_POINT_K)
+    opts = LawOptions(p.film_diffusion, p.slag_latent_J_kg, p.f_h, sh.mode, pl.WATER_BOILING_POINT_K,
+                      particle_substeps(p.dt_s, p.particle_substep_s))
     states, counts, age, _V, status = march_life_nb(
         sh.data, sh.classes, np.ascontiguousarray(sh.feed_state), sh.feed_rate_1_s * p.dt_s, cum, p.bed_voidage, V,
         frozen, p.dt_s, opts, 1, 100)

@@ -21,7 +21,8 @@ from cdmelt.toolkit.particle_laws import R_CHAR_CO2, R_CHAR_H2O, R_CHAR_O2
 from cdmelt.toolkit.errors import CdmeltError, SolverDivergedError
 from cdmelt.reduced.gasifier1d import gas as gasmod
 from cdmelt.reduced.gasifier1d.gas import N_SPECIES
-from cdmelt.reduced.gasifier1d.cohorts import CellGas, LawOptions, char_conductance_nb, step_cohorts_nb, char_takers_nb
+from cdmelt.reduced.gasifier1d.cohorts import (CellGas, LawOptions, char_conductance_nb, char_takers_nb, particle_substeps,
+                                               step_cohorts_nb)
 
 O2, CO2, CO, H2O, H2 = (gasmod.SPECIES.index(s) for s in ("O2", "CO2", "CO", "H2O", "H2"))
 
@@ -106,7 +107,8 @@ class CellSolver:
         dm = np.zeros(N_SPECIES)
         totals = np.zeros(5)   # gas energy, melt ash, melt char, melt enthalpy, h A of the cell's cohorts
 
-        opts = LawOptions(prm.film_diffusion, prm.slag_latent_J_kg, prm.f_h, self.mode, pl.WATER_BOILING_POINT_K)
+        opts = LawOptions(prm.film_diffusion, prm.slag_latent_J_kg, prm.f_h, self.mode, pl.WATER_BOILING_POINT_K,
+                          particle_substeps(dt, prm.particle_substep_s))
 
         def advance(c, states, counts, which, X):
             d, *rest = step_cohorts_nb(self.data, self.classes[c], states, counts, which, dt,

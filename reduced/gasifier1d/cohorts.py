@@ -113,6 +113,14 @@ class LawOptions(NamedTuple):
     """Non-isothermal mode of :mod:`toolkit.melting`."""
     T_boil_K: float
     """Boiling point of the particles' water [K]."""
+    substeps: int
+    """Sub-steps of the particle laws of a cohort whose gas exchange does not depend on the gas composition
+    (:func:`step_cohorts_nb`; :func:`particle_substeps`)."""
+
+
+def particle_substeps(dt_s, particle_substep_s):
+    """Sub-steps of the longest length ``particle_substep_s`` that make up a step ``dt_s`` (at least 1)."""
+    return max(1, math.ceil(dt_s / particle_substep_s - 1e-9))
 
 
 @nb.njit(cache=True)
@@ -128,9 +136,22 @@ def step_cohorts_nb(data, cls, states, counts, select, dt_s, gas, opts, new_stat
     the gas then includes it and the gas is credited with it, so the gas pays
     only the convective part and the cell gains exactly the conduction heat.
 
+    Sub-steps: a cohort that does not take gas from its char (drying, devolatilizing, heating inertly) is
+    advanced in ``opts.substeps`` equal sub-steps against the same gas, each with the transfer coefficients
+    of its state, so a law that ends within the step (the water runs out, the volatiles are gone) hands over
+    to the next law within the step instead of at the next step: the vaporization law ends its step when the
+    water runs out and the devolatilization rate is taken at the start-of-step temperature, so in one step
+    of dt a particle would dry, then wait at the boiling point and release nothing while it heats for up to
+    a further dt. A cohort whose char starts to take gas within the step (its devolatilization is done)
+    spends the rest of the step with no char reaction (its uptake would not be in the cell's implicit char
+    exchange, :func:`char_conductance_nb`): its char reacts from the next step, as with one sub-step.
+    Cohorts that take gas from their char take one step (their uptake is linear in the mole fractions
+    only over one step).
+
     A removed particle (melted to beta >= 0.95, or gone) hands its remaining
-    char and ash and their enthalpy to the melt; its new state is zero but for
-    the temperature at removal.
+    char and ash and their enthalpy to the melt (with the conduction heat of the
+    sub-steps it no longer takes); its new state is zero but for the temperature
+    at removal.
 
     Returns
     -------
@@ -139,7 +160,8 @@ def step_cohorts_nb(data, cls, states, counts, select, dt_s, gas, opts, new_stat
         energy is sum N (gas_enthalpy - heat_from_gas), what the gas gains.
     """
     T_gas_K, X, p_Pa, rho_g, mu_g, k_g, cp_g, U_sup_m_s, diff_m2_s, cond_K_s = gas
-    film_on, latent_J_kg, f_h, mode, T_boil_K = opts
+    film_on, latent_J_kg, f_h, mode, T_boil_K, substeps = opts
+    no_char_gas = np.zeros_like(X)
     dm = np.zeros(N_SPECIES)
     ge = 0.0
     ma = 0.0
@@ -154,21 +176,37 @@ def step_cohorts_nb(data, cls, states, counts, select, dt_s, gas, opts, new_stat
         h, film, area = packed_bed_transfer_nb(data, cls, st, T_gas_K, rho_g, mu_g, k_g, cp_g, U_sup_m_s, diff_m2_s,
                                      film_on)
         hA += N * h * area
-        src = 0.0
+        src = 0.0       # the conduction heat [W], from the start-of-step state (the cell's heat capacity)
         if cond_K_s != 0.0:
             src = (pl.particle_cp_J_kgK_nb(data, st[:N_MASSES], st[STATE_T_K])
                    * (st[WATER] + st[VOLATILE] + st[CHAR] + st[ASH]) * cond_K_s)
-        new, _law, heat, dmg, gas_h, a, ch, H, gone = pl.particle_step_nb(
-            data, cls, st, h, T_gas_K + src / (h * area), X, p_Pa, dt_s, film, latent_J_kg, f_h, mode, T_boil_K)
-        dm += N * dmg
-        ge += N * (gas_h - heat + src * dt_s)
-        ma += N * a
-        mc += N * ch
-        mH += N * H
+        n_sub = 1 if takes_char_gas_nb(st) else substeps
+        cur = st
+        t_left = dt_s
+        for k in range(n_sub):
+            if k > 0:
+                h, film, area = packed_bed_transfer_nb(data, cls, cur, T_gas_K, rho_g, mu_g, k_g, cp_g, U_sup_m_s,
+                                                       diff_m2_s, film_on)
+            char_started = k > 0 and takes_char_gas_nb(cur)     # the rest of the step without char reactions
+            last = k == n_sub - 1 or char_started
+            sub = t_left if last else dt_s / n_sub
+            new, _law, heat, dmg, gas_h, a, ch, H, gone = pl.particle_step_nb(
+                data, cls, cur, h, T_gas_K + src / (h * area), no_char_gas if char_started else X, p_Pa, sub, film,
+                latent_J_kg, f_h, mode, T_boil_K)
+            dm += N * dmg
+            ge += N * (gas_h - heat + src * sub)
+            ma += N * a
+            mc += N * ch
+            mH += N * H
+            t_left -= sub
+            if gone or last:
+                break
+            cur = new
         if gone:
             ma += N * new[ASH]
             mc += N * new[CHAR]
-            mH += N * pl.particle_state_enthalpy_J_nb(data, cls, new)
+            # the conduction heat of the rest of the step goes with the removed material (the cell takes it whole)
+            mH += N * (pl.particle_state_enthalpy_J_nb(data, cls, new) + src * t_left)
             T_removed = new[STATE_T_K]
             new = np.zeros_like(new)
             new[STATE_T_K] = T_removed  # no mass: only a record of the temperature at removal

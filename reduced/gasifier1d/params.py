@@ -70,6 +70,9 @@ class GasifierParams:
     # numerics
     n_cells: int = 40                               # uniform cells from the main tuyeres to the shaft top
     dt_s: float = 20.0                              # time step: one cohort per class fed per step
+    particle_substep_s: float = 2.5                 # longest sub-step of the particle laws of the cohorts that
+    #                                                 dry, devolatilize or heat inertly (cohorts.step_cohorts_nb):
+    #                                                 the steady state moves by < 0.5 K below it (model notes, grid)
     steady_t_max_s: float = 60000.0                 # steady solve (model.py): give up after this simulated time
     steady_tol: float = 1e-3                        # steady when |accumulation| / throughput < tol (C, H, O, N,
     #                                                 energy, ash): per step for model.SETTLE_STEPS consecutive
@@ -107,6 +110,9 @@ class GasifierParams:
             raise ConfigError(f"gasifier1d: n_cells = {self.n_cells}, need >= 3")
         if not self.dt_s > 0.0:
             raise ConfigError(f"gasifier1d: dt_s = {self.dt_s}, must be > 0")
+        if not 0.0 < self.particle_substep_s <= self.dt_s:
+            raise ConfigError(f"gasifier1d: particle_substep_s = {self.particle_substep_s}, must be in (0, dt_s = "
+                              f"{self.dt_s}]")
 
     def replace(self, **changes) -> "GasifierParams":
         return dataclasses.replace(self, **changes)

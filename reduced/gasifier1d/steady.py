@@ -19,7 +19,7 @@ from cdmelt.toolkit.particle_laws import N_MASSES
 from cdmelt.toolkit.errors import SolverDivergedError
 from cdmelt.reduced.gasifier1d.column import CLASSES
 from cdmelt.reduced.gasifier1d.ledger import Ledger
-from cdmelt.reduced.gasifier1d.cohorts import LawOptions
+from cdmelt.reduced.gasifier1d.cohorts import LawOptions, particle_substeps
 from cdmelt.reduced.gasifier1d.life import LIFE_OK, LIFE_OVERFLOW, FrozenGas, march_life_nb
 from cdmelt.reduced.gasifier1d.liquid import ClogError
 from cdmelt.reduced.gasifier1d.transient import Shaft
@@ -72,7 +72,8 @@ def _life(sh: Shaft, V_total_m3: float, gas: GasField):
     X = np.ascontiguousarray(gas.X)
     frozen = FrozenGas(np.ascontiguousarray(gas.T_K), X, X, np.ascontiguousarray(gas.props),
                        np.ascontiguousarray(gas.diff_m2_s), np.ascontiguousarray(gas.conduction_K_s), p.pressure_Pa)
-    opts = LawOptions(p.film_diffusion, p.slag_latent_J_kg, p.f_h, sh.mode, pl.WATER_BOILING_POINT_K)
+    opts = LawOptions(p.film_diffusion, p.slag_latent_J_kg, p.f_h, sh.mode, pl.WATER_BOILING_POINT_K,
+                      particle_substeps(p.dt_s, p.particle_substep_s))
     states, cnt, age, V_found, status = march_life_nb(
         sh.data, sh.classes, np.ascontiguousarray(sh.feed_state), counts, cum, p.bed_voidage, V_total_m3, frozen,
         p.dt_s, opts, max_ages, 8 * max_ages)
