@@ -9,7 +9,7 @@ from scipy.integrate import quad
 
 from cdmelt.toolkit import particle_laws as pl
 from cdmelt.toolkit.correlations import breitbach_barthels_conductivity_W_mK, breitbach_barthels_conductivity_W_mK_nb
-from cdmelt.toolkit.errors import ModelRangeError, SolverDivergedError
+from cdmelt.toolkit.errors import ConfigError, ModelRangeError, SolverDivergedError
 from cdmelt.reduced.gasifier1d import GasifierParams, Shaft
 from cdmelt.reduced.gasifier1d import gas as gasmod
 from cdmelt.reduced.gasifier1d.cell import implicit_char_mole_fractions
@@ -313,3 +313,57 @@ def test_bed_conduction_moves_heat_in_the_reacting_shaft(reacting):
     Q = sh.conduction_W
     assert sh.params.bed_conduction and np.abs(Q).sum() > 1e3
     assert abs(Q.sum()) < 1e-12 * np.abs(Q).sum()
+
+
+def _wet_msw_in_hot_gas():
+    """An MSW particle (4 cm) with a little water left, in 1200 K gas: it dries within a 20 s step."""
+    data, cls = pl.law_data(), pl.particle_class("msw")
+    st = pl.new_particle_state("msw", 0.04, 360.0)
+    st[pl.WATER] *= 0.02
+    g = gasmod.solution()
+    X = np.zeros(8)
+    X[SP["N2"]], X[SP["H2O"]] = 0.8, 0.2
+    rho, mu, k, cp, diff = gasmod.properties(g, 1200.0, X, ct.one_atm)
+    return data, cls, st[None, :].copy(), CellGas(1200.0, X, ct.one_atm, rho, mu, k, cp, 0.5, diff, 0.0)
+
+
+def test_substeps_are_consecutive_steps_of_the_law():
+    """A cohort that takes no gas from its char, stepped with 4 sub-steps over 20 s, ends exactly where 4
+    consecutive 5 s steps take it, and the gas gets the same sources."""
+    data, cls, states, gas = _wet_msw_in_hot_gas()
+    counts, sel = np.array([3.0]), np.array([0])
+    out, rm = states.copy(), np.zeros(1, dtype=bool)
+    whole = step_cohorts_nb(data, cls, states, counts, sel, 20.0, gas, LawOptions(True, 458e3, 0.3, 1,
+                            pl.WATER_BOILING_POINT_K, 4), out, rm)
+    cur, dm, ge = states.copy(), np.zeros(8), 0.0
+    for _ in range(4):
+        nxt = cur.copy()
+        d, e, *_rest = step_cohorts_nb(data, cls, cur, counts, sel, 5.0, gas, LawOptions(True, 458e3, 0.3, 1,
+                                       pl.WATER_BOILING_POINT_K, 1), nxt, np.zeros(1, dtype=bool))
+        cur, dm, ge = nxt, dm + d, ge + e
+    np.testing.assert_allclose(out, cur, rtol=1e-12, atol=1e-300)
+    np.testing.assert_allclose(whole[0], dm, rtol=1e-12, atol=1e-300)
+    assert whole[1] == pytest.approx(ge, rel=1e-12)
+
+
+def test_a_particle_that_dries_within_the_step_heats_on_within_it():
+    """The vaporization law ends its step when the water runs out: in one 20 s step the particle ends dry at
+    the boiling point; in 8 sub-steps it dries in the first ones and heats above the boiling point in the
+    rest of the same step."""
+    data, cls, states, gas = _wet_msw_in_hot_gas()
+    counts, sel = np.array([1.0]), np.array([0])
+    T_end = []
+    for substeps in (1, 8):
+        out = states.copy()
+        step_cohorts_nb(data, cls, states, counts, sel, 20.0, gas, LawOptions(True, 458e3, 0.3, 1,
+                        pl.WATER_BOILING_POINT_K, substeps), out, np.zeros(1, dtype=bool))
+        assert out[0, pl.WATER] == 0.0
+        T_end.append(out[0, pl.STATE_T_K])
+    assert T_end[0] == pytest.approx(pl.WATER_BOILING_POINT_K, abs=1e-9)
+    assert T_end[1] > pl.WATER_BOILING_POINT_K + 10.0
+
+
+@pytest.mark.parametrize("value", [0.0, 25.0])
+def test_particle_substep_outside_the_step_is_refused(value):
+    with pytest.raises(ConfigError, match=r"particle_substep_s = .* must be in \(0, dt_s = 20.0\]"):
+        GasifierParams(particle_substep_s=value)

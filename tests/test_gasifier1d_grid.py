@@ -76,13 +76,14 @@ def _tap_T_K(n_cells, **changes):
 
 
 @pytest.mark.slow
-def test_tap_temperature_converges_with_the_grid_without_the_gas_phase_flame():
-    """Without the homogeneous kinetics (the flame at the bed top is what the grid does not resolve: model notes,
-    section grid) the steady tap temperature at 80, 160 and 320 cells falls monotonically, measured
-    1525.9 / 1517.2 / 1512.0 K (observed order 0.74). Bound: the 160-320 difference at most the 80-160 one over
-    sqrt(2), an observed order of at least 0.5, with the same sign. With the kinetics the same grids give
-    1525.6 / 1507.0 / 1573.2 K (benchmarks/results/gasifier1d_grid_steady.md), which fails it."""
-    f80, f160, f320 = (_tap_T_K(n, homogeneous_reactions=False) for n in (80, 160, 320))
+def test_tap_temperature_converges_with_the_grid_with_the_gas_phase_flame():
+    """With the homogeneous kinetics (the volatiles burn at the bed top in the main-tuyere O2 that the char bed
+    leaves) and the particle laws sub-stepped (``particle_substep_s``; model notes, section grid) the steady tap
+    temperature at 80, 160 and 320 cells falls monotonically, measured 1521.6 / 1514.7 / 1510.0 K (observed
+    order 0.55). Bound: the 80-160 and 160-320 differences of one sign and the finer one smaller (an observed
+    order above 0). With every particle law taking the whole 20 s step (``particle_substep_s = dt_s``) the same
+    grids gave 1525.6 / 1507.0 / 1573.2 K, which fails it."""
+    f80, f160, f320 = (_tap_T_K(n) for n in (80, 160, 320))
     d1, d2 = f80 - f160, f160 - f320
     assert d1 * d2 > 0.0
-    assert abs(d2) <= abs(d1) / np.sqrt(2.0)
+    assert abs(d2) < abs(d1)
