@@ -311,7 +311,7 @@ def _write_grid_orders(rows):
              "the csv). Scene `validation/cases/gasifier.toml`, dt 20 s, steady state by the window criterion;",
              "values: means over the 30 judged steps. Observed order p = log(|f1 - f2| / |f2 - f3|) / log 2 over",
              "cells N, 2N, 4N, with the differences f1 - f2, f2 - f3 (p means nothing where they change sign).",
-             "Why the sequences do not converge: `docs/notes/gasifier1d.md`, section `grid`.", ""]
+             "What converges and what does not, and why: `docs/notes/gasifier1d.md`, section `grid`.", ""]
     for height in dict.fromkeys(float(r["blast_height_m"]) for r in rows):
         sel = {int(r["n_cells"]): r for r in rows if float(r["blast_height_m"]) == height}
         what = "all into the bottom cell" if height == 0.0 else f"over {height:g} m above the tuyeres"
