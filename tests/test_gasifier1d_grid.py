@@ -79,8 +79,8 @@ def _tap_T_K(n_cells, **changes):
 def test_tap_temperature_converges_with_the_grid_with_the_gas_phase_flame():
     """With the homogeneous kinetics (the volatiles burn at the bed top in the main-tuyere O2 that the char bed
     leaves) and the particle laws sub-stepped (``particle_substep_s``; model notes, section grid) the steady tap
-    temperature at 80, 160 and 320 cells falls monotonically, measured 1520.8 / 1515.4 / 1510.6 K (observed
-    order 0.17). Bound: the 80-160 and 160-320 differences of one sign and the finer one smaller (an observed
+    temperature at 80, 160 and 320 cells falls monotonically, measured 1521.6 / 1515.6 / 1510.0 K (observed
+    order 0.10). Bound: the 80-160 and 160-320 differences of one sign and the finer one smaller (an observed
     order above 0). With every particle law taking the whole 20 s step (``particle_substep_s = dt_s``) the same
     grids gave 1525.6 / 1507.0 / 1573.2 K, which fails it."""
     f80, f160, f320 = (_tap_T_K(n) for n in (80, 160, 320))

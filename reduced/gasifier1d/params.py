@@ -70,9 +70,9 @@ class GasifierParams:
     # numerics
     n_cells: int = 40                               # uniform cells from the main tuyeres to the shaft top
     dt_s: float = 20.0                              # time step: one cohort per class fed per step
-    particle_substep_s: float = 1.25                # longest sub-step of the particle laws of the cohorts that
+    particle_substep_s: float = 5.0                 # longest sub-step of the particle laws of the cohorts that
     #                                                 dry, devolatilize or heat inertly (cohorts.step_cohorts_nb):
-    #                                                 the steady tap temperature moves by < 1 K between 5 and 1.25 s
+    #                                                 the steady tap temperature moves by < 1 K from 5 to 1.25 s
     #                                                 (model notes, grid)
     steady_t_max_s: float = 60000.0                 # steady solve (model.py): give up after this simulated time
     steady_tol: float = 1e-3                        # steady when |accumulation| / throughput < tol (C, H, O, N,
