@@ -99,19 +99,90 @@ def _kick_drift_one(i, particles, step, settings):
 
 
 @njit(cache=True)
-def kick_drift_range(lo, hi, particles, step, settings):
-    """First half kick and drift of particles lo..hi-1; returns how many are too fast.
+def kick_drift_range(lo, hi, particles, step, settings, sleep, sleep_set):
+    """First half kick and drift of particles lo..hi-1 (sleepers skipped); returns how many are too fast.
 
-    `particles`, `step`, `settings`: `kernel_data.ParticleArrays`, `StepArrays`, `StepSettings`.
+    `particles`, `step`, `settings`, `sleep`, `sleep_set`: `kernel_data.ParticleArrays`, `StepArrays`,
+    `StepSettings`, `SleepArrays`, `SleepSettings`.
     """
     n_bad = 0
     for i in range(lo, hi):
+        if sleep_set.on and sleep.asleep[i] != 0:
+            continue
         n_bad += _kick_drift_one(i, particles, step, settings)
     return n_bad
 
 
+@njit(cache=True, inline="always")
+def _external_force(i, particles, gravity):
+    """Buoyant weight, fluid hook and drag pull c u_f of particle i [N]: its force at rest but for contacts."""
+    g_eff = particles.mass[i] * (1.0 - particles.rho_fluid[i] / particles.rho[i])
+    c = particles.drag[i]
+    return (g_eff * gravity[0] + particles.F_fluid[i, 0] + c * particles.u_fluid[i, 0],
+            g_eff * gravity[1] + particles.F_fluid[i, 1] + c * particles.u_fluid[i, 1],
+            g_eff * gravity[2] + particles.F_fluid[i, 2] + c * particles.u_fluid[i, 2])
+
+
+@njit(cache=True, inline="always")
+def _stays_asleep(i, particles, settings, sleep, sleep_set):
+    """Sleeper i keeps sleeping: no wake flag from its contacts, the mass, radius and external force it fell
+    asleep with (`sleeping`)."""
+    if sleep.wake[i] != 0:
+        return False
+    if particles.mass[i] != sleep.mass_ref[i] or particles.radius[i] != sleep.radius_ref[i]:
+        return False
+    ex, ey, ez = _external_force(i, particles, settings.gravity)
+    dx = ex - sleep.external_ref[i, 0]
+    dy = ey - sleep.external_ref[i, 1]
+    dz = ez - sleep.external_ref[i, 2]
+    lim = sleep_set.wake_acceleration * particles.mass[i]
+    return dx * dx + dy * dy + dz * dz <= lim * lim
+
+
+@njit(cache=True, inline="always")
+def _falls_asleep(i, fx, fy, fz, fpx, fpy, fpz, fbx, fby, fbz, particles, settings, sleep, sleep_set):
+    """Sleeping mode, particle i after its second half kick with force F = (fx, fy, fz), the force of the step
+    before Fp and of the one before that Fb: counts the step as calm or not, and puts it to sleep (zero
+    velocity, references kept) after `sleep_set.steps` calm steps. Returns True when it fell asleep."""
+    v = particles.v
+    m = particles.mass[i]
+    c = particles.drag[i]
+    speed2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] + v[i, 2] * v[i, 2]
+    if settings.rotation:
+        w = particles.omega
+        r = particles.radius[i]
+        speed2 += r * r * (w[i, 0] * w[i, 0] + w[i, 1] * w[i, 1] + w[i, 2] * w[i, 2])
+    ax = 0.5 * (fx + fpx) + c * (particles.u_fluid[i, 0] - v[i, 0])
+    ay = 0.5 * (fy + fpy) + c * (particles.u_fluid[i, 1] - v[i, 1])
+    az = 0.5 * (fz + fpz) + c * (particles.u_fluid[i, 2] - v[i, 2])
+    dx = 0.5 * (fx - fbx)
+    dy = 0.5 * (fy - fby)
+    dz = 0.5 * (fz - fbz)
+    a_lim = sleep_set.acceleration * m
+    d_lim = sleep_set.force_change * m
+    if (speed2 < sleep_set.speed * sleep_set.speed and ax * ax + ay * ay + az * az < a_lim * a_lim
+            and dx * dx + dy * dy + dz * dz < d_lim * d_lim):
+        sleep.calm_steps[i] += 1
+    else:
+        sleep.calm_steps[i] = 0
+    if sleep.calm_steps[i] < sleep_set.steps:
+        return False
+    sleep.asleep[i] = 1
+    sleep.wake[i] = 0
+    for a in range(3):
+        v[i, a] = 0.0
+        particles.omega[i, a] = 0.0
+    sleep.mass_ref[i] = m
+    sleep.radius_ref[i] = particles.radius[i]
+    ex, ey, ez = _external_force(i, particles, settings.gravity)
+    sleep.external_ref[i, 0] = ex
+    sleep.external_ref[i, 1] = ey
+    sleep.external_ref[i, 2] = ez
+    return True
+
+
 @njit(cache=True)
-def finish_range(lo, hi, mode, particles, contacts, walls, step, settings, summed=False):
+def finish_range(lo, hi, mode, particles, contacts, walls, step, settings, sleep, sleep_set, summed=False):
     """Per particle lo..hi-1: total force and torque (gravity with buoyancy, the fluid
     hook, its pairs summed in list order, its walls; the implicit drag is not part
     of `step.force`); with `mode` >= FINISH the second half kick; with FINISH_AND_DRIFT also the first half
@@ -121,6 +192,12 @@ def finish_range(lo, hi, mode, particles, contacts, walls, step, settings, summe
     With `summed` the body and pair terms are in `step.force` and the pair couples in
     `step.torque` already (`body_forces_range`, `forces.pair_forces_scatter`): the
     gather is skipped and the pair slots are not read.
+
+    With `sleep_set.on` (`sleeping`): a sleeper is skipped (its force stays the one it fell asleep with);
+    one that wakes is marked awake and skipped too, so that it does not move in this step and the next step
+    computes all its pairs with it at rest (v_{n+1/2} = 0 at its frozen position), not with the frozen forces
+    of its sleeping pairs; an awake particle is tested for sleep after its second half kick and, falling
+    asleep, does not drift.
 
     Returns (wall overlaps beyond `settings.overlap_limit` radii, particles too fast).
     """
@@ -155,9 +232,39 @@ def finish_range(lo, hi, mode, particles, contacts, walls, step, settings, summe
     dt = settings.dt
     overlap_limit = settings.overlap_limit
     gravity = settings.gravity
+    sleeping = sleep_set.on
+    force_before = sleep.force_before
     wall_bad = 0
     speed_bad = 0
     for i in range(lo, hi):
+        # 0. sleeping mode: a sleeper stays or wakes; the forces of the two steps before for the sleep test
+        fpx = 0.0
+        fpy = 0.0
+        fpz = 0.0
+        fbx = 0.0
+        fby = 0.0
+        fbz = 0.0
+        if sleeping:
+            if sleep.asleep[i] != 0:
+                if not _stays_asleep(i, particles, settings, sleep, sleep_set):
+                    # awake from the next step on, which computes all its pairs at rest (v_{n+1/2} = 0); no
+                    # kick with the frozen force where a run starts before that
+                    sleep.asleep[i] = 0
+                    sleep.calm_steps[i] = 0
+                    sleep.wake[i] = 0
+                    for a in range(3):
+                        force[i, a] = 0.0
+                        torque[i, a] = 0.0
+                continue
+            fpx = force[i, 0]
+            fpy = force[i, 1]
+            fpz = force[i, 2]
+            fbx = force_before[i, 0]
+            fby = force_before[i, 1]
+            fbz = force_before[i, 2]
+            force_before[i, 0] = fpx
+            force_before[i, 1] = fpy
+            force_before[i, 2] = fpz
         # 1. the body terms: the scattered sums (summed), or buoyant weight and the fluid hook
         if summed:
             fx = force[i, 0]
@@ -235,6 +342,9 @@ def finish_range(lo, hi, mode, particles, contacts, walls, step, settings, summe
             omega[i, 0] += hr * tx
             omega[i, 1] += hr * ty
             omega[i, 2] += hr * tz
+        if sleeping and _falls_asleep(i, fx, fy, fz, fpx, fpy, fpz, fbx, fby, fbz, particles, settings, sleep,
+                                      sleep_set):
+            continue
         if mode == FINISH_AND_DRIFT:
             speed_bad += _kick_drift_one(i, particles, step, settings)
     return wall_bad, speed_bad
@@ -263,24 +373,25 @@ def body_forces_range(lo, hi, particles, step, settings):
 
 
 @njit(parallel=True, cache=True)
-def kick_drift_parallel(n_chunks, particles, step, settings):
+def kick_drift_parallel(n_chunks, particles, step, settings, sleep, sleep_set):
     """`kick_drift_range` over all particles in chunks spread over the threads."""
     n = particles.x.shape[0]
     n_bad = 0
     for c in prange(n_chunks):
-        n_bad += kick_drift_range(c * n // n_chunks, (c + 1) * n // n_chunks, particles, step, settings)
+        n_bad += kick_drift_range(c * n // n_chunks, (c + 1) * n // n_chunks, particles, step, settings, sleep,
+                                  sleep_set)
     return n_bad
 
 
 @njit(parallel=True, cache=True)
-def finish_parallel(n_chunks, mode, particles, contacts, walls, step, settings):
+def finish_parallel(n_chunks, mode, particles, contacts, walls, step, settings, sleep, sleep_set):
     """`finish_range` over all particles in chunks spread over the threads."""
     n = particles.x.shape[0]
     wall_bad = 0
     speed_bad = 0
     for c in prange(n_chunks):
         w, s = finish_range(c * n // n_chunks, (c + 1) * n // n_chunks, mode, particles, contacts, walls, step,
-                            settings)
+                            settings, sleep, sleep_set)
         wall_bad += w
         speed_bad += s
     return wall_bad, speed_bad
