@@ -78,8 +78,11 @@ def main(argv=None):
     ap.add_argument("--warm-s", type=float, default=0.2, help="DEM time before the timing [s]")
     ap.add_argument("--timed-s", type=float, default=1.0, help="DEM time timed on each thread count [s]")
     ap.add_argument("--sleep-steps", type=int, default=None, help="Sleeping.steps (default: its default)")
+    ap.add_argument("--wake-acceleration", type=float, default=None,
+                    help="Sleeping.wake_acceleration_m_s2 [m/s2] (default: its default)")
     args = ap.parse_args(argv)
-    sleeping = Sleeping() if args.sleep_steps is None else Sleeping(steps=args.sleep_steps)
+    given = {"steps": args.sleep_steps, "wake_acceleration_m_s2": args.wake_acceleration}
+    sleeping = Sleeping(**{k: v for k, v in given.items() if v is not None})
     numba.set_num_threads(min(max(args.threads), numba.config.NUMBA_NUM_THREADS))
     awake, asleep = wax_bed_engines(sleeping)
     warm = int(round(args.warm_s / awake.dt_s))

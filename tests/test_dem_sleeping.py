@@ -38,30 +38,31 @@ def _bed_engine(n=250, tangential="coulomb", sleeping=None, seed=3):
 
 
 def _with_sleeping(engine, sleeping):
-    """A copy of a settled engine with the sleeping mode switched on (or off with None)."""
+    """A copy of a settled engine with the sleeping mode switched on (`Engine.set_sleeping`)."""
     e = copy.deepcopy(engine)
-    n = len(e.p)
-    e.sleeping = sleeping
-    e.sleep_set = sleeping.settings()
-    e.asleep = np.zeros(n, np.uint8)
-    e.calm_steps = np.zeros(n, np.int64)
-    e.wake = np.zeros(n, np.uint8)
-    e.force_before = e.force.copy()
-    e.external_ref = np.zeros((n, 3))
-    e.mass_ref = e.p.mass_kg.copy()
-    e.radius_ref = e.p.radius_m.copy()
-    e.pair_fn_ref = np.zeros(len(e.pair_i))
+    e.set_sleeping(sleeping)
     return e
+
+
+_SETTLED = {}
+
+
+def _settled(tangential):
+    """The bed 2 s after the lattice, one thread. With the tangential spring (static friction) it is at rest;
+    with the thesis's Coulomb friction (Eq. 26, no static branch) it still creeps (median speed ~1 mm/s)."""
+    if tangential not in _SETTLED:
+        numba.set_num_threads(1)
+        e = _bed_engine(tangential=tangential)
+        e.run(20000)
+        _SETTLED[tangential] = e
+    numba.set_num_threads(1)
+    return _SETTLED[tangential]
 
 
 @pytest.fixture(scope="module")
 def settled():
-    """The bed after 1.5 s from the lattice (Coulomb friction, thesis Eq. 26), one thread."""
-    numba.set_num_threads(1)
-    e = _bed_engine()
-    e.run(15000)
-    assert e.kinetic_energy_J() < 1e-6
-    return e
+    """The bed at rest (tangential spring with history)."""
+    return _settled("history")
 
 
 def _by_pid(e, a):
@@ -136,6 +137,15 @@ def test_bad_thresholds_are_refused():
         _bed_engine(n=10, sleeping=True)
 
 
+def test_switching_off_wakes_everybody_from_rest(settled):
+    e = _with_sleeping(settled, Sleeping())
+    e.run(2000)
+    assert e.asleep_count > 0
+    e.set_sleeping(None)
+    assert e.asleep_count == 0 and not e.sleep_set.on
+    e.run(100)
+
+
 def test_scene_keys_switch_it_on():
     from types import SimpleNamespace
 
@@ -149,24 +159,36 @@ def test_scene_keys_switch_it_on():
 
 #: Tolerances of the sleeping run against the awake one over SETTLED_WINDOW_S from the settled bed.
 SETTLED_WINDOW_S = 1.0
-HEIGHT_TOL_M = 1e-4          # bed height (bed of about 0.1 m)
+HEIGHT_TOL_M = 1e-4          # bed height (bed of about 0.055 m)
 SOLID_FRACTION_TOL = 1e-3    # solid fraction
-MAX_MOVE_TOL_M = 1e-3        # largest difference of a particle's position (1/8 of the smaller diameter)
+#: Largest difference of a particle's position: at rest (history law) 1/8 of the smaller diameter; creeping
+#: (Coulomb; the awake bed sinks about 1 mm in the window and single particles move up to 5 mm) 1/4 of the
+#: larger diameter, with the median difference below 1/10 of the awake run's median displacement.
+MAX_MOVE_TOL_M = {"history": 1e-3, "coulomb": 3e-3}
+MEDIAN_MOVE_FRACTION = 0.1
 
 
-def test_settled_bed_sleeps_and_stays_as_the_awake_one(settled):
-    awake = copy.deepcopy(settled)
-    asleep = _with_sleeping(settled, Sleeping())
+@pytest.mark.parametrize("tangential", ["history", "coulomb"])
+def test_settled_bed_sleeps_and_stays_as_the_awake_one(tangential):
+    # history law: the bed rests and most of it falls asleep; Coulomb law: the bed creeps, contacts keep
+    # changing load and waking their sleepers, so the creep goes on as in the awake run
+    bed = _settled(tangential)
+    awake = copy.deepcopy(bed)
+    asleep = _with_sleeping(bed, Sleeping())
+    x0 = _by_pid(bed, bed.p.x)
     steps = int(round(SETTLED_WINDOW_S / DT))
     awake.run(steps)
     asleep.run(steps)
-    assert asleep.asleep_count > 0.5 * len(asleep.p)
+    if tangential == "history":
+        assert asleep.asleep_count > 0.8 * len(asleep.p)
     h_a, phi_a = _bed_stats(awake)
     h_s, phi_s = _bed_stats(asleep)
     assert abs(h_s - h_a) < HEIGHT_TOL_M
     assert abs(phi_s - phi_a) < SOLID_FRACTION_TOL
-    diff = np.abs(_by_pid(awake, awake.p.x) - _by_pid(asleep, asleep.p.x)).max()
-    assert diff < MAX_MOVE_TOL_M
+    x_a, x_s = _by_pid(awake, awake.p.x), _by_pid(asleep, asleep.p.x)
+    assert np.abs(x_a - x_s).max() < MAX_MOVE_TOL_M[tangential]
+    moved = np.median(np.linalg.norm(x_a - x0, axis=1))
+    assert np.median(np.linalg.norm(x_a - x_s, axis=1)) < max(MEDIAN_MOVE_FRACTION * moved, 1e-6)
     np.testing.assert_array_equal(asleep.p.v[asleep.asleep == 1], 0.0)
 
 
@@ -178,9 +200,10 @@ def test_rebuild_keeps_the_slots_of_sleeping_pairs(settled):
     before = {(e.p.pid[i], e.p.pid[j]): f for i, j, f in zip(e.pair_i[sleeping_pairs], e.pair_j[sleeping_pairs],
                                                              e.pair_f[sleeping_pairs])}
     n_asleep = e.asleep_count
-    e._rebuild()                                  # the same pairs: nobody wakes, the slots follow the pairs
-    assert e.asleep_count == n_asleep
-    for i, j, f in zip(e.pair_i, e.pair_j, e.pair_f):
+    e._rebuild()              # re-sorted; only sleepers with a pair gained or lost near the few awake ones wake
+    assert e.asleep_count > 0.95 * n_asleep
+    still = (e.asleep[e.pair_i] == 1) & (e.asleep[e.pair_j] == 1)
+    for i, j, f in zip(e.pair_i[still], e.pair_j[still], e.pair_f[still]):
         a, b = e.p.pid[i], e.p.pid[j]
         if (a, b) in before:
             np.testing.assert_array_equal(f, before[(a, b)])
@@ -198,10 +221,10 @@ def _energy_track(e, steps, every=5):
     return np.array(out)
 
 
-def _drop_ball(e):
-    """A 12 mm sphere 2 cm above the highest particle near the axis, falling at 0.5 m/s."""
+def _drop_ball(e, xy):
+    """A 12 mm sphere 2 cm above the top of the bed at (x, y) = xy, falling at 0.5 m/s."""
     top = float(np.max(e.p.x[:, 2] + e.p.radius_m))
-    return e.add([[0.0, 0.0, top + 0.02]], 0.012, RHO, 0, v_m_s=[[0.0, 0.0, -0.5]])[0]
+    return e.add([[xy[0], xy[1], top + 0.02]], 0.012, RHO, 0, v_m_s=[[0.0, 0.0, -0.5]])[0]
 
 
 def test_impact_wakes_the_bed_and_creates_no_energy(settled):
@@ -210,11 +233,14 @@ def test_impact_wakes_the_bed_and_creates_no_energy(settled):
     asleep.run(3000)
     awake.run(3000)
     assert asleep.asleep_count > 0.5 * len(asleep.p)
-    below = np.argsort(-(asleep.p.x[:, 2] - 0.2 * np.hypot(asleep.p.x[:, 0], asleep.p.x[:, 1])))[0]
-    hit_pid = asleep.p.pid[below]             # the particle the ball will hit first, or one beside it
-    assert asleep.asleep[below] == 1
-    _drop_ball(awake)
-    _drop_ball(asleep)
+    p = asleep.p
+    top_sleepers = np.flatnonzero((asleep.asleep == 1) & (p.x[:, 2] > np.percentile(p.x[:, 2], 90)))
+    assert len(top_sleepers)
+    below = top_sleepers[np.argmax(p.x[top_sleepers, 2])]
+    hit_pid = p.pid[below]                    # the ball falls straight onto this sleeper
+    xy = p.x[below, :2].copy()
+    _drop_ball(awake, xy)
+    _drop_ball(asleep, xy)
     e0_a = awake.energy()["total_J"]
     e0_s = asleep.energy()["total_J"]
     woke = False

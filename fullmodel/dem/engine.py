@@ -24,7 +24,7 @@ from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
 from . import forces as fo
 from .forces import pair_forces_parallel, pair_forces_range, pair_forces_scatter
 from .integrate import (FINISH, FINISH_AND_DRIFT, FORCES_ONLY, body_forces_range, finish_parallel, finish_range,
-                        kick_drift_parallel, kick_drift_range)
+                        kick_drift_parallel, kick_drift_range, wake_changed)
 from .kernel_data import ContactArrays, ParticleArrays, SleepArrays, StepArrays, StepSettings, WallArrays
 from .neighbours import build_incidence, build_pairs, carry_history, cell_grid, cell_sort, match_pairs, max_cutoff
 from .sleeping import SLEEP_OFF, Sleeping
@@ -170,22 +170,9 @@ class Engine:
         self.hist = np.zeros((0, 3))
         self.inc_start = np.zeros(n + 1, np.int64)
         self.inc_pair = np.zeros(0, np.int64)
-        if sleeping is not None and not isinstance(sleeping, Sleeping):
-            raise ConfigError(f"sleeping = {sleeping!r}: a sleeping.Sleeping or None")
-        self.sleeping = sleeping
-        self.sleep_set = SLEEP_OFF if sleeping is None else sleeping.settings()
-        m = n if sleeping is not None else 0
-        self.asleep = np.zeros(m, np.uint8)
-        self.calm_steps = np.zeros(m, np.int64)
-        self.wake = np.zeros(m, np.uint8)
-        self.force_before = np.zeros((m, 3))
-        self.external_ref = np.zeros((m, 3))
-        self.mass_ref = np.zeros(m)
-        self.radius_ref = np.zeros(m)
-        self.pair_fn_ref = np.zeros(0)
         self.pair_f = np.zeros((0, 3))
         self.pair_c = np.zeros((0, 3))
-        self._walls_seen = self.wall_params.copy()
+        self.set_sleeping(sleeping)
         self._rebuild()
         self._compute_forces()
 
@@ -220,10 +207,8 @@ class Engine:
                 numba.set_num_threads(threads)
         todo = int(n_steps)
         started = False
-        if self.sleeping is not None and not (self.wall_params.shape == self._walls_seen.shape
-                                              and np.array_equal(self.wall_params, self._walls_seen)):
-            self.wake_all()
-            self._walls_seen = self.wall_params.copy()
+        if self.sleeping is not None:
+            self._wake_for_changes()
         while todo > 0:
             done, status = _advance(todo, started, self._chunks(), *self._kernel_args())
             self._count(done)
@@ -237,6 +222,36 @@ class Engine:
                 self._raise_speed()
             else:
                 self._raise_overlap(self.step_count + (1 if status == OVERLAP else 0))
+
+    def set_sleeping(self, sleeping):
+        """Switch the sleeping mode on with the thresholds of a `sleeping.Sleeping`, or off with None; every
+        particle is awake afterwards (a sleeper switched off starts from rest)."""
+        if sleeping is not None and not isinstance(sleeping, Sleeping):
+            raise ConfigError(f"sleeping = {sleeping!r}: a sleeping.Sleeping or None")
+        if getattr(self, "sleeping", None) is not None:
+            self.wake_all()
+        self.sleeping = sleeping
+        self.sleep_set = SLEEP_OFF if sleeping is None else sleeping.settings()
+        n = len(self.p) if sleeping is not None else 0
+        self.asleep = np.zeros(n, np.uint8)
+        self.calm_steps = np.zeros(n, np.int64)
+        self.wake = np.zeros(n, np.uint8)
+        self.force_before = self.force.copy() if sleeping is not None else np.zeros((0, 3))
+        self.external_ref = np.zeros((n, 3))
+        self.mass_ref = self.p.mass_kg.copy() if sleeping is not None else np.zeros(0)
+        self.radius_ref = self.p.radius_m.copy() if sleeping is not None else np.zeros(0)
+        self.pair_fn_ref = np.zeros(len(self.pair_i) if sleeping is not None else 0)
+        self._walls_seen = self.wall_params.copy()
+
+    def _wake_for_changes(self):
+        """Sleeping mode, at the start of a run: wake all if the walls changed, and the sleepers whose mass,
+        radius or external force changed since they fell asleep (`integrate.wake_changed`)."""
+        if not (self.wall_params.shape == self._walls_seen.shape and np.array_equal(self.wall_params,
+                                                                                    self._walls_seen)):
+            self.wake_all()
+            self._walls_seen = self.wall_params.copy()
+        particles, _, _, step, settings, sleep, sleep_set = self._kernel_args()
+        wake_changed(particles, step, settings, sleep, sleep_set)
 
     def wake_all(self):
         """Wake every sleeper (sleeping mode): after positions, velocities or walls were changed from outside."""

@@ -123,20 +123,42 @@ def _external_force(i, particles, gravity):
             g_eff * gravity[2] + particles.F_fluid[i, 2] + c * particles.u_fluid[i, 2])
 
 
+@njit(cache=True)
+def wake_changed(particles, step, settings, sleep, sleep_set):
+    """Wake, from rest, the sleepers whose mass or radius differs from the ones they fell asleep with
+    (melting, shrinking) or whose external force (`_external_force`) left the one they fell asleep with by
+    more than `sleep_set.wake_acceleration` times their mass. These change only between runs (the coupling
+    sets them), so `Engine.run` calls this once at its start. Returns how many woke."""
+    n_woken = 0
+    for i in range(particles.x.shape[0]):
+        if sleep.asleep[i] == 0:
+            continue
+        m = particles.mass[i]
+        changed = m != sleep.mass_ref[i] or particles.radius[i] != sleep.radius_ref[i]
+        if not changed:
+            ex, ey, ez = _external_force(i, particles, settings.gravity)
+            dx = ex - sleep.external_ref[i, 0]
+            dy = ey - sleep.external_ref[i, 1]
+            dz = ez - sleep.external_ref[i, 2]
+            lim = sleep_set.wake_acceleration * m
+            changed = dx * dx + dy * dy + dz * dz > lim * lim
+        if changed:
+            _wake_one(i, step, sleep)
+            n_woken += 1
+    return n_woken
+
+
 @njit(cache=True, inline="always")
-def _stays_asleep(i, particles, settings, sleep, sleep_set):
-    """Sleeper i keeps sleeping: no wake flag from its contacts, the mass, radius and external force it fell
-    asleep with (`sleeping`)."""
-    if sleep.wake[i] != 0:
-        return False
-    if particles.mass[i] != sleep.mass_ref[i] or particles.radius[i] != sleep.radius_ref[i]:
-        return False
-    ex, ey, ez = _external_force(i, particles, settings.gravity)
-    dx = ex - sleep.external_ref[i, 0]
-    dy = ey - sleep.external_ref[i, 1]
-    dz = ez - sleep.external_ref[i, 2]
-    lim = sleep_set.wake_acceleration * particles.mass[i]
-    return dx * dx + dy * dy + dz * dz <= lim * lim
+def _wake_one(i, step, sleep):
+    """Particle i awake from rest: from the next step on, which computes all its pairs at its frozen position
+    with v_{n+1/2} = 0; its force and torque zero, so that a run starting before that gives it no kick with
+    the forces it slept with."""
+    sleep.asleep[i] = 0
+    sleep.calm_steps[i] = 0
+    sleep.wake[i] = 0
+    for a in range(3):
+        step.force[i, a] = 0.0
+        step.torque[i, a] = 0.0
 
 
 @njit(cache=True, inline="always")
@@ -194,10 +216,10 @@ def finish_range(lo, hi, mode, particles, contacts, walls, step, settings, sleep
     gather is skipped and the pair slots are not read.
 
     With `sleep_set.on` (`sleeping`): a sleeper is skipped (its force stays the one it fell asleep with);
-    one that wakes is marked awake and skipped too, so that it does not move in this step and the next step
-    computes all its pairs with it at rest (v_{n+1/2} = 0 at its frozen position), not with the frozen forces
-    of its sleeping pairs; an awake particle is tested for sleep after its second half kick and, falling
-    asleep, does not drift.
+    one that the pair pass flagged wakes (`_wake_one`) and is skipped too, so that it does not move in this
+    step and the next step computes all its pairs with it at rest, not with the frozen forces of its sleeping
+    pairs; an awake particle is tested for sleep after its second half kick and, falling asleep, does not
+    drift.
 
     Returns (wall overlaps beyond `settings.overlap_limit` radii, particles too fast).
     """
@@ -246,15 +268,8 @@ def finish_range(lo, hi, mode, particles, contacts, walls, step, settings, sleep
         fbz = 0.0
         if sleeping:
             if sleep.asleep[i] != 0:
-                if not _stays_asleep(i, particles, settings, sleep, sleep_set):
-                    # awake from the next step on, which computes all its pairs at rest (v_{n+1/2} = 0); no
-                    # kick with the frozen force where a run starts before that
-                    sleep.asleep[i] = 0
-                    sleep.calm_steps[i] = 0
-                    sleep.wake[i] = 0
-                    for a in range(3):
-                        force[i, a] = 0.0
-                        torque[i, a] = 0.0
+                if sleep.wake[i] != 0:
+                    _wake_one(i, step, sleep)
                 continue
             fpx = force[i, 0]
             fpy = force[i, 1]

@@ -32,6 +32,9 @@ velocity, when
 - the walls change (`Engine.run` compares them with the walls of the last run) or `Engine.wake_all`
   is called (after editing positions or velocities from outside).
 
+Mass, radius, external force and walls change only between runs (the coupling sets them), so `Engine.run`
+checks them once at its start (`integrate.wake_changed`); the contacts and the list are watched every step.
+
 Waking starts the particle from rest at its frozen position, where the springs hold the energy they held
 when it fell asleep: freezing and waking create no energy (a frozen body does no work on the bodies
 that touch it).
