@@ -96,9 +96,10 @@ def test_sleeping_is_off_by_default():
     assert e.asleep_count == 0 and len(e.asleep) == 0
 
 
-#: The state (x, v, omega, force in pid order) after `_reference_run`, as the engine without the sleeping mode
-#: computes it (main at fb8a3e7, where the engine had no sleeping mode; the same digest on this tree).
-REFERENCE_DIGEST = {"coulomb": None, "history": None}
+#: SHA-256 of the state (x, v, omega, force in pid order) after `_reference_run` as the engine computed it
+#: before it had a sleeping mode (commit fb8a3e7, the same on one and two threads).
+REFERENCE_DIGEST = {"coulomb": "7d5665b1944c2839eeb5dcef93e620639ff7131a86234c65acff507fcdc90377",
+                    "history": "9f336e4255d14bd2fca4e0d48fe6aaa107c930cdffcb2fb4e180a1a0db4653b6"}
 
 
 def _reference_run(tangential):
