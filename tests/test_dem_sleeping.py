@@ -147,6 +147,15 @@ def test_switching_off_wakes_everybody_from_rest(settled):
     e.run(100)
 
 
+def test_state_of_a_run_without_the_mode_restarts_it_awake(settled):
+    # a checkpoint of an awake run put back into an engine with the mode on (fullmodel.output.restore_engine
+    # sets every array): the mode starts anew instead of reading arrays of the wrong length
+    e = _with_sleeping(settled, Sleeping())
+    e.asleep = np.zeros(0, np.uint8)
+    e.run(10)
+    assert len(e.asleep) == len(e.p) and e.asleep_count == 0
+
+
 def test_scene_keys_switch_it_on():
     from types import SimpleNamespace
 

@@ -228,7 +228,7 @@ class Engine:
         particle is awake afterwards (a sleeper switched off starts from rest)."""
         if sleeping is not None and not isinstance(sleeping, Sleeping):
             raise ConfigError(f"sleeping = {sleeping!r}: a sleeping.Sleeping or None")
-        if getattr(self, "sleeping", None) is not None:
+        if getattr(self, "sleeping", None) is not None and len(self.asleep) == len(self.p):
             self.wake_all()
         self.sleeping = sleeping
         self.sleep_set = SLEEP_OFF if sleeping is None else sleeping.settings()
@@ -245,7 +245,11 @@ class Engine:
 
     def _wake_for_changes(self):
         """Sleeping mode, at the start of a run: wake all if the walls changed, and the sleepers whose mass,
-        radius or external force changed since they fell asleep (`integrate.wake_changed`)."""
+        radius or external force changed since they fell asleep (`integrate.wake_changed`). State arrays that
+        do not fit the particles and pairs (put back from a checkpoint of a run without the mode) start the
+        mode anew with everybody awake."""
+        if len(self.asleep) != len(self.p) or len(self.pair_fn_ref) != len(self.pair_i):
+            self.set_sleeping(self.sleeping)
         if not (self.wall_params.shape == self._walls_seen.shape and np.array_equal(self.wall_params,
                                                                                     self._walls_seen)):
             self.wake_all()
