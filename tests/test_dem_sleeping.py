@@ -202,6 +202,23 @@ def test_settled_bed_sleeps_and_stays_as_the_awake_one(tangential):
     np.testing.assert_array_equal(asleep.p.v[asleep.asleep == 1], 0.0)
 
 
+def test_sleeping_results_do_not_depend_on_the_thread_count(settled):
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("one core")
+    digests = []
+    for threads in (1, 2):
+        numba.set_num_threads(threads)
+        e = _with_sleeping(settled, Sleeping())
+        e.parallel_min_particles = 1          # the parallel kernels even for this small bed
+        e.run(2000)
+        _drop_ball(e, (0.0, 0.0))
+        e.run(2000)
+        digests.append((_state_digest(e), e.asleep.tobytes(), e.asleep_count))
+    numba.set_num_threads(1)
+    assert digests[0] == digests[1]
+    assert digests[0][2] > 0
+
+
 def test_rebuild_keeps_the_slots_of_sleeping_pairs(settled):
     e = _with_sleeping(settled, Sleeping())
     e.run(2000)
