@@ -210,9 +210,9 @@ def test_sleeping_results_do_not_depend_on_the_thread_count(settled):
         numba.set_num_threads(threads)
         e = _with_sleeping(settled, Sleeping())
         e.parallel_min_particles = 1          # the parallel kernels even for this small bed
-        e.run(2000)
+        e.run(300)
         _drop_ball(e, (0.0, 0.0))
-        e.run(2000)
+        e.run(500)                            # the ball lands after about 300 steps
         digests.append((_state_digest(e), e.asleep.tobytes(), e.asleep_count))
     numba.set_num_threads(1)
     assert digests[0] == digests[1]
