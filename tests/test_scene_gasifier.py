@@ -257,6 +257,13 @@ def test_the_1d_inputs_do_not_depend_on_the_full_model_keys():
     assert params_from_scene(scene_from_dict(data)) == base
 
 
+def test_the_1d_gasifier_takes_its_cell_count_from_the_scene_and_refuses_too_few():
+    assert params_from_scene(gasifier()).n_cells == 40
+    assert params_from_scene(gasifier("numerics.gasifier_cells=160")).n_cells == 160
+    with pytest.raises(ConfigError, match="gasifier_cells"):
+        gasifier("numerics.gasifier_cells=2")
+
+
 def test_plan_refuses_a_tuyere_outside_the_wall_in_one_line():
     res = subprocess.run([sys.executable, "-m", "cdmelt.cli", "plan", str(GASIFIER), "--set",
                           "gasifier.main_tuyere_height_m=9"], capture_output=True, text=True, timeout=120)

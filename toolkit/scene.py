@@ -192,6 +192,8 @@ class Numerics:
     resolved_dt_s: float = param(0.25, help="time step of the resolved particle [s] (implicit; 0.25 s gives "
                                  "~0.2 % on the ice sphere, benchmarks/bench_particle.py)", **POS)
     bed_cells: int = param(100, help="axial cells of the 1D bed", bounds=(4, 100000))
+    gasifier_cells: int = param(40, help="axial cells of the 1D gasifier, main tuyeres to shaft top (grid study: "
+                                "benchmarks/results/gasifier1d_grid_steady.md)", bounds=(3, 100000))
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -3,7 +3,7 @@
 Every field without a thesis source is marked ASSUMED in its comment; the
 report shows the sensitivity of the results to each. The scene's [gasifier]
 section (``toolkit.scene.Gasifier``) carries the feeds and the assumed fields
-of ``SCENE_ASSUMED``; numerics stay here.
+of ``SCENE_ASSUMED``; numerics stay here, but for the cell count (``numerics.gasifier_cells``).
 """
 
 from __future__ import annotations
@@ -145,6 +145,8 @@ def params_from_scene(scene, **overrides) -> GasifierParams:
             continue
         d_max = s.diameter_max_m if getattr(s, "diameter_max_m", None) else s.diameter_m
         values[f"{name}_diameter_m"] = 0.5 * (s.diameter_m + d_max)
+    if getattr(scene, "numerics", None) is not None:
+        values["n_cells"] = scene.numerics.gasifier_cells
     geo = getattr(scene, "geometry", None)
     if geo is not None and getattr(geo, "shape", "") == "shaft" and len(geo.size_m) == 3:
         values.update(bottom_diameter_m=geo.size_m[0], top_diameter_m=geo.size_m[1], height_m=geo.size_m[2])
