@@ -426,11 +426,12 @@ def liquid_outlet_cells(scene, grid: Grid) -> np.ndarray:
 
 
 def solver_settings(scene, **more) -> SolverSettings:
-    """The fluid solver's settings from the scene's ``numerics`` (tolerance, momentum solver, halvings) and
-    ``more``."""
+    """The fluid solver's settings from the scene's ``numerics`` (tolerance, momentum, pressure and volume
+    fraction solvers, halvings) and ``more``."""
     n = scene.numerics
-    return SolverSettings(tol=n.fluid_tol, momentum_method=n.fluid_momentum_solver, max_halvings=n.fluid_max_halvings,
-                          **more)
+    return SolverSettings(tol=n.fluid_tol, momentum_method=n.fluid_momentum_solver,
+                          pressure_method=n.fluid_pressure_solver, fraction_method=n.fluid_fraction_solver,
+                          max_halvings=n.fluid_max_halvings, **more)
 
 
 def three_fluid_solver(scene, grid: Grid, inlet: str) -> FluidSolver:

@@ -181,6 +181,17 @@ class Numerics:
                                        "predictor: 'direct' (SuperLU) or 'scaled_bicgstab' (Jacobi-scaled BiCGSTAB "
                                        "to 1e-14, direct where it does not converge; about 100x faster on three "
                                        "fluids' coupled blocks)", choices=("direct", "scaled_bicgstab"))
+    fluid_pressure_solver: str = param("direct", help="full model: linear solver of the pressure corrections of a "
+                                       "fluid step's outer iterations: 'direct' (SuperLU each), 'reused_lu' (the "
+                                       "step's first system factorised, the later ones by conjugate gradients "
+                                       "preconditioned with its factors) or 'amg' (conjugate gradients preconditioned "
+                                       "by a smoothed-aggregation multigrid of the step's first system, pyamg); the "
+                                       "iterative ones to |b - A x| <= 1e-12 |b| (fullmodel.fluids.sequence_solve)",
+                                       choices=("direct", "reused_lu", "amg"))
+    fluid_fraction_solver: str = param("direct", help="full model: linear solver of the volume fractions of a fluid "
+                                       "step's outer iterations: 'direct' (SuperLU each) or 'reused_lu' (BiCGSTAB "
+                                       "preconditioned with the factors of the step's first system, to |b - A x| <= "
+                                       "1e-12 |b|)", choices=("direct", "reused_lu"))
     fluid_max_halvings: int = param(0, help="full model: a fluid step that does not converge is redone as two "
                                     "half steps, each of which may halve again, at most this many times (0: it "
                                     "ends unconverged and is counted)", bounds=(0, 8))

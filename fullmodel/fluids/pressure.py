@@ -18,6 +18,7 @@ import numpy as np
 from ..grid import Grid, sl
 from .linsolve import assemble, solve
 from .momentum import pressure_difference, to_faces
+from .sequence_solve import SequenceSolver
 
 
 def volume_fluxes(grid: Grid, alpha: np.ndarray, vel: list[np.ndarray]) -> list[np.ndarray]:
@@ -40,10 +41,15 @@ def volume_imbalance(grid: Grid, alphas, alphas_old, vels, S_mass_vol, dt: float
 
 
 def solve_correction_faces(grid: Grid, C: list[np.ndarray], residual: np.ndarray, *,
-                           method: str = "direct") -> np.ndarray:
+                           method: str = "direct", solver: SequenceSolver | None = None) -> np.ndarray:
     """Pressure correction p' [Pa] for face coefficients C [m^3/(s Pa)]: volume flux' = -C (p'_hi - p'_lo).
 
     C is sum over phases of (alpha on the face, as the phase's flux uses it) * A * D_phase.
+    Cells without a face coefficient, masked cells and (without a pressure patch) the reference cell
+    hold p' = 0. Solved by `linsolve.solve` with ``method``, or by ``solver`` (a `SequenceSolver` of the
+    step's pressure corrections) where one is given: with a method other than 'direct' its matrix also
+    drops the links of the other cells to those holding p' = 0 (which multiply a zero), so that it is
+    symmetric positive definite; the solution is the same.
     """
     n = grid.shape
     diag = np.zeros(n)
@@ -62,8 +68,15 @@ def solve_correction_faces(grid: Grid, C: list[np.ndarray], residual: np.ndarray
         isolated.flat[np.flatnonzero(grid.fluid)[0]] = True  # reference cell: p' = 0
     diag = np.where(isolated, 1.0, diag)
     b[isolated] = 0.0
-    A = assemble(n, diag, links, keep_rows=~isolated)
-    return solve(A, b.ravel(), method=method, what="pressure correction").reshape(n)
+    if solver is None or solver.method == "direct":
+        A = assemble(n, diag, links, keep_rows=~isolated)
+        if solver is not None:
+            return solver.solve(A, b.ravel()).reshape(n)
+        return solve(A, b.ravel(), method=method, what="pressure correction").reshape(n)
+    keep = ~isolated
+    links = [(a, upper * keep[sl(a, slice(1, None))], lower * keep[sl(a, slice(None, -1))])
+             for a, upper, lower in links]
+    return solver.solve(assemble(n, diag, links, keep_rows=keep), b.ravel()).reshape(n)
 
 
 def velocity_correction(grid: Grid, d_coef: list[np.ndarray], p_corr: np.ndarray) -> list[np.ndarray]:

@@ -73,7 +73,7 @@ from cdmelt.toolkit.correlations import DRAG_PAIR
 from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
 
 from ..grid import T_REF_K, Grid, Patch, side_name, sl
-from . import coupled, energy, linsolve, momentum, pressure, transport
+from . import coupled, energy, linsolve, momentum, pressure, sequence_solve, transport
 from .gas import uniform_Y
 from .interphase import PhasePair
 from .linsolve import solve
@@ -102,6 +102,13 @@ class SolverSettings:
     momentum_method : linear solver of the momentum predictor (None: ``method``); 'scaled_bicgstab'
         (`linsolve.solve`: BiCGSTAB on the Jacobi-scaled system, SuperLU where it does not converge)
         solves the phase-coupled blocks of three fluids without factorising them.
+    pressure_method : how the pressure corrections of a step's outer iterations are solved
+        (`sequence_solve.SequenceSolver`): 'direct' (`linsolve.solve` with ``method``), 'reused_lu' (the
+        step's first system factorised, the later ones by conjugate gradients preconditioned with it) or
+        'amg' (conjugate gradients preconditioned by the multigrid hierarchy of the step's first system);
+        both to |b - A x| <= `sequence_solve.RTOL` |b|.
+    fraction_method : the same for the volume fractions of the secondary phases (and the primary's own
+        continuity): 'direct' or 'reused_lu' (BiCGSTAB preconditioned by the first system's factors).
     max_speed_m_s : a face speed above this stops the run (diverged).
     gravity_m_s2 : gravitational acceleration vector.
     alpha_floor : a phase thinner than this keeps a defined velocity and enthalpy through an
@@ -124,6 +131,8 @@ class SolverSettings:
     tol: float = 1e-9
     method: str = "direct"
     momentum_method: str | None = None
+    pressure_method: str = "direct"
+    fraction_method: str = "direct"
     max_speed_m_s: float = 1e3
     gravity_m_s2: tuple[float, float, float] = (0.0, 0.0, 0.0)
     alpha_floor: float = 1e-8
@@ -143,6 +152,10 @@ class SolverSettings:
             v = getattr(self, key)
             if v is not None and v not in linsolve.METHODS:
                 raise ConfigError(f"{key} = {v!r}; allowed: {linsolve.METHODS}")
+        for key, allowed in (("pressure_method", sequence_solve.METHODS),
+                             ("fraction_method", ("direct", "reused_lu"))):
+            if getattr(self, key) not in allowed:
+                raise ConfigError(f"{key} = {getattr(self, key)!r}; allowed: {allowed}")
         if not 0.0 <= self.alpha_floor < 1e-3:
             raise ConfigError(f"alpha_floor = {self.alpha_floor}; must lie in [0, 1e-3)")
         if not 0 <= self.max_halvings <= MAX_HALVINGS:
@@ -788,6 +801,8 @@ class FluidSolver:
         relax_alpha = 1.0 if own_primary else s.relax_alpha
         K_fixed = self._drag(state) if own_primary else None
         converged, res, cont_rel, it, prev = False, np.inf, np.inf, 0, None
+        p_solver = self._sequence(s.pressure_method, True, "pressure correction")
+        alpha_solvers = [self._sequence(s.fraction_method, False, f"volume fraction of {n}") for n in names]
         for it in range(1, s.max_outer + 1):
             res, D = self._momentum(state, old, couplings, views, mus, void, alpha0, dt, K_fixed)
             if it > 1 and res < s.tol and cont_rel < s.tol:
@@ -809,7 +824,7 @@ class FluidSolver:
                     rest = self._residuals(state, old, fa, S_vol, dt)
                     imbalance = imbalance + sum(rest[q] + removed[q] for q in range(1, N))
                     C = [C[a] + sum(fa[q][a] * g.face_area_m2(a) * D[q][a] for q in range(1, N)) for a in range(3)]
-            p_corr = pressure.solve_correction_faces(g, C, imbalance, method=s.method)
+            p_corr = pressure.solve_correction_faces(g, C, imbalance, method=s.method, solver=p_solver)
             for f, Dq in zip(state.fields, D):
                 du = pressure.velocity_correction(g, Dq, p_corr)
                 f.vel_m_s = [f.vel_m_s[a] + du[a] for a in range(3)]
@@ -818,12 +833,12 @@ class FluidSolver:
                 f = state.fields[q]
                 solved = solve_volume_fraction(g, alpha_old=old[q].alpha, vel=f.vel_m_s, S_vol_1_s=S_vol[q],
                                                removal_rate_1_s=rates[q], inflow_alpha=self._inflow_alpha(names[q]),
-                                               dt=dt, method=s.method)
+                                               dt=dt, method=s.method, solver=alpha_solvers[q])
                 f.alpha = solved if relax_alpha == 1.0 else relax_alpha * solved + (1.0 - relax_alpha) * f.alpha
             if N > 1:
                 state.fields[0].alpha = void - sum(f.alpha for f in state.fields[1:])
                 if own_primary:
-                    alpha0 = self._primary_own(state, old, void, S_vol[0], dt)
+                    alpha0 = self._primary_own(state, old, void, S_vol[0], dt, alpha_solvers[0])
                 else:
                     self._check_void(state, void)  # an over-filled iterate: leave it to the robust iteration
                     alpha0 = state.fields[0].alpha
@@ -848,7 +863,14 @@ class FluidSolver:
         self._check_void(state, void)
         return converged, res, it, alpha0
 
-    def _primary_own(self, state, old, void, S_vol_1_s, dt: float) -> np.ndarray:
+    @staticmethod
+    def _sequence(method: str, symmetric: bool, what: str) -> sequence_solve.SequenceSolver | None:
+        """A solver of one equation's systems over a step's outer iterations; None for 'direct' (each
+        system then goes to `linsolve.solve` with the settings' ``method``, as it always did)."""
+        return None if method == "direct" else sequence_solve.SequenceSolver(method, symmetric=symmetric, what=what)
+
+    def _primary_own(self, state, old, void, S_vol_1_s, dt: float,
+                     solver: sequence_solve.SequenceSolver | None = None) -> np.ndarray:
         """The primary's alpha from its own continuity (>= 0) with the current velocities, for its faces.
 
         Used when a step's iterates over-fill a cell: the rest of the void is then <= 0 there, which
@@ -864,7 +886,7 @@ class FluidSolver:
         return solve_volume_fraction(self.grid, alpha_old=old[0].alpha, vel=state.fields[0].vel_m_s,
                                      S_vol_1_s=S_vol_1_s, removal_rate_1_s=np.zeros(self.grid.shape),
                                      inflow_alpha=self._primary_inflow(state.phases[0].name, void), dt=dt,
-                                     method=self.settings.method, void=void, density=density)
+                                     method=self.settings.method, void=void, density=density, solver=solver)
 
     def _flux_alphas(self, state: FlowState, void: np.ndarray, alpha0: np.ndarray) -> list[list[np.ndarray]]:
         """Face fractions of every phase's flux; the primary's from ``alpha0`` (its own continuity's solution)."""

@@ -20,6 +20,7 @@ from numba import njit
 from ..grid import Grid, sl
 from .linsolve import assemble, solve
 from .momentum import to_faces
+from .sequence_solve import SequenceSolver
 
 
 def donor_is_lo(c: np.ndarray, vel_axis: np.ndarray, axis: int) -> np.ndarray:
@@ -58,7 +59,7 @@ def upwind_face_alpha(grid: Grid, alpha: np.ndarray, vel: list[np.ndarray], infl
 
 def solve_volume_fraction(grid: Grid, *, alpha_old: np.ndarray, vel: list[np.ndarray], S_vol_1_s: np.ndarray,
                           removal_rate_1_s: np.ndarray, inflow_alpha, dt: float, method: str = "direct",
-                          void: np.ndarray | None = None, density=None):
+                          void: np.ndarray | None = None, density=None, solver: SequenceSolver | None = None):
     """New alpha of one phase from its own continuity (round-off negatives clipped to 0).
 
     Parameters
@@ -74,6 +75,9 @@ def solve_volume_fraction(grid: Grid, *, alpha_old: np.ndarray, vel: list[np.nda
     density : optional, (rho, rho_old, rho_faces) relative to a reference density
         A variable-density phase: its mass continuity (rho alpha - rho^n alpha^n) V/dt + sum_f rho_f Q_f
         alpha_f = S V/rho_ref, with ``rho_faces`` the upwind face densities (so still an M-matrix).
+
+    solver : optional `SequenceSolver` of this phase's systems over the step (else `linsolve.solve` with
+        ``method``).
 
     The clipping is a mass defect; `continuity_residual_m3_s` of the result shows it.
     """
@@ -103,7 +107,11 @@ def solve_volume_fraction(grid: Grid, *, alpha_old: np.ndarray, vel: list[np.nda
     emptied = grid.solid_mask | ~finite
     diag = np.where(emptied, 1.0, diag)
     b = np.where(emptied, 0.0, b)
-    x = solve(assemble(n, diag, links, keep_rows=~emptied), b.ravel(), method=method, what="volume fraction").reshape(n)
+    A = assemble(n, diag, links, keep_rows=~emptied)
+    if solver is None:
+        x = solve(A, b.ravel(), method=method, what="volume fraction").reshape(n)
+    else:
+        x = solver.solve(A, b.ravel()).reshape(n)
     return np.maximum(np.where(emptied, 0.0, x * cap), 0.0)
 
 

@@ -179,7 +179,9 @@ def build_parts(scene, seed: int = 0) -> ReactingBedParts:
     tap = slag_tap(grid, gz.slag_tap_side, gz.slag_tap_height_m, phase="slag")
     n = scene.numerics
     solver = FluidSolver(grid, SolverSettings(gravity_m_s2=(0.0, 0.0, -scene.physics.gravity_m_s2), tol=n.fluid_tol,
-                                              max_halvings=max(n.fluid_max_halvings, 2)),
+                                              max_halvings=max(n.fluid_max_halvings, 2),
+                                              pressure_method=n.fluid_pressure_solver,
+                                              fraction_method=n.fluid_fraction_solver),
                          MixtureTransport(), pairs=[PhasePair(0, 1, gas_liquid_drag(0, 1), gas_liquid_heat(0, 1))],
                          outlets=[tap], particle_drag={"slag": "gidaspow"})
     x, d_m, n_p, states = start_up_bed(scene, grid)

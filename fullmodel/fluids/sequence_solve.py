@@ -1,0 +1,161 @@
+"""Solves of the sequence of linear systems that one fluid step's outer iterations pose for one equation.
+
+Between the SIMPLE outer iterations of a step the matrix of an equation (the pressure correction, a
+phase's volume fraction) changes only through the iterate's coefficients, so a preconditioner built for
+the step's first system stays a good one for the later systems. `SequenceSolver` keeps it:
+
+- ``'direct'``: every system solved by `linsolve.solve` (banded LU or SuperLU), nothing kept;
+- ``'reused_lu'``: the first system is factorised (SuperLU) and solved with the factors; each later one
+  is solved by a Krylov method preconditioned by those factors (conjugate gradients where the matrix is
+  symmetric positive definite, else BiCGSTAB);
+- ``'amg'``: a smoothed-aggregation algebraic multigrid hierarchy (pyamg) of the first system, one
+  V-cycle of it preconditioning conjugate gradients on every system of the step (symmetric positive
+  definite matrices only).
+
+A Krylov solve stops where the residual of the system itself, |b - A x|, is at most ``rtol`` |b|
+(checked on the residual recomputed from x). Where it does not get there in ``maxiter`` iterations the
+preconditioner is rebuilt from the current system and the solve repeated once; a solve that still
+misses the tolerance raises `SolverDivergedError`. So every returned x meets the tolerance.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
+
+from .linsolve import as_sparse, solve
+
+METHODS = ("direct", "reused_lu", "amg")
+#: relative residual |b - A x| / |b| at which a Krylov solve of the sequence stops
+RTOL = 1e-12
+#: Krylov iterations before the preconditioner is rebuilt from the current system
+MAXITER = 60
+
+
+class SequenceSolver:
+    """Solves A_k x_k = b_k, k = 1, 2, ..., the systems of one equation over one fluid step (see module).
+
+    Parameters
+    ----------
+    method : 'direct', 'reused_lu' or 'amg'
+    symmetric : the matrices are symmetric positive definite (conjugate gradients); required for 'amg'
+    what : name of the system for error messages
+    rtol, maxiter : stopping tolerance and iteration limit of the Krylov solves
+    """
+
+    def __init__(self, method: str = "direct", *, symmetric: bool, what: str, rtol: float = RTOL,
+                 maxiter: int = MAXITER):
+        if method not in METHODS:
+            raise ConfigError(f"{what} solver = {method!r}; allowed: {METHODS}")
+        if method == "amg" and not symmetric:
+            raise ConfigError(f"{what} solver = 'amg' needs a symmetric positive definite matrix; allowed for "
+                              f"this system: ('direct', 'reused_lu')")
+        if not 0.0 < rtol < 1.0:
+            raise ConfigError(f"{what} solver rtol = {rtol}; must lie in (0, 1)")
+        self.method, self.symmetric, self.what, self.rtol, self.maxiter = method, symmetric, what, rtol, maxiter
+        self._precondition = None  # callable r -> M^-1 r of the kept preconditioner
+        self.builds = 0            # preconditioners built (factorisations or hierarchies)
+        self.iterations = 0        # Krylov iterations of all solves so far
+
+    def solve(self, A, b: np.ndarray) -> np.ndarray:
+        """x with A x = b (``A`` a `linsolve.StencilMatrix` or sparse matrix, ``b`` (n,))."""
+        b = np.asarray(b, float).ravel()
+        if self.method == "direct":
+            return solve(A, b, method="direct", what=self.what)
+        A = sp.csr_matrix(as_sparse(A))
+        if self._precondition is None:
+            self._build(A)
+        x = self._krylov(A, b)
+        if x is None:  # the kept preconditioner no longer serves this matrix: rebuild it from this one
+            self._build(A)
+            x = self._krylov(A, b)
+        if x is None:
+            raise SolverDivergedError(f"{self.what}: {self.method} did not reach |b - A x| <= {self.rtol:g} |b| "
+                                      f"in {self.maxiter} iterations")
+        return x
+
+    def _build(self, A: sp.csr_matrix) -> None:
+        """Build and keep the preconditioner of ``A`` (its LU factors, or its multigrid hierarchy)."""
+        self.builds += 1
+        if self.method == "reused_lu":
+            self._precondition = spla.splu(sp.csc_matrix(A)).solve
+            return
+        import pyamg  # only this method needs it
+        self._precondition = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric").aspreconditioner(cycle="V")
+
+    def _krylov(self, A: sp.csr_matrix, b: np.ndarray) -> np.ndarray | None:
+        """Preconditioned CG or BiCGSTAB from x = 0 to |b - A x| <= rtol |b|; None where it does not get there."""
+        bnorm = float(np.linalg.norm(b))
+        if bnorm == 0.0:
+            return np.zeros_like(b)
+        if not np.all(np.isfinite(b)):
+            raise SolverDivergedError(f"{self.what}: non-finite right-hand side")
+        tol = self.rtol * bnorm
+        run = _pcg if self.symmetric else _bicgstab_right
+        x, its = run(A, b, self._precondition, tol, self.maxiter)
+        self.iterations += its
+        if x is None or not np.all(np.isfinite(x)) or np.linalg.norm(b - A @ x) > tol:
+            return None
+        return x
+
+
+def _pcg(A, b, M, tol: float, maxiter: int):
+    """Preconditioned conjugate gradients from x = 0; (x, iterations), x None on breakdown."""
+    x = np.zeros_like(b)
+    r = b.copy()
+    z = M(r)
+    p = z.copy()
+    rz = float(r @ z)
+    for k in range(1, maxiter + 1):
+        Ap = A @ p
+        pAp = float(p @ Ap)
+        if not pAp > 0.0:
+            return None, k
+        step = rz / pAp
+        x += step * p
+        r -= step * Ap
+        if np.linalg.norm(r) <= tol:
+            return x, k
+        z = M(r)
+        rz_new = float(r @ z)
+        p = z + (rz_new / rz) * p
+        rz = rz_new
+    return x, maxiter
+
+
+def _bicgstab_right(A, b, M, tol: float, maxiter: int):
+    """Right-preconditioned BiCGSTAB from x = 0 (its residual is that of A x = b); (x, iterations)."""
+    x = np.zeros_like(b)
+    r = b.copy()
+    r_hat = r.copy()
+    rho = alpha = omega = 1.0
+    v = np.zeros_like(b)
+    p = np.zeros_like(b)
+    for k in range(1, maxiter + 1):
+        rho_new = float(r_hat @ r)
+        if rho_new == 0.0 or omega == 0.0:
+            return None, k
+        p = r + (rho_new / rho) * (alpha / omega) * (p - omega * v) if k > 1 else r.copy()
+        rho = rho_new
+        p_hat = M(p)
+        v = A @ p_hat
+        denom = float(r_hat @ v)
+        if denom == 0.0:
+            return None, k
+        alpha = rho / denom
+        s = r - alpha * v
+        if np.linalg.norm(s) <= tol:
+            return x + alpha * p_hat, k
+        s_hat = M(s)
+        t = A @ s_hat
+        tt = float(t @ t)
+        if tt == 0.0:
+            return None, k
+        omega = float(t @ s) / tt
+        x += alpha * p_hat + omega * s_hat
+        r = s - omega * t
+        if np.linalg.norm(r) <= tol:
+            return x, k
+    return x, maxiter
