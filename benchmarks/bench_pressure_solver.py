@@ -5,9 +5,11 @@
    sequence of ``SEQUENCE`` systems as one step's outer iterations pose them, the face coefficients
    C [m^3/(s Pa)] of the first random in 1e-6 (0.2 + [0, 1)) and drifting from it by up to ``DRIFT``
    (relative, random per face) by the last. Timed per solve: 'direct' (SuperLU, each system), and for
-   'reused_lu' and 'amg' the first system (preconditioner built) and the later ones (Krylov only), with
-   their iterations and the largest difference from the direct solution relative to its max |p'|.
-2. The wax layer itself (validation/cases/wax_bed_full.toml, packing cached): one `FullRun` per option
+   'reused_lu' and 'amg' the first system (preconditioner built) and the mean of the later ones (Krylov,
+   and a rebuild where `SequenceSolver` refreshes the preconditioner), with their iterations, the
+   preconditioners built, and the largest difference from the direct solution relative to its max |p'|.
+2. The wax layer itself (validation/cases/wax_bed_full.toml, packing cached), from its start and from the
+   checkpoint of each ``--checkpoint`` results folder: one `FullRun` per option
    set of ``OPTIONS``, ``--warm`` steps, then ``--steps`` fluid steps timed by the driver's fluid timer, with the
    seconds spent in the pressure-correction and volume-fraction solves, the outer iterations, and the
    largest difference of each run's final state from the direct run's.
@@ -15,7 +17,8 @@
 Usage::
 
     PYTHONPATH=. python benchmarks/bench_pressure_solver.py [--sizes 10x10x21 31x31x21 69x69x21]
-                                                            [--warm 2] [--steps 3] [--out FILE.json]
+                                                            [--warm 2] [--steps 3] [--checkpoint RUN_FOLDER]
+                                                            [--out FILE.json]
 
 prints the tables (markdown) and writes ``--out`` (JSON).
 """
@@ -91,8 +94,9 @@ def one_equation(shape, direct_solves: int) -> dict:
     return row
 
 
-def wax_steps(warm: int, steps: int) -> dict:
-    """The wax layer's fluid step with each option set of ``OPTIONS`` (see module)."""
+def wax_steps(warm: int, steps: int, checkpoint: Path | None = None) -> dict:
+    """The wax layer's fluid step with each option set of ``OPTIONS`` (see module), from the start or from
+    the ``checkpoint.npz`` of the results folder ``checkpoint`` (a run of the case)."""
     import cdmelt.fullmodel.fluids.pressure as pressure
     import cdmelt.fullmodel.fluids.solver as solver_module
     from cdmelt.fullmodel.driver import FullRun
@@ -113,6 +117,9 @@ def wax_steps(warm: int, steps: int) -> dict:
     rows, states = {}, {}
     for name, opts in OPTIONS.items():
         run = FullRun(load_scene(SCENE, overrides=opts))
+        if checkpoint is not None:
+            from cdmelt.fullmodel import driver, output
+            driver._restore(run, *output.load_checkpoint(checkpoint))
         for _ in range(warm):
             run.step()
         before, its = dict(run.timers), 0
@@ -135,20 +142,22 @@ def wax_steps(warm: int, steps: int) -> dict:
     return rows
 
 
-def markdown(solves: list[dict], steps: dict) -> str:
-    lines = ["| grid | fluid cells | direct [ms] | reused_lu first / later [ms] (CG its) | amg first / later [ms] "
-             "(CG its) | max diff from direct (reused_lu, amg) |", "|---|---|---|---|---|---|"]
+def markdown(solves: list[dict], steps: dict[str, dict]) -> str:
+    lines = ["| grid | fluid cells | direct [ms] | reused_lu first / later [ms] (CG its, builds) | amg first / later "
+             "[ms] (CG its, builds) | max diff from direct (reused_lu, amg) |", "|---|---|---|---|---|---|"]
     for r in solves:
         lines.append(f"| {r['shape']} | {r['cells']} | {1e3 * r['direct_s']:.1f} | {1e3 * r['reused_lu_first_s']:.1f} / "
-                     f"{1e3 * r['reused_lu_later_s']:.1f} ({r['reused_lu_later_iterations']:.1f}) | "
-                     f"{1e3 * r['amg_first_s']:.1f} / {1e3 * r['amg_later_s']:.1f} ({r['amg_later_iterations']:.1f}) | "
+                     f"{1e3 * r['reused_lu_later_s']:.1f} ({r['reused_lu_later_iterations']:.1f}, {r['reused_lu_builds']}) | "
+                     f"{1e3 * r['amg_first_s']:.1f} / {1e3 * r['amg_later_s']:.1f} ({r['amg_later_iterations']:.1f}, "
+                     f"{r['amg_builds']}) | "
                      f"{r['reused_lu_max_rel_diff']:.1e}, {r['amg_max_rel_diff']:.1e} |")
-    lines += ["", "| option | fluid step [s] | pressure solves [s/step] | fraction solves [s/step] | outer its/step | "
-              "max dp [Pa] | max d alpha_liquid | max du [m/s] |", "|---|---|---|---|---|---|---|---|"]
-    for name, r in steps.items():
-        lines.append(f"| {name} | {r['fluid_s_per_step']:.3f} | {r['pressure_solves_s_per_step']:.3f} | "
-                     f"{r['fraction_solves_s_per_step']:.3f} | {r['outer_iterations_per_step']:.1f} | "
-                     f"{r['max_abs_dp_Pa']:.1e} | {r['max_abs_dalpha_liquid']:.1e} | {r['max_abs_du_m_s']:.1e} |")
+    lines += ["", "| from | option | fluid step [s] | pressure solves [s/step] | fraction solves [s/step] | outer its/step | "
+              "max dp [Pa] | max d alpha_liquid | max du [m/s] |", "|---|---|---|---|---|---|---|---|---|"]
+    for start, rows in steps.items():
+        for name, r in rows.items():
+            lines.append(f"| {start} | {name} | {r['fluid_s_per_step']:.3f} | {r['pressure_solves_s_per_step']:.3f} | "
+                         f"{r['fraction_solves_s_per_step']:.3f} | {r['outer_iterations_per_step']:.1f} | "
+                         f"{r['max_abs_dp_Pa']:.1e} | {r['max_abs_dalpha_liquid']:.1e} | {r['max_abs_du_m_s']:.1e} |")
     return "\n".join(lines)
 
 
@@ -160,6 +169,8 @@ def main(argv=None):
     ap.add_argument("--warm", type=int, default=2)
     ap.add_argument("--steps", type=int, default=3)
     ap.add_argument("--no-wax", action="store_true", help="only the one-equation timings")
+    ap.add_argument("--checkpoint", type=Path, action="append", default=[],
+                    help="also time the wax steps from this results folder's checkpoint (a run of the case)")
     ap.add_argument("--out", type=Path, default=None)
     args = ap.parse_args(argv)
     import numba
@@ -168,7 +179,11 @@ def main(argv=None):
         shape = tuple(int(n) for n in s.split("x"))
         solves.append(one_equation(shape, SEQUENCE if np.prod(shape) <= args.direct_max_cells else 1))
         print(json.dumps(solves[-1]), flush=True)
-    steps = {} if args.no_wax else wax_steps(args.warm, args.steps)
+    steps = {}
+    if not args.no_wax:
+        steps["start"] = wax_steps(args.warm, args.steps)
+        for c in args.checkpoint:
+            steps[str(c)] = wax_steps(args.warm, args.steps, c)
     result = {"solves": solves, "wax_steps": steps, "numba_threads": numba.get_num_threads(),
               "sequence": SEQUENCE, "drift": DRIFT}
     print(markdown(solves, steps))

@@ -45,7 +45,8 @@ GRIDS = {
 @pytest.mark.parametrize("name", list(GRIDS))
 def test_a_sequence_of_pressure_corrections_meets_the_direct_solution(name, method):
     """Five systems as a step's outer iterations pose them (the face coefficients drifting by up to 10 %
-    from the first, one interior cell cut off from all its neighbours): each solution meets SuperLU's."""
+    from the first, one interior cell cut off from all its neighbours): each solution meets SuperLU's,
+    the cut-off, masked and reference cells hold p' = 0."""
     g = GRIDS[name]
     C0 = face_coefficients(g, seed=1)
     rng = np.random.default_rng(2)
@@ -65,7 +66,9 @@ def test_a_sequence_of_pressure_corrections_meets_the_direct_solution(name, meth
         if not g.has_pressure_patch():
             assert new.flat[np.flatnonzero(g.fluid)[0]] == 0.0  # the reference cell
         assert np.max(np.abs(new - direct)) <= AGREE * np.max(np.abs(direct))
-    assert solver.builds == 1  # one preconditioner served the whole sequence
+    # the preconditioners served several systems each (reused_lu: refreshed once after a solve of more
+    # than REFRESH_ITERATIONS; measured 2 builds for reused_lu, 1 for amg)
+    assert solver.builds <= 2
 
 
 def test_a_matrix_far_from_the_kept_preconditioner_rebuilds_it():
@@ -144,3 +147,15 @@ def test_the_melting_parcel_runs_as_with_the_direct_solvers(pressure_solver):
     np.testing.assert_allclose(b.fields[1].alpha, a.fields[1].alpha, rtol=1e-10, atol=1e-16)
     np.testing.assert_allclose(b.p_Pa, a.p_Pa, rtol=0, atol=1e-9)
     np.testing.assert_allclose(b_run.particles.T_K, a_run.particles.T_K, rtol=1e-10)
+
+
+def test_a_system_the_krylov_solves_miss_is_solved_directly():
+    """With no Krylov iterations allowed neither the kept nor a fresh preconditioner gets there: the system
+    is solved directly, and the solution is SuperLU's."""
+    g = GRIDS["cylinder, no pressure patch"]
+    solver = SequenceSolver("reused_lu", symmetric=True, what="pressure correction", maxiter=0)
+    C = face_coefficients(g, seed=6)
+    residual = np.where(g.fluid, np.random.default_rng(7).standard_normal(g.shape), 0.0)
+    new = solve_correction_faces(g, C, residual, solver=solver)
+    assert solver.direct_fallbacks == 1 and solver.builds == 2
+    np.testing.assert_allclose(new, solve_correction_faces(g, C, residual), rtol=1e-12, atol=1e-14 * np.max(np.abs(new)))

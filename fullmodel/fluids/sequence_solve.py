@@ -14,8 +14,10 @@ the step's first system stays a good one for the later systems. `SequenceSolver`
 
 A Krylov solve stops where the residual of the system itself, |b - A x|, is at most ``rtol`` |b|
 (checked on the residual recomputed from x). Where it does not get there in ``maxiter`` iterations the
-preconditioner is rebuilt from the current system and the solve repeated once; a solve that still
-misses the tolerance raises `SolverDivergedError`. So every returned x meets the tolerance.
+preconditioner is rebuilt from the current system and the solve repeated once; a system that still
+misses the tolerance is solved directly. A solve that took more than ``REFRESH_ITERATIONS`` has the
+next system build a fresh preconditioner. Which preconditioner serves which system depends only on
+the iteration counts, so a run repeats bit for bit.
 """
 from __future__ import annotations
 
@@ -32,6 +34,17 @@ METHODS = ("direct", "reused_lu", "amg")
 RTOL = 1e-12
 #: Krylov iterations before the preconditioner is rebuilt from the current system
 MAXITER = 60
+#: SuperLU in its symmetric mode: minimum degree ordering of A^T + A and diagonal pivots. On the 7-point
+#: systems of the wax layer it has half the fill of scipy's default column ordering with partial pivoting
+#: (2100 cells: factors 5.5 ms against 7.6 ms, a solve with them 0.13 against 0.37 ms). Without pivoting
+#: the elimination is stable for both equations here: the pressure correction is symmetric positive
+#: definite, the volume fraction's matrix a column diagonally dominant M-matrix (`volume_fraction`); where a
+#: factorisation serves badly anyway, the Krylov solve misses and the direct solve is the fallback.
+SPLU_OPTIONS = dict(permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options=dict(SymmetricMode=True))
+#: a solve that took more Krylov iterations than this has the next system build a new preconditioner (the
+#: reused factors meet the wax layer's pressure corrections in 5-7 iterations once the first outer
+#: iteration's large change of the coefficients is past; multigrid takes 12-15 whatever the staleness)
+REFRESH_ITERATIONS = {"direct": 0, "reused_lu": 6, "amg": 30}
 
 
 class SequenceSolver:
@@ -46,7 +59,7 @@ class SequenceSolver:
     """
 
     def __init__(self, method: str = "direct", *, symmetric: bool, what: str, rtol: float = RTOL,
-                 maxiter: int = MAXITER):
+                 maxiter: int = MAXITER, refresh_iterations: int | None = None):
         if method not in METHODS:
             raise ConfigError(f"{what} solver = {method!r}; allowed: {METHODS}")
         if method == "amg" and not symmetric:
@@ -55,9 +68,13 @@ class SequenceSolver:
         if not 0.0 < rtol < 1.0:
             raise ConfigError(f"{what} solver rtol = {rtol}; must lie in (0, 1)")
         self.method, self.symmetric, self.what, self.rtol, self.maxiter = method, symmetric, what, rtol, maxiter
+        self.refresh_iterations = (REFRESH_ITERATIONS[method] if refresh_iterations is None
+                                   else refresh_iterations)
         self._precondition = None  # callable r -> M^-1 r of the kept preconditioner
         self.builds = 0            # preconditioners built (factorisations or hierarchies)
         self.iterations = 0        # Krylov iterations of all solves so far
+        self.last_iterations = 0   # those of the last Krylov solve
+        self.direct_fallbacks = 0  # systems solved directly after two Krylov solves missed
 
     def solve(self, A, b: np.ndarray) -> np.ndarray:
         """x with A x = b (``A`` a `linsolve.StencilMatrix` or sparse matrix, ``b`` (n,))."""
@@ -71,16 +88,19 @@ class SequenceSolver:
         if x is None:  # the kept preconditioner no longer serves this matrix: rebuild it from this one
             self._build(A)
             x = self._krylov(A, b)
-        if x is None:
-            raise SolverDivergedError(f"{self.what}: {self.method} did not reach |b - A x| <= {self.rtol:g} |b| "
-                                      f"in {self.maxiter} iterations")
+        if self.last_iterations > self.refresh_iterations:
+            self._precondition = None  # the next system builds its own
+        if x is None:  # not even with a fresh preconditioner: this system directly
+            self.direct_fallbacks += 1
+            self._precondition = None
+            return solve(A, b, method="direct", what=self.what)
         return x
 
     def _build(self, A: sp.csr_matrix) -> None:
         """Build and keep the preconditioner of ``A`` (its LU factors, or its multigrid hierarchy)."""
         self.builds += 1
         if self.method == "reused_lu":
-            self._precondition = spla.splu(sp.csc_matrix(A)).solve
+            self._precondition = spla.splu(sp.csc_matrix(A), **SPLU_OPTIONS).solve
             return
         import pyamg  # only this method needs it
         self._precondition = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric").aspreconditioner(cycle="V")
@@ -96,6 +116,7 @@ class SequenceSolver:
         run = _pcg if self.symmetric else _bicgstab_right
         x, its = run(A, b, self._precondition, tol, self.maxiter)
         self.iterations += its
+        self.last_iterations = its
         if x is None or not np.all(np.isfinite(x)) or np.linalg.norm(b - A @ x) > tol:
             return None
         return x
