@@ -35,8 +35,8 @@ RTOL = 1e-12
 #: Krylov iterations before the preconditioner is rebuilt from the current system
 MAXITER = 60
 #: SuperLU in its symmetric mode: minimum degree ordering of A^T + A and diagonal pivots. On the 7-point
-#: systems of the wax layer it has half the fill of scipy's default column ordering with partial pivoting
-#: (2100 cells: factors 5.5 ms against 7.6 ms, a solve with them 0.13 against 0.37 ms). Without pivoting
+#: systems of the wax layer it has about half the fill of scipy's default column ordering with partial
+#: pivoting (benchmarks/results/pressure_solver.md). Without pivoting
 #: the elimination is stable for both equations here: the pressure correction is symmetric positive
 #: definite, the volume fraction's matrix a column diagonally dominant M-matrix (`volume_fraction`); where a
 #: factorisation serves badly anyway, the Krylov solve misses and the direct solve is the fallback.
@@ -85,7 +85,7 @@ class SequenceSolver:
         if self._precondition is None:
             self._build(A)
         x = self._krylov(A, b)
-        if x is None:  # the kept preconditioner no longer serves this matrix: rebuild it from this one
+        if x is None:  # the kept preconditioner does not serve this matrix: rebuild it from this one
             self._build(A)
             x = self._krylov(A, b)
         if self.last_iterations > self.refresh_iterations:
