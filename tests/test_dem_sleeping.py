@@ -97,7 +97,7 @@ def test_sleeping_is_off_by_default():
 
 
 #: SHA-256 of the state (x, v, omega, force in pid order) after `_reference_run` as the engine computed it
-#: before it had a sleeping mode (commit fb8a3e7, the same on one and two threads).
+#: without a sleeping mode (the engine at fb8a3e7, the same on one and two threads).
 REFERENCE_DIGEST = {"coulomb": "7d5665b1944c2839eeb5dcef93e620639ff7131a86234c65acff507fcdc90377",
                     "history": "9f336e4255d14bd2fca4e0d48fe6aaa107c930cdffcb2fb4e180a1a0db4653b6"}
 

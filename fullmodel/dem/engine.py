@@ -272,7 +272,7 @@ class Engine:
 
     @property
     def asleep_count(self):
-        """Number of particles asleep now (0 with sleeping off)."""
+        """Number of particles asleep (0 with sleeping off)."""
         return int(np.count_nonzero(self.asleep))
 
     def _chunks(self):

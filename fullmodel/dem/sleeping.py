@@ -27,7 +27,7 @@ velocity, when
 - its external force (buoyant weight, fluid force, drag pull c u_f) differs from the one it fell asleep
   with by more than `wake_acceleration_m_s2` times its mass,
 - its mass or radius differs from the ones it fell asleep with (melting, shrinking),
-- a neighbour-list rebuild finds a pair of it that was not listed before or misses one that was (a
+- a neighbour-list rebuild adds a pair of it or drops one (a
   particle coming near, a neighbour removed),
 - the walls change (`Engine.run` compares them with the walls of the last run) or `Engine.wake_all`
   is called (after editing positions or velocities from outside).

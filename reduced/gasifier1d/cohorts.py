@@ -150,7 +150,7 @@ def step_cohorts_nb(data, cls, states, counts, select, dt_s, gas, opts, new_stat
 
     A removed particle (melted to beta >= 0.95, or gone) hands its remaining
     char and ash and their enthalpy to the melt (with the conduction heat of the
-    sub-steps it no longer takes); its new state is zero but for the temperature
+    sub-steps left in the step); its new state is zero but for the temperature
     at removal.
 
     Returns
