@@ -3,9 +3,10 @@
 The bed: the wax layer's poured and compacted S3 packing (validation/cases/wax_bed_full.toml, the packing
 the case itself caches), cropped to the square of side ``TILE_M`` inside its cylinder (only parcels wholly
 inside), and laid side by side kx x ky times in a box of kx TILE_M x ky TILE_M x 0.63 m with plane walls.
-Tiles touch along flat seams where no parcel overlaps another, so the bed is at rest as the case's is. The
-fluid grid keeps the case's 0.03 m cells, so cells grow with the parcels (7 kx x 7 ky x 21 cells, 0.55 cells
-per parcel, as the case's 1680 cells for 3011 parcels). Each size runs in its own process (its peak memory is
+Tiles touch along flat seams where no parcel overlaps another; parcels at a seam lost the wall that held them
+and settle a little at the start (with the case's 0.1 s windows the first fluid step runs its whole DEM). The
+fluid grid keeps the case's 0.03 m cells, so cells grow with the parcels (7 kx x 7 ky x 21 cells, 0.68 cells
+per parcel, against the case's 1680 for 3011). Each size runs in its own process (its peak memory is
 its own), on 1 and on 2 numba threads:
 
 - DEM: seconds per DEM step of the bed at rest (``--dem-steps`` steps after a warm-up), and of the pair-force
