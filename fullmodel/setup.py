@@ -55,7 +55,6 @@ from cdmelt.toolkit.plan import FLUID_SUBSTANCE, MELT_SUBSTANCE, melting_law
 
 from .dem import Engine, Particles
 from .dem.packing import load_packing, pour_and_settle, save_packing, settle
-from .dem.sleeping import sleeping_from_scene
 from .dem.walls import Cylinder, Plane
 from .fluids import (FluidPhase, FluidSolver, FlowState, LiquidOutlet, PhaseInlet, PhasePair, SolverSettings,
                      gas_liquid_drag, gas_liquid_heat)
@@ -220,8 +219,7 @@ def dem_walls(scene, lo, hi) -> list:
 
 
 #: DEM keys that act during a run only, not while a bed is poured and settled.
-RUN_ONLY_DEM_KEYS = ("quasi_static_window_s", "rest_displacement_m", "sleep", "sleep_speed_m_s", "sleep_acceleration_m_s2",
-                     "sleep_force_change_m_s2", "sleep_steps", "wake_acceleration_m_s2")
+RUN_ONLY_DEM_KEYS = ("quasi_static_window_s", "rest_displacement_m")
 
 
 def packing_key(scene, seed: int) -> str:
@@ -495,8 +493,7 @@ def build_setup(scene, packing_cache: Path | None = PACKING_CACHE, seed: int = 0
         else:
             particles, info = settled_packing(scene, phase, lo, hi, seed=seed, cache=packing_cache, log=log)
         particles.rho_fluid_kg_m3[:] = phase.rho_kg_m3
-        engine = Engine.from_scene(scene, particles, walls=dem_walls(scene, lo, hi), gravity_m_s2=_gravity(scene),
-                                   sleeping=sleeping_from_scene(scene))
+        engine = Engine.from_scene(scene, particles, walls=dem_walls(scene, lo, hi), gravity_m_s2=_gravity(scene))
     else:
         raise ConfigError(f"scene.kind = {scene.scene.kind!r}: the full model runs single_particle and packed_bed")
     inlet = next(side for side, patch in grid.patches.items() if patch.kind == "inlet")

@@ -231,17 +231,6 @@ class DEM:
                                        "into a gap or a collapsing layer does)", **POS)
     settle_friction: float | None = param(None, help="full model: Coulomb friction while a random bed settles "
                                           "before the run (none = the contacts' own)", bounds=(0.0, 2.0))
-    sleep: bool = param(False, help="full model: resting particles fall asleep and are not integrated until "
-                        "something changes around them (fullmodel.dem.sleeping); off: every particle every step")
-    sleep_speed_m_s: float = param(1e-3, help="sleeping: speed below which a particle may fall asleep [m/s]", **POS)
-    sleep_acceleration_m_s2: float = param(0.5, help="sleeping: net acceleration (mean of the last two steps) below "
-                                           "which a particle may fall asleep [m/s2]", **POS)
-    sleep_force_change_m_s2: float = param(0.5, help="sleeping: change per step of that mean force over the mass "
-                                           "below which a particle may fall asleep [m/s2]", **POS)
-    sleep_steps: int = param(100, help="sleeping: consecutive steps below the three thresholds before a particle "
-                             "falls asleep", bounds=(1, 10_000_000))
-    wake_acceleration_m_s2: float = param(1.0, help="sleeping: change of a contact's normal force or of the external "
-                                          "force, over the sleeper's mass, that wakes it [m/s2]", **POS)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -7,7 +7,6 @@ forces      pair table, the toolkit contact law, race-free pair and gather loops
 integrate   velocity Verlet (the toolkit.contact scheme)
 kernel_data the NamedTuples of arrays the step kernels take (particles, contacts, walls, ...)
 engine      the driver: run, rebuild, energies, divergence errors
-sleeping    the opt-in mode in which resting particles are not integrated
 packing     pour-and-settle layer by layer, save and load packings
 feed        parcels entering a feed region at a mass rate per class
 vtk         ParaView output (.vtu per frame, .pvd series)
@@ -30,8 +29,7 @@ if "NUMBA_THREADING_LAYER" not in os.environ and "NUMBA_THREADING_LAYER_PRIORITY
 from .engine import Engine  # noqa: E402
 from .forces import PairTable, pair_table_from_scene  # noqa: E402
 from .particles import Particles  # noqa: E402
-from .sleeping import Sleeping  # noqa: E402
 from .walls import Cylinder, Frustum, Plane, walls_from_geometry  # noqa: E402
 
 __all__ = ["Engine", "PairTable", "pair_table_from_scene", "Particles", "Plane", "Frustum", "Cylinder",
-           "walls_from_geometry", "Sleeping"]
+           "walls_from_geometry"]

@@ -24,34 +24,33 @@ from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
 from . import forces as fo
 from .forces import pair_forces_parallel, pair_forces_range, pair_forces_scatter
 from .integrate import (FINISH, FINISH_AND_DRIFT, FORCES_ONLY, body_forces_range, finish_parallel, finish_range,
-                        kick_drift_parallel, kick_drift_range, wake_changed)
-from .kernel_data import ContactArrays, ParticleArrays, SleepArrays, StepArrays, StepSettings, WallArrays
-from .neighbours import build_incidence, build_pairs, carry_history, cell_grid, cell_sort, match_pairs, max_cutoff
-from .sleeping import SLEEP_OFF, Sleeping
+                        kick_drift_parallel, kick_drift_range)
+from .kernel_data import ContactArrays, ParticleArrays, StepArrays, StepSettings, WallArrays
+from .neighbours import build_incidence, build_pairs, carry_history, cell_grid, cell_sort, max_cutoff
 from .walls import pack_walls, walls_from_geometry
 
 DONE, REBUILD, OVERLAP, WALL_OVERLAP, SPEED = range(5)
 
 
 @njit(cache=True)
-def _pair_forces(n_chunks, particles, contacts, settings, sleep, sleep_set):
+def _pair_forces(n_chunks, particles, contacts, settings):
     if n_chunks > 1:
-        return pair_forces_parallel(n_chunks, particles, contacts, settings, sleep, sleep_set)
-    return pair_forces_range(0, contacts.pair_i.shape[0], particles, contacts, settings, sleep, sleep_set)
+        return pair_forces_parallel(n_chunks, particles, contacts, settings)
+    return pair_forces_range(0, contacts.pair_i.shape[0], particles, contacts, settings)
 
 
 @njit(cache=True)
-def _finish(n_chunks, mode, particles, contacts, walls, step, settings, sleep, sleep_set):
+def _finish(n_chunks, mode, particles, contacts, walls, step, settings):
     if n_chunks > 1:
-        return finish_parallel(n_chunks, mode, particles, contacts, walls, step, settings, sleep, sleep_set)
-    return finish_range(0, particles.x.shape[0], mode, particles, contacts, walls, step, settings, sleep, sleep_set)
+        return finish_parallel(n_chunks, mode, particles, contacts, walls, step, settings)
+    return finish_range(0, particles.x.shape[0], mode, particles, contacts, walls, step, settings)
 
 
 @njit(cache=True)
-def _advance(n_steps, started, n_chunks, particles, contacts, walls, step, settings, sleep, sleep_set):
+def _advance(n_steps, started, n_chunks, particles, contacts, walls, step, settings):
     """Up to n_steps steps; returns (steps completed, status).
 
-    `particles`, `contacts`, `walls`, `step`, `settings`, `sleep`, `sleep_set`: the groups of `kernel_data`
+    `particles`, `contacts`, `walls`, `step`, `settings`: the groups of `kernel_data`
     (`Engine._kernel_args`). `started`: the first half kick and drift of the first
     step are done already (after a REBUILD return). Status REBUILD: the next step
     has drifted and the list must be rebuilt before its forces; OVERLAP: a pair
@@ -63,30 +62,29 @@ def _advance(n_steps, started, n_chunks, particles, contacts, walls, step, setti
     disp2 = step.disp2
     if not started:
         if n_chunks > 1:
-            bad = kick_drift_parallel(n_chunks, particles, step, settings, sleep, sleep_set)
+            bad = kick_drift_parallel(n_chunks, particles, step, settings)
         else:
-            bad = kick_drift_range(0, n, particles, step, settings, sleep, sleep_set)
+            bad = kick_drift_range(0, n, particles, step, settings)
         if bad > 0:
             return 0, SPEED
     for k in range(n_steps):
         if n > 0 and np.max(disp2) > settings.half_skin2:
             return k, REBUILD
         mode = FINISH_AND_DRIFT if k < n_steps - 1 else FINISH
-        if n_chunks == 1 and not sleep_set.on:
+        if n_chunks == 1:
             # one thread: pair forces added straight to the particles (bitwise the gather's sums)
             body_forces_range(0, n, particles, step, settings)
-            if pair_forces_scatter(particles, contacts, step, settings, sleep, sleep_set) > 0:
+            if pair_forces_scatter(particles, contacts, step, settings) > 0:
                 return k, OVERLAP
-            wall_bad, speed_bad = finish_range(0, n, mode, particles, contacts, walls, step, settings, sleep,
-                                               sleep_set, True)
+            wall_bad, speed_bad = finish_range(0, n, mode, particles, contacts, walls, step, settings, True)
             if wall_bad > 0:
                 return k + 1, WALL_OVERLAP
             if speed_bad > 0:
                 return k + 1, SPEED
             continue
-        if _pair_forces(n_chunks, particles, contacts, settings, sleep, sleep_set) > 0:
+        if _pair_forces(n_chunks, particles, contacts, settings) > 0:
             return k, OVERLAP
-        wall_bad, speed_bad = _finish(n_chunks, mode, particles, contacts, walls, step, settings, sleep, sleep_set)
+        wall_bad, speed_bad = _finish(n_chunks, mode, particles, contacts, walls, step, settings)
         if wall_bad > 0:
             return k + 1, WALL_OVERLAP
         if speed_bad > 0:
@@ -127,14 +125,11 @@ class Engine:
     parallel_min_particles : int
         Fewer particles than this per thread run on one thread: a parallel launch
         costs more than a small system's step.
-    sleeping : sleeping.Sleeping or None
-        Thresholds of the sleeping mode, in which resting particles are not integrated
-        (`sleeping`); None (the default): every particle is integrated every step.
     """
 
     def __init__(self, particles, table, dt_s, walls=(), gravity_m_s2=(0.0, 0.0, -9.81),
                  tangential="coulomb", rotation=False, skin_m=None, clip_tensile=False,
-                 overlap_limit=1.0, speed_limit=1.0, domain=None, parallel_min_particles=500, sleeping=None):
+                 overlap_limit=1.0, speed_limit=1.0, domain=None, parallel_min_particles=500):
         if not dt_s > 0:
             raise ConfigError(f"dt_s = {dt_s!r} is outside the allowed range (0, inf)")
         if tangential not in fo.TANGENTIAL_LAWS:
@@ -170,9 +165,6 @@ class Engine:
         self.hist = np.zeros((0, 3))
         self.inc_start = np.zeros(n + 1, np.int64)
         self.inc_pair = np.zeros(0, np.int64)
-        self.pair_f = np.zeros((0, 3))
-        self.pair_c = np.zeros((0, 3))
-        self.set_sleeping(sleeping)
         self._rebuild()
         self._compute_forces()
 
@@ -207,8 +199,6 @@ class Engine:
                 numba.set_num_threads(threads)
         todo = int(n_steps)
         started = False
-        if self.sleeping is not None:
-            self._wake_for_changes()
         while todo > 0:
             done, status = _advance(todo, started, self._chunks(), *self._kernel_args())
             self._count(done)
@@ -223,58 +213,6 @@ class Engine:
             else:
                 self._raise_overlap(self.step_count + (1 if status == OVERLAP else 0))
 
-    def set_sleeping(self, sleeping):
-        """Switch the sleeping mode on with the thresholds of a `sleeping.Sleeping`, or off with None; every
-        particle is awake afterwards (a sleeper switched off starts from rest)."""
-        if sleeping is not None and not isinstance(sleeping, Sleeping):
-            raise ConfigError(f"sleeping = {sleeping!r}: a sleeping.Sleeping or None")
-        if getattr(self, "sleeping", None) is not None and len(self.asleep) == len(self.p):
-            self.wake_all()
-        self.sleeping = sleeping
-        self.sleep_set = SLEEP_OFF if sleeping is None else sleeping.settings()
-        n = len(self.p) if sleeping is not None else 0
-        self.asleep = np.zeros(n, np.uint8)
-        self.calm_steps = np.zeros(n, np.int64)
-        self.wake = np.zeros(n, np.uint8)
-        self.force_before = self.force.copy() if sleeping is not None else np.zeros((0, 3))
-        self.external_ref = np.zeros((n, 3))
-        self.mass_ref = self.p.mass_kg.copy() if sleeping is not None else np.zeros(0)
-        self.radius_ref = self.p.radius_m.copy() if sleeping is not None else np.zeros(0)
-        self.pair_fn_ref = np.zeros(len(self.pair_i) if sleeping is not None else 0)
-        self._walls_seen = self.wall_params.copy()
-
-    def _wake_for_changes(self):
-        """Sleeping mode, at the start of a run: wake all if the walls changed, and the sleepers whose mass,
-        radius or external force changed since they fell asleep (`integrate.wake_changed`). State arrays that
-        do not fit the particles and pairs (put back from a checkpoint of a run without the mode) start the
-        mode anew with everybody awake."""
-        if len(self.asleep) != len(self.p) or len(self.pair_fn_ref) != len(self.pair_i):
-            self.set_sleeping(self.sleeping)
-        if not (self.wall_params.shape == self._walls_seen.shape and np.array_equal(self.wall_params,
-                                                                                    self._walls_seen)):
-            self.wake_all()
-            self._walls_seen = self.wall_params.copy()
-        particles, _, _, step, settings, sleep, sleep_set = self._kernel_args()
-        wake_changed(particles, step, settings, sleep, sleep_set)
-
-    def wake_all(self):
-        """Wake every sleeper (sleeping mode): after positions, velocities or walls were changed from outside."""
-        if self.sleeping is not None:
-            self._wake(self.asleep != 0)
-
-    def _wake(self, mask):
-        """Wake the sleepers where `mask` is true, from rest: no first kick with the force they slept with."""
-        self.asleep[mask] = 0
-        self.calm_steps[mask] = 0
-        self.wake[mask] = 0
-        self.force[mask] = 0.0
-        self.torque[mask] = 0.0
-
-    @property
-    def asleep_count(self):
-        """Number of particles asleep (0 with sleeping off)."""
-        return int(np.count_nonzero(self.asleep))
-
     def _chunks(self):
         """Number of chunks the kernels split the work into: the threads for a large system, and never fewer
         than 2, since the chunked path (pair forces in per-pair slots, gathered per particle) gives the same
@@ -288,8 +226,7 @@ class Engine:
         self.time_s = self.step_count * self.dt_s
 
     def _kernel_args(self):
-        """The kernels' groups (`kernel_data`): particles, contacts, walls, step arrays, settings, sleeping
-        state and its settings.
+        """The kernels' groups (`kernel_data`): particles, contacts, walls, step arrays, settings.
 
         Views of the current arrays; built anew after each list rebuild, which replaces them.
         """
@@ -303,16 +240,14 @@ class Engine:
         settings = StepSettings(self.table.table, self.table.wall, self.law, self.rotation, self.clip_tensile,
                                 self.dt_s, self.overlap_limit, self.speed_limit, self.gravity,
                                 (0.5 * self.skin_m) ** 2)
-        sleep = SleepArrays(self.asleep, self.calm_steps, self.wake, self.force_before, self.external_ref,
-                            self.mass_ref, self.radius_ref, self.pair_fn_ref)
-        return particles, contacts, walls, step, settings, sleep, self.sleep_set
+        return particles, contacts, walls, step, settings
 
     def _compute_forces(self):
         """Forces at the current state (start of a run); raises if an overlap is too large."""
-        particles, contacts, walls, step, settings, sleep, sleep_set = self._kernel_args()
+        particles, contacts, walls, step, settings = self._kernel_args()
         threads = self._chunks()
-        bad = _pair_forces(threads, particles, contacts, settings, sleep, sleep_set)
-        wall_bad, _ = _finish(threads, FORCES_ONLY, particles, contacts, walls, step, settings, sleep, sleep_set)
+        bad = _pair_forces(threads, particles, contacts, settings)
+        wall_bad, _ = _finish(threads, FORCES_ONLY, particles, contacts, walls, step, settings)
         if bad + wall_bad > 0:
             self._raise_overlap(self.step_count)
 
@@ -341,47 +276,19 @@ class Engine:
         if self.law == fo.HISTORY:
             carry_history(new_to_old, pair_i, pair_j, self.inc_start, self.inc_pair, self.pair_i, self.pair_j,
                           self.hist, hist)
-        pair_f = np.zeros((len(pair_i), 3))
-        pair_c = np.zeros((len(pair_i), 3))
-        inc_start, inc_pair, inc_sign = build_incidence(n, pair_i, pair_j)
-        if self.sleeping is not None:
-            self._carry_sleep(new_to_old, pair_i, pair_j, inc_start, pair_f, pair_c)
         self.pair_i, self.pair_j, self.hist = pair_i, pair_j, hist
-        self.inc_start, self.inc_pair, self.inc_sign = inc_start, inc_pair, inc_sign
-        self.pair_f = pair_f
-        self.pair_c = pair_c
+        self.inc_start, self.inc_pair, self.inc_sign = build_incidence(n, pair_i, pair_j)
+        self.pair_f = np.zeros((len(pair_i), 3))
+        self.pair_c = np.zeros((len(pair_i), 3))
         self.x_build = p.x.copy()
         self.disp2 = np.zeros(n)
         self.rebuild_count += 1
-
-    def _carry_sleep(self, new_to_old, pair_i, pair_j, inc_start, pair_f, pair_c):
-        """Sleeping mode, at a list rebuild: the slots and normal-force references of the pairs that were
-        listed before (force on the first particle negated where the pair's order turned; the couple
-        n x F_t does not change sign), and a wake-up for each sleeper that gained or lost a listed pair."""
-        old_start = self.inc_start
-        old_of_new, sign = match_pairs(new_to_old, pair_i, pair_j, old_start, self.inc_pair, self.pair_i,
-                                       self.pair_j)
-        kept = old_of_new >= 0
-        q = old_of_new[kept]
-        pair_f[kept] = sign[kept, None] * self.pair_f[q]
-        pair_c[kept] = self.pair_c[q]
-        fn_ref = np.zeros(len(pair_i))
-        fn_ref[kept] = self.pair_fn_ref[q]
-        self.pair_fn_ref = fn_ref
-        n = len(new_to_old)
-        matched = (np.bincount(pair_i[kept], minlength=n) + np.bincount(pair_j[kept], minlength=n))
-        listed_now = np.diff(inc_start)
-        listed_before = old_start[new_to_old + 1] - old_start[new_to_old]
-        self._wake(((listed_now != matched) | (listed_before != matched)) & (self.asleep != 0))
 
     def _reorder(self, new_to_old):
         self.p.permute(new_to_old)
         self.force = self.force[new_to_old]
         self.torque = self.torque[new_to_old]
         self.wall_hist = self.wall_hist[new_to_old]
-        if self.sleeping is not None:
-            for name in ("asleep", "calm_steps", "wake", "force_before", "external_ref", "mass_ref", "radius_ref"):
-                setattr(self, name, getattr(self, name)[new_to_old])
 
     # -------------------------------------------------------- particle set edits
 
@@ -396,15 +303,6 @@ class Engine:
         self.torque = np.concatenate([self.torque, np.zeros((len(pid), 3))])
         self.wall_hist = np.concatenate([self.wall_hist, np.zeros((len(pid), len(self.wall_kinds), 3))])
         self.inc_start = np.concatenate([self.inc_start, np.full(len(pid), self.inc_start[-1])])
-        if self.sleeping is not None:
-            k = len(pid)
-            self.asleep = np.concatenate([self.asleep, np.zeros(k, np.uint8)])
-            self.calm_steps = np.concatenate([self.calm_steps, np.zeros(k, np.int64)])
-            self.wake = np.concatenate([self.wake, np.zeros(k, np.uint8)])
-            self.force_before = np.concatenate([self.force_before, self.force[k0:]])
-            self.external_ref = np.concatenate([self.external_ref, np.zeros((k, 3))])
-            self.mass_ref = np.concatenate([self.mass_ref, p.mass_kg[k0:]])
-            self.radius_ref = np.concatenate([self.radius_ref, p.radius_m[k0:]])
         self._rebuild()
         return pid
 

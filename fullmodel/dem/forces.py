@@ -185,22 +185,17 @@ def contact_nb(row, s, m12, overlap, n, vr, h, law, clip, dt):
 
 
 @njit(cache=True)
-def pair_forces_range(lo, hi, particles, contacts, settings, sleep, sleep_set):
+def pair_forces_range(lo, hi, particles, contacts, settings):
     """Forces of the listed pairs lo..hi-1 into their own slots (`contacts.pair_f`, `contacts.pair_c`);
     returns how many overlap by more than `settings.overlap_limit` times the smaller radius.
 
-    `particles`, `contacts`, `settings`, `sleep`, `sleep_set`: `kernel_data.ParticleArrays`, `ContactArrays`,
-    `StepSettings`, `SleepArrays`, `SleepSettings`. With sleeping on, a pair of two sleepers is skipped (its
-    slot keeps the force last computed) and a pair with one sleeper flags it in `sleep.wake` when the spring
-    part of its normal force differs from `sleep.pair_fn_ref` by more than `sleep_set.wake_acceleration` times
-    its mass.
+    `particles`, `contacts`, `settings`: `kernel_data.ParticleArrays`, `ContactArrays`, `StepSettings`.
     """
-    return _pair_pass(lo, hi, particles, contacts, settings, contacts.pair_f, contacts.pair_c, False, sleep,
-                      sleep_set)
+    return _pair_pass(lo, hi, particles, contacts, settings, contacts.pair_f, contacts.pair_c, False)
 
 
 @njit(cache=True)
-def pair_forces_scatter(particles, contacts, step, settings, sleep, sleep_set):
+def pair_forces_scatter(particles, contacts, step, settings):
     """One-thread pass over all pairs in list order that adds each pair's force to
     force[i], subtracts it from force[j] and adds its c to couple[i] and couple[j]
     (force, couple = `step.force`, `step.torque`; start them with `integrate.body_forces_range`).
@@ -210,31 +205,15 @@ def pair_forces_scatter(particles, contacts, step, settings, sleep, sleep_set):
     contact adds its zeros as the gather does (x + 0.0 turns -0.0 into 0.0), so the
     sums are bitwise those of the slot path without writing and re-reading the
     slots. Returns how many pairs overlap by more than `settings.overlap_limit` of the
-    smaller radius. Not for the sleeping mode, which keeps the forces of sleeping pairs in their slots.
+    smaller radius.
     """
-    return _pair_pass(0, contacts.pair_i.shape[0], particles, contacts, settings, step.force, step.torque, True,
-                      sleep, sleep_set)
-
-
-@njit(cache=True, inline="always")
-def _watch_pair(p, i, j, si, sj, fn, mass, sleep, sleep_set):
-    """Sleeping mode, pair p = (i, j) with the spring part of its normal force fn = s K overlap just computed
-    (the load it carries; the dashpot part follows the jitter of the awake one's velocity): the reference
-    while both are awake (si = sj = 0), else a wake flag for the sleeper when fn left the reference by more
-    than the threshold."""
-    if si == 0 and sj == 0:
-        sleep.pair_fn_ref[p] = fn
-        return
-    k = j if sj != 0 else i
-    if abs(fn - sleep.pair_fn_ref[p]) > sleep_set.wake_acceleration * mass[k]:
-        sleep.wake[k] = 1
+    return _pair_pass(0, contacts.pair_i.shape[0], particles, contacts, settings, step.force, step.torque, True)
 
 
 @njit(cache=True)
-def _pair_pass(lo, hi, particles, contacts, settings, out_f, out_c, scatter, sleep, sleep_set):
+def _pair_pass(lo, hi, particles, contacts, settings, out_f, out_c, scatter):
     """Pairs lo..hi-1: with `scatter` false, force and c of pair p into out_f[p],
-    out_c[p]; with `scatter` true, added to the particles' rows of out_f, out_c.
-    With `sleep_set.on`, pairs of two sleepers are skipped and pairs with one are watched (`_watch_pair`)."""
+    out_c[p]; with `scatter` true, added to the particles' rows of out_f, out_c."""
     x = particles.x
     v = particles.v
     omega = particles.omega
@@ -251,19 +230,10 @@ def _pair_pass(lo, hi, particles, contacts, settings, out_f, out_c, scatter, sle
     clip = settings.clip
     dt = settings.dt
     overlap_limit = settings.overlap_limit
-    sleeping = sleep_set.on
-    asleep = sleep.asleep
     n_bad = 0
     for p in range(lo, hi):
         i = pair_i[p]
         j = pair_j[p]
-        si = 0
-        sj = 0
-        if sleeping:
-            si = asleep[i]
-            sj = asleep[j]
-            if si != 0 and sj != 0:
-                continue
         dx = x[j, 0] - x[i, 0]
         dy = x[j, 1] - x[i, 1]
         dz = x[j, 2] - x[i, 2]
@@ -283,8 +253,6 @@ def _pair_pass(lo, hi, particles, contacts, settings, out_f, out_c, scatter, sle
             hist[p, 0] = 0.0
             hist[p, 1] = 0.0
             hist[p, 2] = 0.0
-            if sleeping:
-                _watch_pair(p, i, j, si, sj, 0.0, mass, sleep, sleep_set)
             continue
         dist = math.sqrt(d2)
         overlap = rsum - dist
@@ -331,19 +299,16 @@ def _pair_pass(lo, hi, particles, contacts, settings, out_f, out_c, scatter, sle
         hist[p, 0] = h0
         hist[p, 1] = h1
         hist[p, 2] = h2
-        if sleeping:
-            _watch_pair(p, i, j, si, sj, s * table[cls[i], cls[j], KN] * overlap, mass, sleep, sleep_set)
     return n_bad
 
 
 @njit(parallel=True, cache=True)
-def pair_forces_parallel(n_chunks, particles, contacts, settings, sleep, sleep_set):
+def pair_forces_parallel(n_chunks, particles, contacts, settings):
     """`pair_forces_range` over all pairs in `n_chunks` chunks spread over the threads."""
     n = contacts.pair_i.shape[0]
     n_bad = 0
     for c in prange(n_chunks):
-        n_bad += pair_forces_range(c * n // n_chunks, (c + 1) * n // n_chunks, particles, contacts, settings, sleep,
-                                   sleep_set)
+        n_bad += pair_forces_range(c * n // n_chunks, (c + 1) * n // n_chunks, particles, contacts, settings)
     return n_bad
 
 

@@ -99,112 +99,19 @@ def _kick_drift_one(i, particles, step, settings):
 
 
 @njit(cache=True)
-def kick_drift_range(lo, hi, particles, step, settings, sleep, sleep_set):
-    """First half kick and drift of particles lo..hi-1 (sleepers skipped); returns how many are too fast.
+def kick_drift_range(lo, hi, particles, step, settings):
+    """First half kick and drift of particles lo..hi-1; returns how many are too fast.
 
-    `particles`, `step`, `settings`, `sleep`, `sleep_set`: `kernel_data.ParticleArrays`, `StepArrays`,
-    `StepSettings`, `SleepArrays`, `SleepSettings`.
+    `particles`, `step`, `settings`: `kernel_data.ParticleArrays`, `StepArrays`, `StepSettings`.
     """
     n_bad = 0
     for i in range(lo, hi):
-        if sleep_set.on and sleep.asleep[i] != 0:
-            continue
         n_bad += _kick_drift_one(i, particles, step, settings)
     return n_bad
 
 
-@njit(cache=True, inline="always")
-def _external_force(i, particles, gravity):
-    """Buoyant weight, fluid hook and drag pull c u_f of particle i [N]: its force at rest but for contacts."""
-    g_eff = particles.mass[i] * (1.0 - particles.rho_fluid[i] / particles.rho[i])
-    c = particles.drag[i]
-    return (g_eff * gravity[0] + particles.F_fluid[i, 0] + c * particles.u_fluid[i, 0],
-            g_eff * gravity[1] + particles.F_fluid[i, 1] + c * particles.u_fluid[i, 1],
-            g_eff * gravity[2] + particles.F_fluid[i, 2] + c * particles.u_fluid[i, 2])
-
-
 @njit(cache=True)
-def wake_changed(particles, step, settings, sleep, sleep_set):
-    """Wake, from rest, the sleepers whose mass or radius differs from the ones they fell asleep with
-    (melting, shrinking) or whose external force (`_external_force`) left the one they fell asleep with by
-    more than `sleep_set.wake_acceleration` times their mass. These change only between runs (the coupling
-    sets them), so `Engine.run` calls this once at its start. Returns how many woke."""
-    n_woken = 0
-    for i in range(particles.x.shape[0]):
-        if sleep.asleep[i] == 0:
-            continue
-        m = particles.mass[i]
-        changed = m != sleep.mass_ref[i] or particles.radius[i] != sleep.radius_ref[i]
-        if not changed:
-            ex, ey, ez = _external_force(i, particles, settings.gravity)
-            dx = ex - sleep.external_ref[i, 0]
-            dy = ey - sleep.external_ref[i, 1]
-            dz = ez - sleep.external_ref[i, 2]
-            lim = sleep_set.wake_acceleration * m
-            changed = dx * dx + dy * dy + dz * dz > lim * lim
-        if changed:
-            _wake_one(i, step, sleep)
-            n_woken += 1
-    return n_woken
-
-
-@njit(cache=True, inline="always")
-def _wake_one(i, step, sleep):
-    """Particle i awake from rest: from the next step on, which computes all its pairs at its frozen position
-    with v_{n+1/2} = 0; its force and torque zero, so that a run starting before that gives it no kick with
-    the forces it slept with."""
-    sleep.asleep[i] = 0
-    sleep.calm_steps[i] = 0
-    sleep.wake[i] = 0
-    for a in range(3):
-        step.force[i, a] = 0.0
-        step.torque[i, a] = 0.0
-
-
-@njit(cache=True, inline="always")
-def _falls_asleep(i, fx, fy, fz, fpx, fpy, fpz, fbx, fby, fbz, particles, settings, sleep, sleep_set):
-    """Sleeping mode, particle i after its second half kick with force F = (fx, fy, fz), the force of the step
-    before Fp and of the one before that Fb: counts the step as calm or not, and puts it to sleep (zero
-    velocity, references kept) after `sleep_set.steps` calm steps. Returns True when it fell asleep."""
-    v = particles.v
-    m = particles.mass[i]
-    c = particles.drag[i]
-    speed2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] + v[i, 2] * v[i, 2]
-    if settings.rotation:
-        w = particles.omega
-        r = particles.radius[i]
-        speed2 += r * r * (w[i, 0] * w[i, 0] + w[i, 1] * w[i, 1] + w[i, 2] * w[i, 2])
-    ax = 0.5 * (fx + fpx) + c * (particles.u_fluid[i, 0] - v[i, 0])
-    ay = 0.5 * (fy + fpy) + c * (particles.u_fluid[i, 1] - v[i, 1])
-    az = 0.5 * (fz + fpz) + c * (particles.u_fluid[i, 2] - v[i, 2])
-    dx = 0.5 * (fx - fbx)
-    dy = 0.5 * (fy - fby)
-    dz = 0.5 * (fz - fbz)
-    a_lim = sleep_set.acceleration * m
-    d_lim = sleep_set.force_change * m
-    if (speed2 < sleep_set.speed * sleep_set.speed and ax * ax + ay * ay + az * az < a_lim * a_lim
-            and dx * dx + dy * dy + dz * dz < d_lim * d_lim):
-        sleep.calm_steps[i] += 1
-    else:
-        sleep.calm_steps[i] = 0
-    if sleep.calm_steps[i] < sleep_set.steps:
-        return False
-    sleep.asleep[i] = 1
-    sleep.wake[i] = 0
-    for a in range(3):
-        v[i, a] = 0.0
-        particles.omega[i, a] = 0.0
-    sleep.mass_ref[i] = m
-    sleep.radius_ref[i] = particles.radius[i]
-    ex, ey, ez = _external_force(i, particles, settings.gravity)
-    sleep.external_ref[i, 0] = ex
-    sleep.external_ref[i, 1] = ey
-    sleep.external_ref[i, 2] = ez
-    return True
-
-
-@njit(cache=True)
-def finish_range(lo, hi, mode, particles, contacts, walls, step, settings, sleep, sleep_set, summed=False):
+def finish_range(lo, hi, mode, particles, contacts, walls, step, settings, summed=False):
     """Per particle lo..hi-1: total force and torque (gravity with buoyancy, the fluid
     hook, its pairs summed in list order, its walls; the implicit drag is not part
     of `step.force`); with `mode` >= FINISH the second half kick; with FINISH_AND_DRIFT also the first half
@@ -214,12 +121,6 @@ def finish_range(lo, hi, mode, particles, contacts, walls, step, settings, sleep
     With `summed` the body and pair terms are in `step.force` and the pair couples in
     `step.torque` already (`body_forces_range`, `forces.pair_forces_scatter`): the
     gather is skipped and the pair slots are not read.
-
-    With `sleep_set.on` (`sleeping`): a sleeper is skipped (its force stays the one it fell asleep with);
-    one that the pair pass flagged wakes (`_wake_one`) and is skipped too, so that it does not move in this
-    step and the next step computes all its pairs with it at rest, not with the frozen forces of its sleeping
-    pairs; an awake particle is tested for sleep after its second half kick and, falling asleep, does not
-    drift.
 
     Returns (wall overlaps beyond `settings.overlap_limit` radii, particles too fast).
     """
@@ -254,32 +155,9 @@ def finish_range(lo, hi, mode, particles, contacts, walls, step, settings, sleep
     dt = settings.dt
     overlap_limit = settings.overlap_limit
     gravity = settings.gravity
-    sleeping = sleep_set.on
-    force_before = sleep.force_before
     wall_bad = 0
     speed_bad = 0
     for i in range(lo, hi):
-        # 0. sleeping mode: a sleeper stays or wakes; the forces of the two steps before for the sleep test
-        fpx = 0.0
-        fpy = 0.0
-        fpz = 0.0
-        fbx = 0.0
-        fby = 0.0
-        fbz = 0.0
-        if sleeping:
-            if sleep.asleep[i] != 0:
-                if sleep.wake[i] != 0:
-                    _wake_one(i, step, sleep)
-                continue
-            fpx = force[i, 0]
-            fpy = force[i, 1]
-            fpz = force[i, 2]
-            fbx = force_before[i, 0]
-            fby = force_before[i, 1]
-            fbz = force_before[i, 2]
-            force_before[i, 0] = fpx
-            force_before[i, 1] = fpy
-            force_before[i, 2] = fpz
         # 1. the body terms: the scattered sums (summed), or buoyant weight and the fluid hook
         if summed:
             fx = force[i, 0]
@@ -357,9 +235,6 @@ def finish_range(lo, hi, mode, particles, contacts, walls, step, settings, sleep
             omega[i, 0] += hr * tx
             omega[i, 1] += hr * ty
             omega[i, 2] += hr * tz
-        if sleeping and _falls_asleep(i, fx, fy, fz, fpx, fpy, fpz, fbx, fby, fbz, particles, settings, sleep,
-                                      sleep_set):
-            continue
         if mode == FINISH_AND_DRIFT:
             speed_bad += _kick_drift_one(i, particles, step, settings)
     return wall_bad, speed_bad
@@ -388,25 +263,24 @@ def body_forces_range(lo, hi, particles, step, settings):
 
 
 @njit(parallel=True, cache=True)
-def kick_drift_parallel(n_chunks, particles, step, settings, sleep, sleep_set):
+def kick_drift_parallel(n_chunks, particles, step, settings):
     """`kick_drift_range` over all particles in chunks spread over the threads."""
     n = particles.x.shape[0]
     n_bad = 0
     for c in prange(n_chunks):
-        n_bad += kick_drift_range(c * n // n_chunks, (c + 1) * n // n_chunks, particles, step, settings, sleep,
-                                  sleep_set)
+        n_bad += kick_drift_range(c * n // n_chunks, (c + 1) * n // n_chunks, particles, step, settings)
     return n_bad
 
 
 @njit(parallel=True, cache=True)
-def finish_parallel(n_chunks, mode, particles, contacts, walls, step, settings, sleep, sleep_set):
+def finish_parallel(n_chunks, mode, particles, contacts, walls, step, settings):
     """`finish_range` over all particles in chunks spread over the threads."""
     n = particles.x.shape[0]
     wall_bad = 0
     speed_bad = 0
     for c in prange(n_chunks):
         w, s = finish_range(c * n // n_chunks, (c + 1) * n // n_chunks, mode, particles, contacts, walls, step,
-                            settings, sleep, sleep_set)
+                            settings)
         wall_bad += w
         speed_bad += s
     return wall_bad, speed_bad

@@ -77,28 +77,3 @@ class StepSettings(NamedTuple):
     speed_limit: float      #: largest distance per step in radii [-]
     gravity: np.ndarray     #: (3,) gravitational acceleration [m/s2]
     half_skin2: float       #: (skin / 2)^2: a displacement above it triggers a list rebuild [m2]
-
-
-class SleepArrays(NamedTuple):
-    """State of the sleeping mode (`sleeping`); arrays of length 0 while it is off."""
-
-    asleep: np.ndarray        #: (N,) 1 while the particle sleeps
-    calm_steps: np.ndarray    #: (N,) consecutive steps below the sleep thresholds
-    wake: np.ndarray          #: (N,) set to 1 by the pair pass when a contact of a sleeper changed
-    force_before: np.ndarray  #: (N, 3) the force of the step before the last [N]
-    external_ref: np.ndarray  #: (N, 3) external force (buoyant weight, fluid, drag pull c u_f) at sleep [N]
-    mass_ref: np.ndarray      #: (N,) mass at sleep [kg]
-    radius_ref: np.ndarray    #: (N,) radius at sleep [m]
-    pair_fn_ref: np.ndarray   #: (P,) normal spring force s K overlap of each pair when last computed with both
-    #: awake [N]
-
-
-class SleepSettings(NamedTuple):
-    """Thresholds of the sleeping mode (`sleeping.Sleeping`)."""
-
-    on: bool                  #: the mode is on
-    speed: float              #: speed threshold [m/s]
-    acceleration: float       #: two-step mean net acceleration threshold [m/s2]
-    force_change: float       #: change of the two-step mean force over mass [m/s2]
-    steps: int                #: consecutive calm steps before falling asleep
-    wake_acceleration: float  #: contact or external force change over mass that wakes a sleeper [m/s2]

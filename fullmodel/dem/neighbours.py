@@ -165,29 +165,6 @@ def carry_history(new_to_old, pair_i, pair_j, old_inc_start, old_inc_pair, old_p
             break
 
 
-@njit(parallel=True, cache=True)
-def match_pairs(new_to_old, pair_i, pair_j, old_inc_start, old_inc_pair, old_pair_i, old_pair_j):
-    """For each pair of a rebuilt list, its index in the old list (-1 if it was not listed) and its
-    orientation: +1 if stored the same way, -1 if the old list had it as (j, i). new_to_old as in
-    `carry_history`."""
-    old_of_new = np.full(pair_i.shape[0], -1, np.int64)
-    sign = np.zeros(pair_i.shape[0])
-    for p in prange(pair_i.shape[0]):
-        a = new_to_old[pair_i[p]]
-        b = new_to_old[pair_j[p]]
-        for k in range(old_inc_start[a], old_inc_start[a + 1]):
-            q = old_inc_pair[k]
-            if old_pair_i[q] == a and old_pair_j[q] == b:
-                old_of_new[p] = q
-                sign[p] = 1.0
-                break
-            if old_pair_i[q] == b and old_pair_j[q] == a:
-                old_of_new[p] = q
-                sign[p] = -1.0
-                break
-    return old_of_new, sign
-
-
 def pairs_brute_force(x, radius, skin):
     """Reference O(N^2) half list as a set of (i, j), i < j (for tests)."""
     d = np.linalg.norm(x[:, None, :] - x[None, :, :], axis=-1)
@@ -201,5 +178,5 @@ def max_cutoff(radius, skin):
     return 2.0 * float(radius.max()) + skin if len(radius) else skin
 
 
-__all__ = ["cell_grid", "cell_sort", "build_pairs", "build_incidence", "carry_history", "match_pairs",
+__all__ = ["cell_grid", "cell_sort", "build_pairs", "build_incidence", "carry_history",
            "pairs_brute_force", "max_cutoff"]
