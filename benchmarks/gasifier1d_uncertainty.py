@@ -14,6 +14,7 @@ sample, so their union is one random sample), keeps the cases whose steady state
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
@@ -62,6 +63,53 @@ def ranges_table(sweep_file: Path) -> list[str]:
         rows.append(f"| {GEOMETRY_NAMES.get(k, k)} | {v[0]:g} | {v[1]:g} | "
                     f"{'log-uniform' if len(v) > 2 and v[2] == 'log' else 'uniform'} |")
     return rows
+
+
+def _wall_range(table) -> str:
+    walls = pd.to_numeric(table.loc[table["status"].isin(["done", "failed"]), "wall_s"], errors="coerce").dropna()
+    return f"{walls.min():.0f}-{walls.max():.0f}" if len(walls) else "?"
+
+
+def cells_of(sweep_stems: list[str]) -> set[int]:
+    """The 1D gasifier's cell counts the cases of these sweeps ran at (``numerics.gasifier_cells``; the
+    scene's when no case sets it)."""
+    from cdmelt.sweep import load_sweep
+    from cdmelt.toolkit.scene import load_scene
+
+    cells = set()
+    for stem in sweep_stems:
+        sweep = load_sweep(SWEEP.parent / f"{stem}.toml")
+        for c in sweep.cases:
+            set_here = [o.split("=", 1)[1] for o in c.overrides if o.startswith("numerics.gasifier_cells=")]
+            cells.add(int(set_here[-1]) if set_here else load_scene(sweep.scene).numerics.gasifier_cells)
+    return cells
+
+
+def discretisation_note(sweep_stems: list[str], band_width_K: float) -> str:
+    """What the grid study (gasifier1d_grid_steady.csv, blast over 0.1 m) says of the cases' cell count."""
+    grid = pd.read_csv(RESULTS / "gasifier1d_grid_steady.csv", comment="#")
+    g = grid[grid["blast_height_m"] == 0.1].set_index("n_cells")
+    cells = cells_of(sweep_stems)
+    n = sorted(g.index)
+    taps = " / ".join(f"{g.loc[k, 'tap_T_K']:.1f}" for k in n)
+    text = (f"The cases run at {', '.join(map(str, sorted(cells)))} cells. The grid study "
+            f"(`gasifier1d_grid_steady.csv`, steady states at {' / '.join(map(str, n))} cells) gives the tap "
+            f"temperature {taps} K.")
+    if len(n) >= 3:
+        d1 = g.loc[n[-2], "tap_T_K"] - g.loc[n[-3], "tap_T_K"]
+        d2 = g.loc[n[-1], "tap_T_K"] - g.loc[n[-2], "tap_T_K"]
+        if d1 * d2 > 0 and abs(d2) < abs(d1):
+            order = math.log2(abs(d1 / d2))
+            text += (f" Over the finest three the differences are {d1:+.1f} and {d2:+.1f} K, an observed order of "
+                     f"{order:.2f}: too low for a Richardson estimate to bound the error.")
+        else:
+            text += f" Over the finest three the differences ({d1:+.1f}, {d2:+.1f} K) show no order."
+    for k in sorted(cells):
+        if k in g.index and k != n[-1]:
+            off = g.loc[k, "tap_T_K"] - g.loc[n[-1], "tap_T_K"]
+            text += (f" At {k} cells the tap is {off:+.1f} K from the {n[-1]}-cell one ({100 * abs(off) / band_width_K:.0f} "
+                     f"% of the 5-95 % band's width of {band_width_K:.0f} K).")
+    return text + " The bands are those of the model at that resolution, not of the converged physics."
 
 
 def analyse(folders: list[Path], wall_s: float | None = None, command: str = "", note: str = "") -> str:
@@ -123,11 +171,13 @@ def analyse(folders: list[Path], wall_s: float | None = None, command: str = "",
         lines += [note, ""]
     lines += [f"Sweep files: {', '.join(sorted(set(table['sweep'])))} (`validation/cases/sweeps/`); "
               f"{n_all} cases, {len(done)} ran to the end, {len(steady)} reached the steady state (window "
-              f"criterion), {len(failed)} stopped with a diagnostic, {len(done) - len(steady)} not settled. "
-              "Bands and correlations are over the steady cases only."
+              f"criterion), {len(failed)} stopped with a diagnostic, {len(done) - len(steady)} not settled, "
+              f"{n_all - len(done) - len(failed)} not run. "
+              "Bands and correlations are over the steady cases only, so they are conditional on the case reaching "
+              "a steady state."
               + (f" Wall time of the sweep: {wall_s:.0f} s." if wall_s else ""), "",
-              (f"The issue asks for at least 256 samples; this sample has {len(steady)} steady cases (the machine "
-              "is shared by about eight jobs on two cores; a case took 7-728 s of wall there). With "
+              (f"This sample has {len(steady)} steady cases; a finished case took "
+              f"{_wall_range(table)} s of wall on the shared machine. With "
               f"{len(steady)} samples a Spearman |rho| above about {1.96 / np.sqrt(max(len(steady) - 1, 1)):.2f} "
               "differs from zero at p = 0.05; the p-values are in `gasifier1d_uncertainty_spearman.csv`."), "",
               "## Ranges sampled (ours: the thesis gives none of these values)", "", *ranges_table(SWEEP), "",
@@ -151,26 +201,8 @@ def analyse(folders: list[Path], wall_s: float | None = None, command: str = "",
     if len(failed):
         lines += ["", "## Cases that stopped", ""]
         lines += [f"- {r['label']}: {r['error']}" for _, r in failed.iterrows()]
-    grid = pd.read_csv(RESULTS / "gasifier1d_grid_steady.csv", comment="#")
-    g = grid.set_index("n_cells")
     lines += ["", "## Discretisation error (not part of the band)", "",
-              ("Every case runs at the scene's 40 cells. The 1D gasifier is not grid-converged "
-              "(`gasifier1d_grid_steady.csv`, steady states at 40 / 80 / 160 cells): tap temperature "
-              f"{g.loc[40, 'tap_T_K']:.0f} / {g.loc[80, 'tap_T_K']:.0f} / {g.loc[160, 'tap_T_K']:.0f} K, hottest "
-              f"gas {g.loc[40, 'gas_T_peak_K']:.0f} / {g.loc[80, 'gas_T_peak_K']:.0f} / "
-              f"{g.loc[160, 'gas_T_peak_K']:.0f} K, bed surface {g.loc[40, 'bed_surface_m']:.3f} / "
-              f"{g.loc[80, 'bed_surface_m']:.3f} / {g.loc[160, 'bed_surface_m']:.3f} m. The tap temperature's "
-              "differences between successive grids grow "
-              f"({g.loc[40, 'tap_T_K'] - g.loc[80, 'tap_T_K']:.0f} then "
-              f"{g.loc[80, 'tap_T_K'] - g.loc[160, 'tap_T_K']:.0f} K), so no order of convergence can be observed "
-              "and no Richardson estimate made. The 40-cell tap temperature is "
-              f"{g.loc[40, 'tap_T_K'] - g.loc[160, 'tap_T_K']:.0f} K above the 160-cell one "
-              f"({100 * (g.loc[40, 'tap_T_K'] - g.loc[160, 'tap_T_K']) / (hi - lo):.0f} % of the 5-95 % band's "
-              f"width of {hi - lo:.0f} K), the hottest gas "
-              f"{g.loc[160, 'gas_T_peak_K'] - g.loc[40, 'gas_T_peak_K']:.0f} K below it and the bed surface "
-              f"{100 * (g.loc[40, 'bed_surface_m'] - g.loc[160, 'bed_surface_m']):.1f} cm above it; how far "
-              "either is from the grid-converged answer is not known. The bands here are those of the 40-cell "
-              "model, not of the physics."), ""]
+              discretisation_note(sorted(set(table["sweep"])), hi - lo), ""]
     text = "\n".join(lines)
     (RESULTS / "gasifier1d_uncertainty.md").write_text(text)
     return text
