@@ -29,11 +29,26 @@ def _table(folder: Path) -> list[dict]:
         return list(csv.DictReader(fh))
 
 
-def _run_case(name: str, out: Path):
+def _run_result(name: str, out: Path):
     registry.load_all()
     res = registry.REGISTRY[name].run(out)
     assert not res.error, res.error
-    return {c.quantity: c for c in res.checks}
+    return res
+
+
+def _run_case(name: str, out: Path):
+    return {c.quantity: c for c in _run_result(name, out).checks}
+
+
+def _run_study(name: str, sweep_file: str, out: Path):
+    """Run case ``name`` into ``out``: its sweep, its checks by quantity and its sweep.csv rows, every
+    condition of the sweep file finished in the file's order."""
+    sweep = load_sweep(SWEEPS / sweep_file)
+    checks = _run_case(name, out)
+    rows = _table(out)
+    assert [r["label"] for r in rows] == [c.label for c in sweep.cases]
+    assert all(r["status"] == "done" for r in rows)
+    return sweep, checks, rows
 
 
 def _attempts(folder: Path) -> int:
@@ -41,11 +56,8 @@ def _attempts(folder: Path) -> int:
 
 
 def test_single_ice_sphere_runs_its_sweep_and_equals_the_direct_lumped_runs(tmp_path):
-    sweep = load_sweep(SWEEPS / "single_ice_sphere_nusselt.toml")
-    checks = _run_case("single_ice_sphere", tmp_path)
-    rows = _table(tmp_path)
-    assert [r["label"] for r in rows] == [c.label for c in sweep.cases] and len(rows) == 3
-    assert all(r["status"] == "done" for r in rows)
+    sweep, checks, rows = _run_study("single_ice_sphere", "single_ice_sphere_nusselt.toml", tmp_path)
+    assert len(rows) == 3
     for c, row in zip(sweep.cases, rows):
         nusselt = c.values["physics.nusselt"]
         record = json.loads((tmp_path / c.label / "case.json").read_text())
@@ -62,11 +74,8 @@ def test_single_ice_sphere_runs_its_sweep_and_equals_the_direct_lumped_runs(tmp_
 
 
 def test_ice_bed_1d_runs_the_five_floating_conditions_on_the_1d_bed(tmp_path):
-    sweep = load_sweep(SWEEPS / "ice_bed_floating_conditions.toml")
-    checks = _run_case("ice_bed_1d", tmp_path)
-    rows = _table(tmp_path)
-    assert [r["label"] for r in rows] == [c.label for c in sweep.cases] and len(rows) == 5
-    assert all(r["status"] == "done" for r in rows)
+    sweep, checks, rows = _run_study("ice_bed_1d", "ice_bed_floating_conditions.toml", tmp_path)
+    assert len(rows) == 5
     for c, row in zip(sweep.cases, rows):
         summary = json.loads((tmp_path / c.label / "summary.json").read_text())
         assert summary["model"] == "bed1d"
@@ -79,11 +88,8 @@ def test_ice_bed_1d_runs_the_five_floating_conditions_on_the_1d_bed(tmp_path):
 
 
 def test_wax_bed_1d_runs_its_three_heat_laws_and_reads_the_probe_pressure_in_full(tmp_path):
-    sweep = load_sweep(SWEEPS / "wax_bed_heat_laws.toml")
-    checks = _run_case("wax_bed_1d", tmp_path)
-    rows = _table(tmp_path)
-    assert [r["label"] for r in rows] == [c.label for c in sweep.cases] and len(rows) == 3
-    assert all(r["status"] == "done" for r in rows)
+    sweep, checks, rows = _run_study("wax_bed_1d", "wax_bed_heat_laws.toml", tmp_path)
+    assert len(rows) == 3
     direct = bed1d.run_scene(load_scene(CASES / "wax_bed.toml"))
     assert checks["base pressure at y = 0.05 m [Pa]"].value == direct.timeseries["p_probe_Pa"][0]
     assert checks["base pressure at y = 0.05 m [mbar]"].value == direct.metrics["p_probe_base_mbar"]
@@ -128,25 +134,24 @@ def test_the_nonfloating_study_runs_its_pairs_through_the_sweep_as_the_direct_fu
 
 
 def test_the_lifted_assumptions_table_holds_each_switch_as_its_direct_1d_run(tmp_path):
-    from cdmelt.validation.cases_bed1d import LIFTED_RUNS
-    from cdmelt.validation.registry import REGISTRY, load_all
+    from cdmelt.validation.cases_bed1d import LIFTED_RUNS, LiftedRun
     from cdmelt.validation.report import _case_html as case_html
 
     sweep = load_sweep(SWEEPS / "wax_bed_lifted_assumptions.toml")
-    load_all()
-    res = REGISTRY["wax_bed_1d_lifted_assumptions"].run(tmp_path)
+    res = _run_result("wax_bed_1d_lifted_assumptions", tmp_path)
     assert res.passed
-    table = {row[0]: row for row in res.tables[0].rows}
+    table = {row[0]: LiftedRun(*row) for row in res.tables[0].rows}
     assert list(table) == [c.label for c in sweep.cases] == list(LIFTED_RUNS)
     for c in sweep.cases:
         direct = bed1d.run_scene(load_scene(CASES / "wax_bed.toml", c.overrides))
         row = table[c.label]
-        assert row[3] == direct.metrics["melting_duration_s:layer1_wax"]
+        assert row.melting_duration_s == direct.metrics["melting_duration_s:layer1_wax"]
         # the case reads timeseries.csv, which holds 10 significant digits
-        assert row[6] == pytest.approx(float(np.max(direct.timeseries["p_probe_mbar"])), rel=1e-9)
+        assert row.p_peak_mbar == pytest.approx(float(np.max(direct.timeseries["p_probe_mbar"])), rel=1e-9)
     # the switches do what they say: liquid-solid heat changes the melting, softening the pressure only
-    assert table["liquid_solid_heat"][3] != table["thesis"][3]
-    assert table["softening"][3] == table["thesis"][3] and table["softening"][6] > table["thesis"][6]
-    assert table["liquidus_337"][2] == 337.15 and table["liquidus_337"][3] < table["thesis"][3]
+    thesis, soft, lsh, low = (table[k] for k in ("thesis", "softening", "liquid_solid_heat", "liquidus_337"))
+    assert lsh.melting_duration_s != thesis.melting_duration_s
+    assert soft.melting_duration_s == thesis.melting_duration_s and soft.p_peak_mbar > thesis.p_peak_mbar
+    assert low.T_liquidus_K == 337.15 and low.melting_duration_s < thesis.melting_duration_s
     html = case_html(res, 1.0)
     assert "What each switch changes" in html and html.count("<tr>") >= len(sweep.cases) + 1

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -123,6 +124,25 @@ LIFTED_RUNS = {
 }
 
 
+class LiftedRun(NamedTuple):
+    """One row of the lifted-assumptions table (its headers: `LIFTED_COLUMNS`)."""
+
+    label: str
+    lifted: str
+    T_liquidus_K: float
+    melting_duration_s: float
+    holdup_max_kg: float
+    p_base_mbar: float
+    p_peak_mbar: float
+    p_peak_time_s: float
+    shrinkage_max: float
+
+
+#: the table's column headers, in the order of `LiftedRun`'s fields
+LIFTED_COLUMNS = ("run", "lifted", "wax liquidus [K]", "melting duration [s]", "largest liquid hold-up [kg]",
+                  "probe base [mbar]", "probe peak [mbar]", "peak at [s]", "largest shrinkage [-]")
+
+
 @case("wax_bed_1d_lifted_assumptions", "Wax layer (thesis §5.2), 1D bed: what each lifted assumption of the thesis "
       "changes (softening, liquid-solid heat) and its two liquidus readings", scenes=("wax_bed.toml",),
       models=("bed1d",))
@@ -135,9 +155,7 @@ def wax_bed_1d_lifted_assumptions(out: Path) -> CaseResult:
                  "are the scene defaults, ASSUMED and not tuned (docs/scene_reference.md gives their ranges).")
     base, peak, melt = (refdata.stated(k) for k in ("wax_bed_base_pressure_mbar",
                                                     "wax_bed_peak_pressure_experiment_mbar", "wax_bed_melting_time_s"))
-    table = Table("What each switch changes (probe at y = 0.05 m)",
-                  ["run", "lifted", "wax liquidus [K]", "melting duration [s]", "largest liquid hold-up [kg]",
-                   "probe base [mbar]", "probe peak [mbar]", "peak at [s]", "largest shrinkage [-]"], [])
+    runs: list[LiftedRun] = []
     fig, ax = figure()
     for c in run_study(SWEEPS / "wax_bed_lifted_assumptions.toml", out, fixed=("outputs.fields=false",)):
         lifted, T_l = LIFTED_RUNS[c.label]
@@ -154,20 +172,22 @@ def wax_bed_1d_lifted_assumptions(out: Path) -> CaseResult:
         res.checks.append(reported(f"probe peak pressure [mbar] ({c.label})", "bed1d", float(ts["p_probe_mbar"][k]),
                                    f"thesis §{peak.section}: the experiment peaks near 30 mbar", reference=peak.value,
                                    note="not tuned"))
-        table.rows.append([c.label, lifted, T_l, duration, c.metric("liquid_in_bed_max_kg"),
-                           float(ts["p_probe_mbar"][0]), float(ts["p_probe_mbar"][k]), float(ts["t_s"][k]),
-                           float(c.summary["metrics"].get("shrinkage_max") or 0.0)])
+        runs.append(LiftedRun(c.label, lifted, T_l, duration, c.metric("liquid_in_bed_max_kg"),
+                              float(ts["p_probe_mbar"][0]), float(ts["p_probe_mbar"][k]), float(ts["t_s"][k]),
+                              float(c.summary["metrics"].get("shrinkage_max") or 0.0)))
         ax.plot(ts["t_s"], ts["p_probe_mbar"], label=c.label)
-    res.tables.append(table)
+    res.tables.append(Table("What each switch changes (probe at y = 0.05 m)", list(LIFTED_COLUMNS),
+                            [list(r) for r in runs]))
     ax.axhline(base.value, color="k", ls=":", lw=0.8, label=f"thesis: base about {base.value:g} mbar")
     ax.axhline(peak.value, color="k", ls="--", lw=0.8, label=f"experiment: peak about {peak.value:g} mbar")
     ax.set_xlabel("t [s]"), ax.set_ylabel("pressure at y = 0.05 m [mbar]"), ax.legend(fontsize=7)
     res.plots.append(save(fig, out, "wax_bed_1d_lifted_assumptions.png"))
-    shortest = min(table.rows, key=lambda row: row[3])
-    highest = max(table.rows, key=lambda row: row[6])
-    res.notes.append(f"Shortest melting: {shortest[3]:.0f} s ({shortest[0]}), against the thesis's about "
-                     f"{melt.value:g} s; highest probe peak: {highest[6]:.2f} mbar ({highest[0]}), against the "
-                     f"experiment's about {peak.value:g} mbar. The full model's switches are in docs/results.md.")
+    shortest = min(runs, key=lambda r: r.melting_duration_s)
+    highest = max(runs, key=lambda r: r.p_peak_mbar)
+    res.notes.append(f"Shortest melting: {shortest.melting_duration_s:.0f} s ({shortest.label}), against the thesis's "
+                     f"about {melt.value:g} s; highest probe peak: {highest.p_peak_mbar:.2f} mbar ({highest.label}), "
+                     f"against the experiment's about {peak.value:g} mbar. The full model's switches: "
+                     "benchmarks/results/fullmodel_lifted_switches.md.")
     return res
 
 
