@@ -79,9 +79,10 @@ def cells_of(sweep_stems: list[str]) -> set[int]:
     cells = set()
     for stem in sweep_stems:
         sweep = load_sweep(SWEEP.parent / f"{stem}.toml")
+        scene_cells = load_scene(sweep.scene).numerics.gasifier_cells
         for c in sweep.cases:
             set_here = [o.split("=", 1)[1] for o in c.overrides if o.startswith("numerics.gasifier_cells=")]
-            cells.add(int(set_here[-1]) if set_here else load_scene(sweep.scene).numerics.gasifier_cells)
+            cells.add(int(set_here[-1]) if set_here else scene_cells)
     return cells
 
 
