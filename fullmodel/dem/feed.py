@@ -261,6 +261,10 @@ class Feed:
     def start(self) -> FeedState:
         return FeedState(np.zeros(len(self.classes)), 0, 0.0)
 
+    def step(self, state: FeedState, x_m, radius_m, dt_s) -> tuple[FeedState, FeedBatch]:
+        """`feed_step` of this feed."""
+        return feed_step(self, state, x_m, radius_m, dt_s)
+
 
 def _empty_batch():
     z = np.zeros(0)

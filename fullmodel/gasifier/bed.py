@@ -33,7 +33,7 @@ from cdmelt.toolkit.particle_laws import ASH, N_MASSES, STATE_M_SOLIDUS_KG, STAT
 
 from ..coupling import CellSources, ParticleExchange, build_coupling, make_kernel
 from ..coupling.exchange import FluidAtParticles
-from ..dem.feed import Feed, FeedBatch, feed_step
+from ..dem.feed import Feed, FeedBatch
 from ..fluids.gas import composition_vector
 from ..fluids.solver import phase_inventory, species_inventory_kg
 from ..ledger import Ledger
@@ -43,7 +43,12 @@ from ..reacting.gas_step import ReactingGasStep
 from .accounts import QUANTITIES, add, component_amounts, species_amounts, zero
 from .boundaries import WallLoss, lateral_wall_area_m2
 from .gas_exchange import GasExchange, apply_to_gas, cell_gas_mass_kg, parcel_factors, uptake_factors
+from .plug_column import LayerFeed
 
+FLUID_STORES = ("gas", "liquid", "pending_melt", "pending_heat")
+"""Accounts that advance in the fluids' time (`ReactingBedParts.solids_time_factor`); 'particles' is the solids'."""
+FLUID_FLOWS = ("tuyeres", "wall_loss", "gas_in", "gas_out", "gas_defect", "slag_tap", "liquid_defect")
+"""Ledger flows through the fluids' boundaries and schemes, integrated over the fluid step."""
 UPTAKE_ITERATIONS = 6
 """Re-runs of the particle laws on scaled partial pressures before an overdrawn cell stops the run."""
 EXPLICIT_LIMIT = 1.0
@@ -72,7 +77,7 @@ class ReactingBedParts:
     kernel: str = "cell"
     splitting: str = "strang"
     drag: str = "gidaspow"
-    feed: Feed | None = None
+    feed: Feed | LayerFeed | None = None
     gas_sources: tuple = ()
     wall_loss: WallLoss | None = None
     film_diffusion: bool = True
@@ -88,6 +93,15 @@ class ReactingBedParts:
     radiation: object | None = None
     """`dem.radiation.RadiationData` of the bed's particle-particle radiation between cells (None: off)."""
     chemistry_threads: int = 1
+    solids_time_factor: float = 1.0
+    """S [-], >= 1: per fluid step dt the solids (particle laws, feed, radiation) advance by S dt while the gas
+    and the melt advance by dt and receive the parcels' exchange as rates, 1/S of what the parcels gave over
+    S dt. A pseudo-transient path to a steady state: at a steady state every time derivative is zero, so the
+    state is the same for any S; the path to it is physical only at S = 1 (docs/theory/fullmodel_gasifier.md).
+    The ledger is kept in the solids' time: the fluids' flows count S times, and S - 1 times the fluids' change
+    of store is the flow 'fluid_time_scaling' (zero at a steady state). The DEM steps (``dem_substeps``) are
+    the engine's own; with S > 1 the engine should be one whose motion does not integrate time (a
+    `plug_column.PlugFlowParcels`)."""
 
 
 @dataclass
@@ -116,6 +130,12 @@ class ReactingBed:
             raise ConfigError(f"reacting bed: dt_s = {parts.dt_s!r} (> 0) and dem_substeps = {parts.dem_substeps!r} "
                               f"(>= 1) required")
         p = parts.engine.p
+        S = parts.solids_time_factor
+        if isinstance(S, bool) or not (S >= 1.0 and np.isfinite(S)):
+            raise ConfigError(f"reacting bed: solids_time_factor = {S!r} is outside the allowed range [1, inf)")
+        if S != 1.0 and parts.hold_solids:
+            raise ConfigError(f"reacting bed: solids_time_factor = {S!r} with hold_solids: a held bed has no solids' "
+                              "time (allowed: 1)")
         if parts.law_states.shape != (len(p), pl.N_STATE):
             raise ConfigError(f"reacting bed: law_states shape {parts.law_states.shape}; need ({len(p)}, {pl.N_STATE})")
         self.three = len(st.phases) > 1
@@ -144,6 +164,8 @@ class ReactingBed:
             alpha_s = self.kernel.deposit(p.x, p.volume_m3) / g.cell_volume_m3
             st.fields[0].alpha = np.where(g.fluid, 1.0 - alpha_s - sum(fq.alpha for fq in st.fields[1:]), 0.0)
         self.ledger.open(self.stores())
+        self.fluid_stored = self._fluid_stored(self.ledger.stores)
+        self.solids_time_s = float(st.time_s)
         self.max_closure = {q: 0.0 for q in QUANTITIES}
         self.timers = {k: 0.0 for k in ("coupling", "dem", "fluid", "chemistry", "particles", "ledger")}
         self.counts = {"fed": 0, "removed": 0, "uptake_reruns": 0, "unconverged_steps": 0, "steps_beyond_residence": 0,
@@ -281,7 +303,7 @@ class ReactingBed:
             if lost:
                 flows["left_domain"] = self._forget(lost, n_p_of)
         if parts.feed is not None:
-            flows["feed"] = self._feed(dt)
+            flows["feed"] = self._feed(parts.solids_time_factor * dt)
         t2 = time.perf_counter()
         self.timers["dem"] += t2 - t1
         p = self.particles
@@ -305,7 +327,11 @@ class ReactingBed:
             flows.update(self._parcel_step(p, G, fr, dt))
         t5 = time.perf_counter()
         self.timers["particles"] += t5 - t4
-        self.ledger.record(self.stores(), flows)
+        stores = self.stores()
+        if parts.solids_time_factor != 1.0:
+            flows = self._in_solids_time(stores, flows)
+        self.solids_time_s += parts.solids_time_factor * dt
+        self.ledger.record(stores, flows)
         for q in QUANTITIES:
             self.max_closure[q] = max(self.max_closure[q], self.ledger.closure(q)["relative_error"])
         self.timers["ledger"] += time.perf_counter() - t5
@@ -321,7 +347,7 @@ class ReactingBed:
 
     def _feed(self, dt: float) -> dict:
         p = self.particles
-        self.feed_state, batch = feed_step(self.parts.feed, self.feed_state, p.x, p.radius_m, dt)
+        self.feed_state, batch = self.parts.feed.step(self.feed_state, p.x, p.radius_m, dt)
         if not len(batch.d_m):
             return zero()
         return self._insert(batch)
@@ -430,12 +456,14 @@ class ReactingBed:
         S = self.law_state_array()
         cid = self._class_id()
         n = len(p)
+        factor_t = self.parts.solids_time_factor
+        dt_solids = factor_t * dt
         T_g = self.kernel.sample(p.x, st.fields[0].T_K)
         T_mean = self.kernel.sample(p.x, fr.mean_temperature_K[0]) if fr.mean_temperature_K else T_g
-        given_J = G * (T_mean - p.T_K) * dt
+        given_J = G * (T_mean - p.T_K) * dt_solids
         h = self.h_constituent
-        radiation_J = self._radiation_J(p, S, cid, dt)
-        T_laws = T_g + radiation_J / (G * dt) if radiation_J is not None else T_g
+        radiation_J = self._radiation_J(p, S, cid, dt_solids)
+        T_laws = T_g + radiation_J / (G * dt_solids) if radiation_J is not None else T_g
         X = self.mole_fractions_at(p.x)
         gas_p = np.full(n, st.phases[0].ideal_gas.p_op_Pa)
         film = self.film
@@ -445,9 +473,10 @@ class ReactingBed:
             settings = settings._replace(remove_at_liquidus=True)
         for attempt in range(UPTAKE_ITERATIONS + 1):
             X_eff = X * scale
-            res = step_parcels(cid, p.n_p, S, ParcelGas(T_laws, X_eff, gas_p, h, film), settings, dt, self.classes)
-            release = np.moveaxis(self.kernel.deposit(p.x, np.maximum(res.dm_gas_kg, 0.0)), -1, 0)
-            uptake = np.moveaxis(self.kernel.deposit(p.x, np.maximum(-res.dm_gas_kg, 0.0)), -1, 0)
+            res = step_parcels(cid, p.n_p, S, ParcelGas(T_laws, X_eff, gas_p, h, film), settings, dt_solids,
+                               self.classes)
+            release = np.moveaxis(self.kernel.deposit(p.x, np.maximum(res.dm_gas_kg, 0.0)), -1, 0) / factor_t
+            uptake = np.moveaxis(self.kernel.deposit(p.x, np.maximum(-res.dm_gas_kg, 0.0)), -1, 0) / factor_t
             factor = uptake_factors(g, st, release, uptake)
             if factor.min() >= 1.0:
                 break
@@ -459,16 +488,16 @@ class ReactingBed:
                     f"pressure (term: char uptake of {SPECIES[k]}); shorten the fluid step")
             self.counts["uptake_reruns"] += 1
             scale = scale * parcel_factors(self.kernel, p.x, factor)
-        exchange = GasExchange(release - uptake, self.kernel.deposit(p.x, res.gas_enthalpy_J))
-        owed = res.heat_from_gas_J - given_J - (radiation_J if radiation_J is not None else 0.0)
+        exchange = GasExchange(release - uptake, self.kernel.deposit(p.x, res.gas_enthalpy_J) / factor_t)
+        owed = (res.heat_from_gas_J - given_J - (radiation_J if radiation_J is not None else 0.0)) / factor_t
         self._check_explicit_exchange(np.abs(release - uptake), self.kernel.deposit(p.x, owed),
                                       self.kernel.deposit(p.x, G) * dt)
         apply_to_gas(g, st, exchange)
         self.last_exchange = exchange
         self.pending_heat = (p.x.copy(), -owed)
         melted = res.melt_kg.sum(axis=1) > 0.0
-        self.pending_melt = PendingMelt(p.x[melted].copy(), p.v[melted].copy(), res.melt_kg[melted].copy(),
-                                        res.melt_enthalpy_J[melted].copy())
+        self.pending_melt = PendingMelt(p.x[melted].copy(), p.v[melted].copy(), res.melt_kg[melted] / factor_t,
+                                        res.melt_enthalpy_J[melted] / factor_t)
         discarded = component_amounts(-res.discarded_kg.sum(axis=0), -float(res.discarded_enthalpy_J.sum()))
         if self.parts.hold_solids:
             used = (p.n_p[:, None] * (S[:, :N_MASSES] - res.state[:, :N_MASSES])).sum(axis=0)
@@ -484,6 +513,22 @@ class ReactingBed:
             self.parts.engine.remove(res.removed)
         self._sync_particles()
         return {"discarded": discarded}
+
+    @staticmethod
+    def _fluid_stored(stores: dict) -> dict:
+        """The fluids' accounts (`FLUID_STORES`) summed per ledger quantity."""
+        return {q: sum(stores[k].get(q, 0.0) for k in FLUID_STORES if k in stores) for q in QUANTITIES}
+
+    def _in_solids_time(self, stores: dict, flows: dict) -> dict:
+        """The step's flows in the solids' time (`ReactingBedParts.solids_time_factor` S): the fluids' flows
+        S times, and -(S - 1) times the fluids' change of store as the flow 'fluid_time_scaling'."""
+        S = self.parts.solids_time_factor
+        now = self._fluid_stored(stores)
+        out = {k: ({q: S * v for q, v in amounts.items()} if k in FLUID_FLOWS else amounts)
+               for k, amounts in flows.items()}
+        out["fluid_time_scaling"] = {q: -(S - 1.0) * (now[q] - self.fluid_stored[q]) for q in QUANTITIES}
+        self.fluid_stored = now
+        return out
 
     def _check_residence(self, dt: float):
         """The gas that leaves each cell over the step over the gas the cell holds, tracked in ``worst`` and

@@ -6,10 +6,13 @@ kinetics: a well-mixed cell holds what leaves it), its
 solids are the 1D layers spread into the cells (`reduced.gasifier1d.column.Column.spread`): every
 piece of a layer in a cell becomes one parcel of that class holding the piece's particles (N_p = its
 count) at the cell's centre height. The main and secondary tuyere gas enter in the cells where the
-1D model injects them (`GasSource`). The solids are held in place (no DEM: the parcels overlap; the
-bed is the 1D bed by construction), so the check isolates what the full model adds on the same bed:
-its gas (transport, variable density, finite-rate chemistry by splitting), the parcels' laws in
-that gas, the melt as a phase. Valid for a cylindrical shaft (one cross-section for all heights).
+1D model injects them (`GasSource`). The parcels overlap (a parcel holds a layer's piece of a cell), so
+they do not collide as DEM spheres: either they are held in place (`FixedParcels`; the bed is the 1D bed
+by construction), or, with ``moving``, they descend as a plug and the 1D model's feed enters on top
+(`plug_column`), so the column can reach a steady state of its own. The check isolates what the full
+model adds on the same bed: its gas (transport, variable density, finite-rate chemistry by splitting),
+the parcels' laws in that gas, the melt as a phase. Valid for a cylindrical shaft (one cross-section for
+all heights).
 """
 from __future__ import annotations
 
@@ -33,6 +36,7 @@ from ..reactive_particles import CLASS_NAMES, ParcelLawSettings
 from ..reacting.mixture_viscosity import MixtureTransport
 from .bed import ReactingBedParts
 from .boundaries import GasSource, WallLoss
+from .plug_column import LayerFeed, PlugFlowParcels
 from .build import SLAG_CP_J_KGK, SLAG_K_W_MK, gas_phase
 
 MIN_PARCEL_PARTICLES = 1.0
@@ -55,12 +59,18 @@ class FixedParcels:
         self.p.permute(np.flatnonzero(~np.asarray(mask, bool)))
 
 
-def column_from_shaft(shaft, dt_s: float = 0.01, hold_solids: bool = False) -> tuple[ReactingBedParts, dict]:
+def column_from_shaft(shaft, dt_s: float = 0.01, hold_solids: bool = False, moving: bool = False,
+                      solids_time_factor: float = 1.0, layer_interval_s: float | None = None
+                      ) -> tuple[ReactingBedParts, dict]:
     """The full model's column of a 1D ``shaft`` (`reduced.gasifier1d.transient.Shaft`) and what was left
     out building it ({'left_out_mass_kg', 'bed_mass_kg', 'parcels'}). ``hold_solids``: every parcel keeps
     its 1D state (`ReactingBedParts.hold_solids`); off by default, since a snapshot's cohort whose law acts
     within one 1D step (a devolatilizing MSW layer) would then release at its instantaneous rate for ever,
-    far above the steady bed's average."""
+    far above the steady bed's average. ``moving``: the parcels descend as a plug at the 1D bed's voidage
+    and the 1D feed enters every ``layer_interval_s`` of solids' time (default the 1D step), with
+    ``solids_time_factor`` (`ReactingBedParts.solids_time_factor`)."""
+    if moving and hold_solids:
+        raise ConfigError("moving = True with hold_solids = True: a held bed does not move (allowed: one of them)")
     prm, g1 = shaft.params, shaft.grid
     if not math.isclose(prm.bottom_diameter_m, prm.top_diameter_m):
         raise ConfigError(f"bottom_diameter_m = {prm.bottom_diameter_m!r} and top_diameter_m = {prm.top_diameter_m!r}: "
@@ -135,8 +145,15 @@ def column_from_shaft(shaft, dt_s: float = 0.01, hold_solids: bool = False) -> t
     sources = tuple(sources)
     settings = ParcelLawSettings(prm.slag_latent_J_kg, prm.f_h, melting.NONISOTHERMAL_MODES[prm.melting_mode],
                                  pl.WATER_BOILING_POINT_K, False)
-    parts = ReactingBedParts(grid=grid, solver=solver, state=state, engine=FixedParcels(particles), law_states=states,
+    engine, feed = FixedParcels(particles), None
+    if moving:
+        engine = PlugFlowParcels(particles, z0, z1, side * side, prm.bed_voidage)
+        feed = LayerFeed((prm.msw_feed_kg_h, prm.coal_feed_kg_h, prm.slag_recycle_kg_h),
+                         (prm.msw_diameter_m, prm.coal_diameter_m, prm.slag_diameter_m), prm.feed_T_K,
+                         prm.dt_s if layer_interval_s is None else layer_interval_s)
+    parts = ReactingBedParts(grid=grid, solver=solver, state=state, engine=engine, law_states=states,
                              law_settings=settings, dt_s=dt_s, dem_substeps=1, kernel="cell", gas_sources=sources,
+                             feed=feed, solids_time_factor=solids_time_factor,
                              wall_loss=WallLoss(prm.wall_htc_W_m2K, prm.ambient_T_K,
                                                 np.asarray(g1.wall_area_m2, float).reshape(grid.shape)),
                              film_diffusion=prm.film_diffusion, hold_solids=hold_solids,
