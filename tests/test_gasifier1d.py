@@ -63,7 +63,7 @@ def test_char_uptake_of_the_particle_law_is_linear_with_the_cell_conductance(cls
     K = char_conductance_nb(data, cls, states, counts, sel, 1500.0, ct.one_atm, rho, mu, k, cp, 0.5, diff, True)
     dt = 2.0
     out_s, out_r = states.copy(), np.zeros(1, dtype=bool)
-    gas = CellGas(1500.0, X, ct.one_atm, rho, mu, k, cp, 0.5, diff, 0.0)
+    gas = CellGas(1500.0, X, ct.one_atm, rho, mu, k, cp, 0.5, diff, 0.0, 0.0)
     opts = LawOptions(True, 458e3, 0.3, 1, pl.WATER_BOILING_POINT_K, 1)
     dm = step_cohorts_nb(data, cls, states, counts, sel, dt, gas, opts, out_s, out_r)[0]
     M = gasmod.molar_masses()
@@ -324,7 +324,7 @@ def _wet_msw_in_hot_gas():
     X = np.zeros(8)
     X[SP["N2"]], X[SP["H2O"]] = 0.8, 0.2
     rho, mu, k, cp, diff = gasmod.properties(g, 1200.0, X, ct.one_atm)
-    return data, cls, st[None, :].copy(), CellGas(1200.0, X, ct.one_atm, rho, mu, k, cp, 0.5, diff, 0.0)
+    return data, cls, st[None, :].copy(), CellGas(1200.0, X, ct.one_atm, rho, mu, k, cp, 0.5, diff, 0.0, 0.0)
 
 
 def test_substeps_are_consecutive_steps_of_the_law():

@@ -135,7 +135,8 @@ def test_life_march_takes_the_feed_layer_step_exactly_as_the_transient():
     cum = np.concatenate([[0.0], np.cumsum(sh.grid.volume_m3)])
     g = sh.gas
     frozen = FrozenGas(g.T_K, X_before, np.ascontiguousarray(g.X), np.ascontiguousarray(g.props),
-                       np.ascontiguousarray(g.diff_m2_s), sh.conduction_K_s, p.pressure_Pa)
+                       np.ascontiguousarray(g.diff_m2_s), sh.conduction_rate_1_s, sh.conduction_target_K,
+                       p.pressure_Pa)
     opts = LawOptions(p.film_diffusion, p.slag_latent_J_kg, p.f_h, sh.mode, pl.WATER_BOILING_POINT_K,
                       particle_substeps(p.dt_s, p.particle_substep_s))
     states, counts, age, _V, status = march_life_nb(

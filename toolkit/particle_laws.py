@@ -507,9 +507,15 @@ def _exchange_step_nb(data, masses, T_K, d_masses, dm_gas, rho_c, h_W_m2K, T_gas
     cp = particle_cp_J_kgK_nb(data, new, T_K)
     T_new = _relaxed_temperature_K(m_new, cp, hA, T_K, T_gas_K, f_h * q_reaction / dt_s, dt_s)
     if not particle_cp_J_kgK_nb(data, new, T_new) > 0.0:
-        raise ModelRangeError("particle law: the particle temperature left the range where the Table 6.1 c_p "
-                              "polynomials are positive (fixed carbon: below 3240 K); a char particle with "
-                              "kinetic rates alone runs away: give the film-diffusion conductance")
+        if T_new > T_K:
+            raise ModelRangeError("particle law: the particle was heated past the range where the Table 6.1 c_p "
+                                  "polynomials are positive (fixed carbon: up to 3240 K): the temperature its step "
+                                  "relaxes to (the gas's, raised by f_h of its reaction heat and any source its "
+                                  "caller adds, over h A) lies beyond it; a char particle with kinetic rates alone "
+                                  "runs away there (give the film-diffusion conductance)")
+        raise ModelRangeError("particle law: the particle was cooled below the range where the Table 6.1 c_p "
+                              "polynomials are positive (fixed carbon: down to -189 K): the temperature its step "
+                              "relaxes to (the gas's, lowered by any sink its caller adds, over h A) lies below it")
     heat = particle_enthalpy_J_nb(data, new, T_new) - H_old + gas_enthalpy
     return new, T_new, heat, gas_enthalpy
 

@@ -18,7 +18,7 @@ from scipy.optimize import brentq
 
 from cdmelt.toolkit import particle_laws as pl
 from cdmelt.toolkit.particle_laws import R_CHAR_CO2, R_CHAR_H2O, R_CHAR_O2
-from cdmelt.toolkit.errors import CdmeltError, SolverDivergedError
+from cdmelt.toolkit.errors import CdmeltError, ModelRangeError, SolverDivergedError
 from cdmelt.reduced.gasifier1d import gas as gasmod
 from cdmelt.reduced.gasifier1d.gas import N_SPECIES
 from cdmelt.reduced.gasifier1d.cohorts import (CellGas, LawOptions, char_conductance_nb, char_takers_nb, particle_substeps,
@@ -99,7 +99,7 @@ class CellSolver:
         self.slope = np.full(grid.n, -1.0)
         """(n,) d(T_mix - T)/dT [-] of each cell's last solve: the first step of its next root."""
 
-    def _evaluate(self, i, T, F_in, H_in, X_guess, cohorts, dt, new_states, removed, cond_K_s, trial=True):
+    def _evaluate(self, i, T, F_in, H_in, X_guess, cohorts, dt, new_states, removed, conduction, trial=True):
         p, g, prm = self.p.pressure_Pa, self.g, self.p
         m_in = F_in.sum()
         rho, mu, k, cp, diff = gasmod.properties(g, T, X_guess, p)
@@ -112,7 +112,7 @@ class CellSolver:
 
         def advance(c, states, counts, which, X):
             d, *rest = step_cohorts_nb(self.data, self.classes[c], states, counts, which, dt,
-                                       CellGas(T, X, p, rho, mu, k, cp, U, diff, cond_K_s), opts, new_states[c],
+                                       CellGas(T, X, p, rho, mu, k, cp, U, diff, *conduction), opts, new_states[c],
                                        removed[c])
             dm[:] += d
             totals[:] += rest
@@ -168,9 +168,10 @@ class CellSolver:
             return r, (X, F, H, wall, props, np.zeros(N_SPECIES), 0.0, 0.0, 0.0, 0.0, 0.0)
         return evaluate
 
-    def solve(self, i, F_in, H_in, T_guess, X_guess, cohorts, dt, new_states, removed, eps_gas, cond_K_s=0.0):
-        """Solve cell ``i``; ``cohorts``: per class (states, counts, indices in the cell); ``cond_K_s``: the
-        bed-conduction heat over the cell's solid heat capacity [K/s] (:mod:`.conduction`)."""
+    def solve(self, i, F_in, H_in, T_guess, X_guess, cohorts, dt, new_states, removed, eps_gas,
+              conduction=(0.0, 0.0)):
+        """Solve cell ``i``; ``cohorts``: per class (states, counts, indices in the cell); ``conduction``: the
+        cell's bed-conduction rate [1/s] and target temperature [K] (:class:`.conduction.BedConduction`)."""
         split = []
         for states, counts, sel in cohorts:
             takes = char_takers_nb(states, sel)
@@ -180,7 +181,7 @@ class CellSolver:
         last = {}
         if any(other.size or char.size for _s, _c, other, char in cohorts):
             def evaluate(T, trial=True):
-                out = self._evaluate(i, T, F_in, H_in, X_guess, cohorts, dt, new_states, removed, cond_K_s,
+                out = self._evaluate(i, T, F_in, H_in, X_guess, cohorts, dt, new_states, removed, conduction,
                                      trial=trial)
                 last.update(T=T, out=out)
                 return out[0] if trial else out
@@ -191,6 +192,8 @@ class CellSolver:
             count[0] += 1
             try:
                 return evaluate(T)
+            except ModelRangeError as exc:     # a particle law left its range: say where
+                raise ModelRangeError(f"gasifier1d cell {i}, gas at {T:.1f} K: {exc}") from None
             except CdmeltError:
                 raise
             except Exception as exc:  # a numba-raised ModelRangeError arrives as its class; keep the cell

@@ -96,8 +96,11 @@ class CellGas(NamedTuple):
     """Superficial velocity [m/s]."""
     diff_m2_s: np.ndarray
     """Diffusivities of O2, CO2, H2O [m2/s], (3,)."""
-    cond_K_s: float
-    """Bed-conduction heat of the cell over its solids' heat capacity [K/s] (:mod:`.conduction`)."""
+    cond_rate_1_s: float
+    """Bed-conduction rate of the cell [1/s] (:class:`.conduction.BedConduction`: a particle of heat capacity
+    m c_p at T_p takes m c_p cond_rate_1_s (cond_target_K - T_p) [W])."""
+    cond_target_K: float
+    """Temperature the bed conduction draws the cell's particles toward [K] (:class:`.conduction.BedConduction`)."""
 
 
 class LawOptions(NamedTuple):
@@ -129,12 +132,13 @@ def step_cohorts_nb(data, cls, states, counts, select, dt_s, gas, opts, new_stat
     laws' options ``opts`` (:class:`LawOptions`); writes ``new_states`` and ``removed`` at those indices
     (``states`` untouched).
 
-    ``cond_K_s`` is the bed-conduction heat of the cell over its solids' heat
-    capacity (:mod:`.conduction`): each particle takes m c_p cond_K_s [W] (c_p
-    at the start of the step, as the cell's heat capacity), passed to its law
-    as a gas temperature raised by that source over h A; the law's heat from
-    the gas then includes it and the gas is credited with it, so the gas pays
-    only the convective part and the cell gains exactly the conduction heat.
+    Bed conduction (:class:`.conduction.BedConduction`): each particle takes
+    m c_p cond_rate_1_s (cond_target_K - T_p) [W] (c_p and T_p at the start of
+    the step, as the cell's heat capacity and mean temperature, so the cohorts'
+    shares sum to the cell's conduction heat), passed to its law as a gas
+    temperature raised by that source over h A; the law's heat from the gas
+    then includes it and the gas is credited with it, so the gas pays only the
+    convective part and the cell gains exactly the conduction heat.
 
     Sub-steps: a cohort that does not take gas from its char (drying, devolatilizing, heating inertly) is
     advanced in ``opts.substeps`` equal sub-steps against the same gas, each with the transfer coefficients
@@ -159,7 +163,7 @@ def step_cohorts_nb(data, cls, states, counts, select, dt_s, gas, opts, new_stat
         Sums over the cohorts (count times per particle) for the step; the gas
         energy is sum N (gas_enthalpy - heat_from_gas), what the gas gains.
     """
-    T_gas_K, X, p_Pa, rho_g, mu_g, k_g, cp_g, U_sup_m_s, diff_m2_s, cond_K_s = gas
+    T_gas_K, X, p_Pa, rho_g, mu_g, k_g, cp_g, U_sup_m_s, diff_m2_s, cond_rate_1_s, cond_target_K = gas
     film_on, latent_J_kg, f_h, mode, T_boil_K, substeps = opts
     no_char_gas = np.zeros_like(X)
     dm = np.zeros(N_SPECIES)
@@ -177,9 +181,10 @@ def step_cohorts_nb(data, cls, states, counts, select, dt_s, gas, opts, new_stat
                                      film_on)
         hA += N * h * area
         src = 0.0       # the conduction heat [W], from the start-of-step state (the cell's heat capacity)
-        if cond_K_s != 0.0:
+        if cond_rate_1_s != 0.0:
             src = (pl.particle_cp_J_kgK_nb(data, st[:N_MASSES], st[STATE_T_K])
-                   * (st[WATER] + st[VOLATILE] + st[CHAR] + st[ASH]) * cond_K_s)
+                   * (st[WATER] + st[VOLATILE] + st[CHAR] + st[ASH]) * cond_rate_1_s
+                   * (cond_target_K - st[STATE_T_K]))
         n_sub = 1 if takes_char_gas_nb(st) else substeps
         cur = st
         t_left = dt_s

@@ -35,8 +35,10 @@ class FrozenGas(NamedTuple):
     """(n, N_PROPS) the :class:`.gas.GasProps` (columns ``PROP_*``)."""
     diff_m2_s: np.ndarray
     """(n, 3) diffusivities of O2, CO2, H2O [m2/s]."""
-    cond_K_s: np.ndarray
-    """(n,) bed-conduction rate of each cell [K/s]."""
+    cond_rate_1_s: np.ndarray
+    """(n,) bed-conduction rate of each cell [1/s] (:class:`.conduction.BedConduction`)."""
+    cond_target_K: np.ndarray
+    """(n,) temperature the bed conduction draws each cell's particles toward [K]."""
     p_Pa: float
     """Pressure [Pa]."""
 
@@ -75,7 +77,7 @@ def march_life_nb(data, classes, feed_states, feed_counts, cum_m3, voidage, V_to
     status : int
         ``LIFE_OK``, ``LIFE_TOO_LONG`` or ``LIFE_OVERFLOW``.
     """
-    gas_T_K, gas_X, char_X, props, diff_m2_s, cond_K_s, p_Pa = frozen
+    gas_T_K, gas_X, char_X, props, diff_m2_s, cond_rate_1_s, cond_target_K, p_Pa = frozen
     N = feed_states.shape[1]
     out_states = np.zeros((max_rows, 3, N))
     out_counts = np.zeros((max_rows, 3))
@@ -125,7 +127,8 @@ def march_life_nb(data, classes, feed_states, feed_counts, cum_m3, voidage, V_to
                 one[0] = q
                 X = char_X[i] if takes_char_gas_nb(st[q]) else gas_X[i]
                 gas = CellGas(gas_T_K[i], X, p_Pa, props[i, PROP_RHO], props[i, PROP_MU], props[i, PROP_K],
-                              props[i, PROP_CP], props[i, PROP_U], diff_m2_s[i], cond_K_s[i])
+                              props[i, PROP_CP], props[i, PROP_U], diff_m2_s[i], cond_rate_1_s[i],
+                              cond_target_K[i])
                 step_cohorts_nb(data, classes[c], st, cnt, one, dt_s, gas, opts, new, removed)
             o, oc = np.zeros((G, N)), np.zeros(G)
             om, omc = np.zeros((G, N)), np.zeros(G)

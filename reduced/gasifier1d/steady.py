@@ -16,7 +16,7 @@ import numpy as np
 
 from cdmelt.toolkit import particle_laws as pl
 from cdmelt.toolkit.particle_laws import N_MASSES
-from cdmelt.toolkit.errors import SolverDivergedError
+from cdmelt.toolkit.errors import ModelRangeError, SolverDivergedError
 from cdmelt.reduced.gasifier1d.column import CLASSES
 from cdmelt.reduced.gasifier1d.ledger import Ledger
 from cdmelt.reduced.gasifier1d.cohorts import LawOptions, particle_substeps
@@ -47,14 +47,16 @@ class GasField(NamedTuple):
     X: np.ndarray
     props: np.ndarray
     diff_m2_s: np.ndarray
-    conduction_K_s: np.ndarray
+    conduction_rate_1_s: np.ndarray
+    conduction_target_K: np.ndarray
 
     @classmethod
     def of(cls, sh: Shaft) -> "GasField":
         """The gas of the shaft's last step (all its cohorts seeing the cells' mole fractions of the last step:
         the same for both kinds at a steady state)."""
         g = sh.gas
-        return cls(g.T_K.copy(), g.X.copy(), g.props.copy(), g.diff_m2_s.copy(), sh.conduction_K_s.copy())
+        return cls(g.T_K.copy(), g.X.copy(), g.props.copy(), g.diff_m2_s.copy(), sh.conduction_rate_1_s.copy(),
+                   sh.conduction_target_K.copy())
 
     @classmethod
     def mean(cls, fields) -> "GasField":
@@ -71,12 +73,16 @@ def _life(sh: Shaft, V_total_m3: float, gas: GasField):
     max_ages = int(np.ceil(p.steady_t_max_s / p.dt_s))
     X = np.ascontiguousarray(gas.X)
     frozen = FrozenGas(np.ascontiguousarray(gas.T_K), X, X, np.ascontiguousarray(gas.props),
-                       np.ascontiguousarray(gas.diff_m2_s), np.ascontiguousarray(gas.conduction_K_s), p.pressure_Pa)
+                       np.ascontiguousarray(gas.diff_m2_s), np.ascontiguousarray(gas.conduction_rate_1_s),
+                       np.ascontiguousarray(gas.conduction_target_K), p.pressure_Pa)
     opts = LawOptions(p.film_diffusion, p.slag_latent_J_kg, p.f_h, sh.mode, pl.WATER_BOILING_POINT_K,
                       particle_substeps(p.dt_s, p.particle_substep_s))
-    states, cnt, age, V_found, status = march_life_nb(
-        sh.data, sh.classes, np.ascontiguousarray(sh.feed_state), counts, cum, p.bed_voidage, V_total_m3, frozen,
-        p.dt_s, opts, max_ages, 8 * max_ages)
+    try:
+        states, cnt, age, V_found, status = march_life_nb(
+            sh.data, sh.classes, np.ascontiguousarray(sh.feed_state), counts, cum, p.bed_voidage, V_total_m3,
+            frozen, p.dt_s, opts, max_ages, 8 * max_ages)
+    except ModelRangeError as exc:
+        raise ModelRangeError(f"gasifier1d steady start, the feed layer's life in the frozen gas field: {exc}") from None
     if status == LIFE_OVERFLOW:
         raise SolverDivergedError(f"gasifier1d steady sweep: the feed layer's life overflows the shaft (bulk "
                                   f"volume above {cum[-1]:.3g} m3) in the current gas field")

@@ -22,7 +22,7 @@ from cdmelt.reduced.gasifier1d import gas as gasmod
 from cdmelt.reduced.gasifier1d.gas import N_PROPS, N_SPECIES, PROP_MU, PROP_RHO, PROP_U
 from cdmelt.reduced.gasifier1d.cell import CellSolver
 from cdmelt.reduced.gasifier1d.column import CLASSES, Column, feed_states
-from cdmelt.reduced.gasifier1d.conduction import bed_conduction_W, face_conductances_W_K
+from cdmelt.reduced.gasifier1d.conduction import bed_conduction, face_conductances_W_K
 from cdmelt.reduced.gasifier1d.grid import build_grid, height_of_bulk_volume_m
 from cdmelt.reduced.gasifier1d.ledger import Ledger
 from cdmelt.reduced.gasifier1d.liquid import Holdup, Percolation
@@ -92,8 +92,10 @@ class Shaft:
         """``REMOVAL_FIELDS`` of each cohort piece handed to the melt."""
         self.conduction_W = np.zeros(n)
         """(n,) bed-conduction heat each cell's solids received in the last step [W] (sums to 0)."""
-        self.conduction_K_s = np.zeros(n)
-        """(n,) that heat over the cell's solid heat capacity [K/s], as the cohorts took it."""
+        self.conduction_rate_1_s = np.zeros(n)
+        """(n,) bed-conduction rate of each cell in the last step [1/s] (:class:`.conduction.BedConduction`)."""
+        self.conduction_target_K = np.zeros(n)
+        """(n,) temperature the bed conduction drew each cell's particles toward in the last step [K]."""
         self.heat_scale_W = float("nan")
         """Heat scale of the ledger row of the last full step [W] (:mod:`.ledger`)."""
 
@@ -162,13 +164,12 @@ class Shaft:
         self.holdup = self.liquid.holdup
         eps_gas = 1.0 - alpha_s - self.holdup.mass_kg() / (p.liquid_slag_density_kg_m3 * grid.volume_m3)
         n = grid.n
-        cond_K_s = np.zeros(n)
+        cond_rate, cond_target = np.zeros(n), np.zeros(n)
         if p.bed_conduction:
             C, T_solid = col.heat_capacities_J_K(self.data, spread, n)
             G = face_conductances_W_K(p, grid, T_solid, d_sauter, C > 0.0)
-            self.conduction_W = bed_conduction_W(C, T_solid, G, dt)
-            np.divide(self.conduction_W, C, out=cond_K_s, where=C > 0.0)
-        self.conduction_K_s = cond_K_s
+            self.conduction_W, cond_rate, cond_target = bed_conduction(C, T_solid, G, dt)
+        self.conduction_rate_1_s, self.conduction_target_K = cond_rate, cond_target
         T, X = np.empty(n), np.empty((n, N_SPECIES))
         T_out, X_out = np.empty(n), np.empty((n, N_SPECIES))
         Fo, Ho, wall = np.empty((n, N_SPECIES)), np.empty(n), np.empty(n)
@@ -199,7 +200,7 @@ class Shaft:
             pieces = np.arange(bounds[i], bounds[i + 1])
             cohorts = [(piece_states[c], piece_counts[c], pieces[piece_counts[c][pieces] > 0.0]) for c in range(3)]
             r = self.solver.solve(i, F, H, self.gas.T_K[i], self.gas.X[i], cohorts, dt, new_states, removed,
-                                  eps_gas[i], cond_K_s[i])
+                                  eps_gas[i], (cond_rate[i], cond_target[i]))
             T[i], X[i] = r.T_K, r.X
             F, H = r.F_kg_s, r.H_W
             T_out[i], X_out[i] = g.T, g.X
