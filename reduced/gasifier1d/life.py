@@ -2,7 +2,7 @@
 
 At a steady state with a constant step the layer of age k dt is the feed layer after k steps, so
 :func:`march_life_nb` builds the column by marching the feed layer down step by step exactly as the
-transient does, with the gas and the bed-conduction rate of each cell frozen. Details:
+transient does, with the gas and the bed-conduction rate and target of each cell frozen. Details:
 ``docs/notes/gasifier1d.md`` (section ``life``).
 """
 
