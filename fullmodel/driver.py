@@ -319,11 +319,11 @@ class FullRun:
         until no particle moved more than ``dem.rest_displacement_m`` in the last window (the bed rests
         for the rest of the step, positions and velocities kept for the next). Counts the DEM steps run.
         With softening, the first window starts with the DEM steps over which the parcels' contact radii
-        move to the shrinkage their laws ask for (`dem.softening.Softening.ramp`)."""
+        move to the shrinkage their laws ask for (`dem.softening.Softening.schedule`; the engine applies
+        the ramp in its stepping)."""
         s = self.s
         limit_m2 = s.scene.dem.rest_displacement_m ** 2
         done = 0
-        ramped = 0
         while done < s.n_sub:
             n = min(s.n_window, s.n_sub - done)
             p = s.engine.p
@@ -332,10 +332,8 @@ class FullRun:
                 start = np.empty((int(p.pid.max()) + 1, 3))
                 start[p.pid] = p.x
             if done == 0 and self.softening is not None and len(p):
-                ramped = self.softening.ramp(s.engine, self.kernel.sample(p.x, self.alpha_s), n)
-            if n - ramped > 0:
-                s.engine.run(n - ramped)
-            ramped = 0
+                self.softening.schedule(s.engine, self.kernel.sample(p.x, self.alpha_s), n)
+            s.engine.run(n)
             done += n
             p = s.engine.p
             if start is None or not len(p):

@@ -179,6 +179,73 @@ def test_a_heated_column_of_softening_parcels_compacts_at_constant_mass():
     assert phi1 / phi0 == pytest.approx(1.0 / (1.0 - s_law), rel=2e-2)
 
 
+def _ramp_one_step_at_a_time(soft, e, alpha, n_available):
+    """The radius ramp of `Softening.schedule` set from Python: before each of its DEM steps the contact factors
+    c0 + (c1 - c0) k / n by pid (`Particles.soften`), then one `Engine.run(1)`; returns the steps."""
+    p = e.p
+    s_new = soft.target(e, alpha)
+    c_old, c_new = 1.0 - p.softening_shrinkage, 1.0 - s_new
+    fall = float(np.max((c_old - c_new) / c_old))
+    if fall <= 0.0:
+        return 0
+    n = min(math.ceil(fall / soft.max_radius_step), n_available)
+    c_new = np.maximum(c_new, c_old * (1.0 - n * soft.max_radius_step))
+    by_pid_old, by_pid_new = np.empty(int(p.pid.max()) + 1), np.empty(int(p.pid.max()) + 1)
+    by_pid_old[p.pid], by_pid_new[p.pid] = c_old, c_new
+    for k in range(1, n + 1):
+        p = e.p
+        c0, c1 = by_pid_old[p.pid], by_pid_new[p.pid]
+        c = c1 if k == n else c0 + (c1 - c0) * (k / n)
+        p.soften(np.maximum(1.0 - c, p.softening_shrinkage))
+        e.run(1)
+    return n
+
+
+def _by_pid(p, a):
+    return a[np.argsort(p.pid)]
+
+
+def test_the_ramp_inside_the_engine_gives_the_radii_of_stepping_one_step_at_a_time():
+    """The settled column, rotating, at the liquidus under its own weight (reference load 100 Pa: each parcel's s by
+    its load, up to the cap): the ramp the engine applies in its chunked runs -- scheduled over 600 steps, run as 7 + 331 + 862
+    steps across list rebuilds -- gives bitwise the radii, shrinkages and positions of setting each step's radii from
+    Python and running one step at a time (the same arithmetic per particle, in the same place of the step), and
+    the run after it goes on bitwise the same."""
+    import copy
+
+    e_ref, _ = _column()
+    e_ref.rotation = True                                       # the moments of inertia take part
+    lw = LAW._replace(reference_load_Pa=100.0)
+    soft = Softening(softening_data([lw, None]))
+    e_ref.p.T_K[:] = lw.liquidus_K
+    alpha = np.full(len(e_ref.p), 0.5)
+    e_new = copy.deepcopy(e_ref)
+    target = soft.target(e_ref, alpha)
+    assert np.ptp(target) > 0.05                                # the parcels ask for different shrinkages
+    n_ref = _ramp_one_step_at_a_time(soft, e_ref, alpha, 600)
+    assert n_ref == 600                                         # the ramp is cut at the steps available
+    e_ref.run(600)
+    rebuilds = e_new.rebuild_count
+    assert soft.schedule(e_new, alpha, 600) == 600 and e_new.ramp_steps_left == 600
+    for n in (7, 331, 862):
+        e_new.run(n)
+    assert e_new.ramp_steps_left == 0 and e_new.rebuild_count > rebuilds + 1
+    assert e_new.step_count == e_ref.step_count
+    assert np.abs(e_new.p.omega).max() > 0.0
+    for name in ("radius_m", "softening_shrinkage", "inertia_kg_m2", "x", "v", "omega"):
+        assert np.array_equal(_by_pid(e_new.p, getattr(e_new.p, name)), _by_pid(e_ref.p, getattr(e_ref.p, name))), name
+    assert e_new.p.softening_shrinkage.max() > 0.05
+
+
+def test_a_radius_ramp_that_would_grow_a_radius_is_refused():
+    """Contact radii only fall: a contact factor above 1 - s is refused naming the particle; so are 0 steps."""
+    e = _pressed_parcel()
+    with pytest.raises(ConfigError, match=r"pid \d+ .*contact radii only fall"):
+        e.ramp_contact_factor([1.01, 1.0], 10)
+    with pytest.raises(ConfigError, match=r"n_steps"):
+        e.ramp_contact_factor([0.9, 1.0], 0)
+
+
 def test_softening_on_in_a_full_run_keeps_the_ledger_and_the_solid_volume(cache):
     """The floating ice bed with a softening law on the ice (onset 250 K, m = 0, s_max = 0.02, reached within the
     100 DEM steps of a fluid step): the run steps, its parcels shrink by the law at their temperature, the solid

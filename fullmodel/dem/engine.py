@@ -10,6 +10,11 @@ collision time against the step: an overlap beyond `overlap_limit` of the
 smaller radius, or a particle moving more than `speed_limit` radii in a step,
 is the sign of a step too long for the spring (thesis §4.3.3, the stability
 map in `stability`).
+
+`Engine.ramp_contact_factor(c_end, n)` schedules a fall of the contact radii over the next n
+steps (softening, `dem.softening`): the kernels move each radius by its share per step
+(`integrate.ramp_radius_one`) while the run goes on in its chunked kernels, across runs and list
+rebuilds until the n steps are done.
 """
 
 from __future__ import annotations
@@ -24,8 +29,8 @@ from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
 from . import forces as fo
 from .forces import pair_forces_parallel, pair_forces_range, pair_forces_scatter
 from .integrate import (FINISH, FINISH_AND_DRIFT, FORCES_ONLY, body_forces_range, finish_parallel, finish_range,
-                        kick_drift_parallel, kick_drift_range)
-from .kernel_data import ContactArrays, ParticleArrays, StepArrays, StepSettings, WallArrays
+                        kick_drift_parallel, kick_drift_range, ramp_radii_range)
+from .kernel_data import ContactArrays, ParticleArrays, RadiusRampArrays, StepArrays, StepSettings, WallArrays
 from .neighbours import build_incidence, build_pairs, carry_history, cell_grid, cell_sort, max_cutoff
 from .walls import pack_walls, walls_from_geometry
 
@@ -40,19 +45,21 @@ def _pair_forces(n_chunks, particles, contacts, settings):
 
 
 @njit(cache=True)
-def _finish(n_chunks, mode, particles, contacts, walls, step, settings):
+def _finish(n_chunks, mode, particles, contacts, walls, step, settings, ramp, ramp_step):
     if n_chunks > 1:
-        return finish_parallel(n_chunks, mode, particles, contacts, walls, step, settings)
-    return finish_range(0, particles.x.shape[0], mode, particles, contacts, walls, step, settings)
+        return finish_parallel(n_chunks, mode, particles, contacts, walls, step, settings, ramp, ramp_step)
+    return finish_range(0, particles.x.shape[0], mode, particles, contacts, walls, step, settings, ramp, ramp_step)
 
 
 @njit(cache=True)
-def _advance(n_steps, started, n_chunks, particles, contacts, walls, step, settings):
+def _advance(n_steps, started, n_chunks, particles, contacts, walls, step, settings, ramp):
     """Up to n_steps steps; returns (steps completed, status).
 
-    `particles`, `contacts`, `walls`, `step`, `settings`: the groups of `kernel_data`
+    `particles`, `contacts`, `walls`, `step`, `settings`, `ramp`: the groups of `kernel_data`
     (`Engine._kernel_args`). `started`: the first half kick and drift of the first
-    step are done already (after a REBUILD return). Status REBUILD: the next step
+    step are done already (after a REBUILD return). While the radius ramp has steps left
+    (ramp.progress[0] < ramp.progress[1]) each step's contact radii are set before its first
+    half kick, and ramp.progress[0] counts them. Status REBUILD: the next step
     has drifted and the list must be rebuilt before its forces; OVERLAP: a pair
     overlaps too much in the next step (its forces computed, not applied);
     WALL_OVERLAP: a wall overlap too large at the last completed step; SPEED: a
@@ -60,7 +67,11 @@ def _advance(n_steps, started, n_chunks, particles, contacts, walls, step, setti
     """
     n = particles.x.shape[0]
     disp2 = step.disp2
+    progress = ramp.progress
     if not started:
+        if progress[0] < progress[1]:
+            progress[0] += 1
+            ramp_radii_range(0, n, particles, ramp, progress[0])
         if n_chunks > 1:
             bad = kick_drift_parallel(n_chunks, particles, step, settings)
         else:
@@ -71,12 +82,16 @@ def _advance(n_steps, started, n_chunks, particles, contacts, walls, step, setti
         if n > 0 and np.max(disp2) > settings.half_skin2:
             return k, REBUILD
         mode = FINISH_AND_DRIFT if k < n_steps - 1 else FINISH
+        ramp_step = progress[0] + 1 if mode == FINISH_AND_DRIFT and progress[0] < progress[1] else 0
         if n_chunks == 1:
             # one thread: pair forces added straight to the particles (bitwise the gather's sums)
             body_forces_range(0, n, particles, step, settings)
             if pair_forces_scatter(particles, contacts, step, settings) > 0:
                 return k, OVERLAP
-            wall_bad, speed_bad = finish_range(0, n, mode, particles, contacts, walls, step, settings, True)
+            wall_bad, speed_bad = finish_range(0, n, mode, particles, contacts, walls, step, settings, ramp, ramp_step,
+                                               True)
+            if ramp_step > 0:
+                progress[0] = ramp_step
             if wall_bad > 0:
                 return k + 1, WALL_OVERLAP
             if speed_bad > 0:
@@ -84,7 +99,9 @@ def _advance(n_steps, started, n_chunks, particles, contacts, walls, step, setti
             continue
         if _pair_forces(n_chunks, particles, contacts, settings) > 0:
             return k, OVERLAP
-        wall_bad, speed_bad = _finish(n_chunks, mode, particles, contacts, walls, step, settings)
+        wall_bad, speed_bad = _finish(n_chunks, mode, particles, contacts, walls, step, settings, ramp, ramp_step)
+        if ramp_step > 0:
+            progress[0] = ramp_step
         if wall_bad > 0:
             return k + 1, WALL_OVERLAP
         if speed_bad > 0:
@@ -165,6 +182,8 @@ class Engine:
         self.hist = np.zeros((0, 3))
         self.inc_start = np.zeros(n + 1, np.int64)
         self.inc_pair = np.zeros(0, np.int64)
+        self._ramp_c_start = self._ramp_c_end = None     # the scheduled radius ramp (ramp_contact_factor)
+        self._ramp_progress = np.zeros(2, np.int64)
         self._rebuild()
         self._compute_forces()
 
@@ -182,6 +201,37 @@ class Engine:
         return cls(particles, fo.pair_table_from_scene(scene), scene.dem.dt_s, walls, **options)
 
     # ------------------------------------------------------------------ stepping
+
+    def ramp_contact_factor(self, c_end, n_steps):
+        """Schedule the contact radii to fall over the next ``n_steps`` DEM steps (softening, `dem.softening`).
+
+        ``c_end`` (N,): each particle's contact factor c = contact radius over its solid's radius = 1 - s
+        (s its `Particles.softening_shrinkage`) at the end, in (0, 1 - s]. Before the k-th of the next
+        steps the factor is c0 + (c_end - c0) k / n (c0 = 1 - s now; c_end at the last): s = 1 - c,
+        never below the s it has, and the radius and moment of inertia follow as `Particles` derives
+        them (mass and solid volume stay). The steps run in `run`, in the chunked kernels, across runs
+        and list rebuilds; a new schedule replaces what is left of an old one. Returns nothing.
+        """
+        p = self.p
+        c_end = np.array(c_end, dtype=float).reshape(-1)
+        if c_end.shape[0] != len(p):
+            raise ConfigError(f"c_end has {c_end.shape[0]} entries; expected {len(p)} (one per particle)")
+        n_steps = int(n_steps)
+        if n_steps < 1:
+            raise ConfigError(f"n_steps = {n_steps!r} is outside the allowed range [1, inf)")
+        c_start = 1.0 - p.softening_shrinkage
+        bad = ~((c_end > 0.0) & (c_end <= c_start))
+        if np.any(bad):
+            i = int(np.flatnonzero(bad)[0])
+            raise ConfigError(f"c_end = {c_end[i]!r} of particle pid {p.pid[i]} is outside the allowed range "
+                              f"(0, {c_start[i]!r}]: contact radii only fall")
+        self._ramp_c_start, self._ramp_c_end = c_start, c_end
+        self._ramp_progress = np.array([0, n_steps], np.int64)
+
+    @property
+    def ramp_steps_left(self) -> int:
+        """DEM steps the scheduled radius ramp has left (0: none scheduled)."""
+        return int(self._ramp_progress[1] - self._ramp_progress[0])
 
     def run(self, n_steps):
         """Advance `n_steps` steps; raises SolverDivergedError before the state goes bad.
@@ -204,7 +254,7 @@ class Engine:
             self._count(done)
             todo -= done
             if status == DONE:
-                return
+                break
             if status == REBUILD:
                 self._rebuild()
                 started = True
@@ -212,6 +262,8 @@ class Engine:
                 self._raise_speed()
             else:
                 self._raise_overlap(self.step_count + (1 if status == OVERLAP else 0))
+        if self._ramp_c_start is not None and self.ramp_steps_left == 0:
+            self._ramp_c_start = self._ramp_c_end = None
 
     def _chunks(self):
         """Number of chunks the kernels split the work into: the threads for a large system, and never fewer
@@ -226,7 +278,7 @@ class Engine:
         self.time_s = self.step_count * self.dt_s
 
     def _kernel_args(self):
-        """The kernels' groups (`kernel_data`): particles, contacts, walls, step arrays, settings.
+        """The kernels' groups (`kernel_data`): particles, contacts, walls, step arrays, settings, radius ramp.
 
         Views of the current arrays; built anew after each list rebuild, which replaces them.
         """
@@ -240,14 +292,20 @@ class Engine:
         settings = StepSettings(self.table.table, self.table.wall, self.law, self.rotation, self.clip_tensile,
                                 self.dt_s, self.overlap_limit, self.speed_limit, self.gravity,
                                 (0.5 * self.skin_m) ** 2)
-        return particles, contacts, walls, step, settings
+        if self._ramp_c_start is not None:
+            ramp = RadiusRampArrays(self._ramp_c_start, self._ramp_c_end, 0.5 * p.d_m * np.cbrt(p.n_p),
+                                    p.softening_shrinkage, self._ramp_progress)
+        else:
+            none = np.zeros(0)
+            ramp = RadiusRampArrays(none, none, none, p.softening_shrinkage, np.zeros(2, np.int64))
+        return particles, contacts, walls, step, settings, ramp
 
     def _compute_forces(self):
         """Forces at the current state (start of a run); raises if an overlap is too large."""
-        particles, contacts, walls, step, settings = self._kernel_args()
+        particles, contacts, walls, step, settings, ramp = self._kernel_args()
         threads = self._chunks()
         bad = _pair_forces(threads, particles, contacts, settings)
-        wall_bad, _ = _finish(threads, FORCES_ONLY, particles, contacts, walls, step, settings)
+        wall_bad, _ = _finish(threads, FORCES_ONLY, particles, contacts, walls, step, settings, ramp, 0)
         if bad + wall_bad > 0:
             self._raise_overlap(self.step_count)
 
@@ -289,6 +347,9 @@ class Engine:
         self.force = self.force[new_to_old]
         self.torque = self.torque[new_to_old]
         self.wall_hist = self.wall_hist[new_to_old]
+        if self._ramp_c_start is not None:
+            self._ramp_c_start = self._ramp_c_start[new_to_old]
+            self._ramp_c_end = self._ramp_c_end[new_to_old]
 
     # -------------------------------------------------------- particle set edits
 
@@ -303,6 +364,10 @@ class Engine:
         self.torque = np.concatenate([self.torque, np.zeros((len(pid), 3))])
         self.wall_hist = np.concatenate([self.wall_hist, np.zeros((len(pid), len(self.wall_kinds), 3))])
         self.inc_start = np.concatenate([self.inc_start, np.full(len(pid), self.inc_start[-1])])
+        if self._ramp_c_start is not None:              # the new particles keep their radius over the ramp
+            c_new = 1.0 - p.softening_shrinkage[k0:]
+            self._ramp_c_start = np.concatenate([self._ramp_c_start, c_new])
+            self._ramp_c_end = np.concatenate([self._ramp_c_end, c_new])
         self._rebuild()
         return pid
 

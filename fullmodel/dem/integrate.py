@@ -32,6 +32,12 @@ writes only what belongs to its own index, so no pass has a race. On one thread
 the pair pass adds each pair's force straight to its two particles instead
 (`forces.pair_forces_scatter`, then `finish_range` with `summed`): the same sums
 in the same order, without writing and re-reading the pair slots.
+
+A scheduled fall of the contact radii (`kernel_data.RadiusRampArrays`, softening) is applied per
+particle between the second half kick of one step and the first half kick of the next (`ramp_radius_one`,
+in `finish_range`; before a run's first step, `ramp_radii_range`): the forces of a step act at the
+radii set before it, and each radius, shrinkage and moment of inertia is written only by its own
+particle.
 """
 
 from __future__ import annotations
@@ -58,6 +64,31 @@ def _half_kick(i, v, force, drag, u_fluid, h):
         v[i, 0] += h * force[i, 0]
         v[i, 1] += h * force[i, 1]
         v[i, 2] += h * force[i, 2]
+
+
+@njit(cache=True, inline="always")
+def ramp_radius_one(i, particles, ramp, k):
+    """Contact radius of particle i at step k of the ramp (`kernel_data.RadiusRampArrays`): c = c_end at
+    the last step, else c_start + (c_end - c_start) k / n; s = max(1 - c, s) (never springs back), radius =
+    r_solid (1 - s), moment of inertia 2/5 m radius^2 (as `Particles` derives them)."""
+    n = ramp.progress[1]
+    c0 = ramp.c_start[i]
+    c1 = ramp.c_end[i]
+    c = c1 if k == n else c0 + (c1 - c0) * (k / n)
+    s = 1.0 - c
+    if s < ramp.shrinkage[i]:
+        s = ramp.shrinkage[i]
+    ramp.shrinkage[i] = s
+    r = ramp.radius_solid[i] * (1.0 - s)
+    particles.radius[i] = r
+    particles.inertia[i] = 0.4 * particles.mass[i] * (r * r)
+
+
+@njit(cache=True)
+def ramp_radii_range(lo, hi, particles, ramp, k):
+    """`ramp_radius_one` at ramp step k for particles lo..hi-1."""
+    for i in range(lo, hi):
+        ramp_radius_one(i, particles, ramp, k)
 
 
 @njit(cache=True, inline="always")
@@ -111,13 +142,14 @@ def kick_drift_range(lo, hi, particles, step, settings):
 
 
 @njit(cache=True)
-def finish_range(lo, hi, mode, particles, contacts, walls, step, settings, summed=False):
+def finish_range(lo, hi, mode, particles, contacts, walls, step, settings, ramp, ramp_step, summed=False):
     """Per particle lo..hi-1: total force and torque (gravity with buoyancy, the fluid
     hook, its pairs summed in list order, its walls; the implicit drag is not part
     of `step.force`); with `mode` >= FINISH the second half kick; with FINISH_AND_DRIFT also the first half
-    kick and drift of the next step. Each particle writes only its own entries.
+    kick and drift of the next step, preceded, with `ramp_step` > 0, by the contact radius of that step
+    of the radius ramp (`ramp_radius_one`). Each particle writes only its own entries.
 
-    `particles`, `contacts`, `walls`, `step`, `settings`: the groups of `kernel_data`.
+    `particles`, `contacts`, `walls`, `step`, `settings`, `ramp`: the groups of `kernel_data`.
     With `summed` the body and pair terms are in `step.force` and the pair couples in
     `step.torque` already (`body_forces_range`, `forces.pair_forces_scatter`): the
     gather is skipped and the pair slots are not read.
@@ -236,6 +268,8 @@ def finish_range(lo, hi, mode, particles, contacts, walls, step, settings, summe
             omega[i, 1] += hr * ty
             omega[i, 2] += hr * tz
         if mode == FINISH_AND_DRIFT:
+            if ramp_step > 0:
+                ramp_radius_one(i, particles, ramp, ramp_step)
             speed_bad += _kick_drift_one(i, particles, step, settings)
     return wall_bad, speed_bad
 
@@ -273,14 +307,14 @@ def kick_drift_parallel(n_chunks, particles, step, settings):
 
 
 @njit(parallel=True, cache=True)
-def finish_parallel(n_chunks, mode, particles, contacts, walls, step, settings):
+def finish_parallel(n_chunks, mode, particles, contacts, walls, step, settings, ramp, ramp_step):
     """`finish_range` over all particles in chunks spread over the threads."""
     n = particles.x.shape[0]
     wall_bad = 0
     speed_bad = 0
     for c in prange(n_chunks):
         w, s = finish_range(c * n // n_chunks, (c + 1) * n // n_chunks, mode, particles, contacts, walls, step,
-                            settings)
+                            settings, ramp, ramp_step)
         wall_bad += w
         speed_bad += s
     return wall_bad, speed_bad

@@ -77,3 +77,19 @@ class StepSettings(NamedTuple):
     speed_limit: float      #: largest distance per step in radii [-]
     gravity: np.ndarray     #: (3,) gravitational acceleration [m/s2]
     half_skin2: float       #: (skin / 2)^2: a displacement above it triggers a list rebuild [m2]
+
+
+class RadiusRampArrays(NamedTuple):
+    """A scheduled fall of the contact radii (softening, `Engine.ramp_contact_factor`).
+
+    The contact factor c = contact radius over the solid's radius = 1 - s (s the softening shrinkage)
+    moves linearly from ``c_start`` to ``c_end`` over ``progress[1]`` DEM steps, c_k = c_start +
+    (c_end - c_start) k / n before the k-th of them, and c_end at the last. Empty arrays and
+    progress = (0, 0) when no ramp is scheduled.
+    """
+
+    c_start: np.ndarray        #: (N,) contact factor at the ramp's start [-]
+    c_end: np.ndarray          #: (N,) contact factor at its end, <= c_start [-]
+    radius_solid: np.ndarray   #: (N,) radius of the solid, d_m N_p^(1/3) / 2 [m]
+    shrinkage: np.ndarray      #: (N,) softening shrinkage s (`Particles.softening_shrinkage`) [-]
+    progress: np.ndarray       #: (2,) int64: ramp steps applied so far, ramp steps in all

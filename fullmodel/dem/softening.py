@@ -42,8 +42,11 @@ bed that rearranges into the packing fraction it had.
 
 Stability: the contact radius changes between DEM steps, by at most `MAX_RADIUS_STEP` (1e-4) of
 itself per step: the change for a fluid step is spread over as many of its first DEM steps as
-that needs (at most the steps of one quasi-static window, `Softening.ramp`); what is left waits
-for the next fluid step. A radius that falls lowers the overlaps by as much: the loads relax by
+that needs (at most the steps of one quasi-static window, `Softening.schedule`); what is left waits
+for the next fluid step. The engine applies the ramp inside its stepping kernels
+(`Engine.ramp_contact_factor`, `integrate.ramp_radius_one`): the radii of a step are set between its
+forerunner's second half kick and its own first, the same radii, step by step, as setting them from
+Python before each single step. A radius that falls lowers the overlaps by as much: the loads relax by
 k dr per step, small against the contacts' equilibrium overlaps delta = F/k (in the wax bed
 0.1-1 mm for 9 mm parcels, against 1e-4 r = 0.9 um), so the bed follows the shrinking parcels
 quasi-statically. Radii only fall, so the neighbour list stays valid.
@@ -180,10 +183,12 @@ def flattened_diameters_m(d_m, shrinkage):
 class Softening:
     """The softening of an engine's parcels, one fluid step at a time (module docstring).
 
-    ``ramp(engine, alpha_solid, n_available)`` computes the shrinkage the laws ask for at the
-    current state (T, the loads of the current contacts, the solid fraction at each parcel) and runs
-    the engine through the DEM steps that move the contact radii there, at most `MAX_RADIUS_STEP`
-    of a radius per step and at most ``n_available`` steps; returns the DEM steps it ran.
+    ``schedule(engine, alpha_solid, n_available)`` computes the shrinkage the laws ask for at the
+    current state (T, the loads of the current contacts, the solid fraction at each parcel) and
+    schedules on the engine the fall of the contact radii there, at most `MAX_RADIUS_STEP` of a
+    radius per DEM step and over at most ``n_available`` steps (`Engine.ramp_contact_factor`); the
+    engine's next steps apply it. Returns the DEM steps the ramp takes. ``ramp`` schedules and runs
+    those steps.
     """
 
     def __init__(self, data: SofteningData, max_radius_step: float = MAX_RADIUS_STEP):
@@ -204,7 +209,9 @@ class Softening:
         target_shrinkage_nb(p.T_K, parcel_loads_Pa(engine, alpha), alpha, p.softening_shrinkage, p.cls, self.data, out)
         return out
 
-    def ramp(self, engine, alpha_solid, n_available: int) -> int:
+    def schedule(self, engine, alpha_solid, n_available: int) -> int:
+        """Schedule on ``engine`` the fall of the contact radii to the laws' shrinkage (class docstring);
+        returns its DEM steps, 0 where no radius falls."""
         p = engine.p
         if not len(p) or n_available < 1:
             return 0
@@ -217,15 +224,14 @@ class Softening:
             return 0
         n = min(int(math.ceil(fall / self.max_radius_step)), int(n_available))
         c_new = np.maximum(c_new, c_old * (1.0 - n * self.max_radius_step))   # what n steps allow
-        by_pid_old = np.empty(int(p.pid.max()) + 1)
-        by_pid_new = np.empty_like(by_pid_old)
-        by_pid_old[p.pid], by_pid_new[p.pid] = c_old, c_new
-        for k in range(1, n + 1):
-            p = engine.p                         # the engine may re-sort the particles at a list rebuild
-            c0, c1 = by_pid_old[p.pid], by_pid_new[p.pid]
-            c = c1 if k == n else c0 + (c1 - c0) * (k / n)
-            p.soften(np.maximum(1.0 - c, p.softening_shrinkage))
-            engine.run(1)
+        engine.ramp_contact_factor(c_new, n)
+        return n
+
+    def ramp(self, engine, alpha_solid, n_available: int) -> int:
+        """`schedule`, then run the engine through the ramp's steps; returns them."""
+        n = self.schedule(engine, alpha_solid, n_available)
+        if n:
+            engine.run(n)
         return n
 
 
