@@ -17,6 +17,7 @@ from functools import lru_cache
 from typing import Protocol
 
 import numpy as np
+from numba import njit
 
 from cdmelt.toolkit.composition import fraction_vector
 from cdmelt.toolkit.errors import ConfigError, ModelRangeError
@@ -70,6 +71,8 @@ class NasaThermo:
             raise ConfigError(f"NASA polynomials of the gas mixture switch at different temperatures {mids}")
         self.T_mid_K = float(mids[0])
         self._high, self._low = coeffs[:, 1:8], coeffs[:, 8:15]
+        self._high_c = np.ascontiguousarray(self._high, dtype=np.float64)
+        self._low_c = np.ascontiguousarray(self._low, dtype=np.float64)
         self.T_range_K = (max(sp.thermo.min_temp for sp in gas.species()),
                           min(sp.thermo.max_temp for sp in gas.species()))
         self._R_i = R_J_molK / self.molar_mass_kg_mol  # specific gas constant of each species [J/(kg K)]
@@ -85,11 +88,10 @@ class NasaThermo:
 
     def _poly(self, T):
         """(h_i / (R_i T), c_p,i / R_i) per species, shape (n_species,) + T.shape."""
-        shape = self._high.T.shape + (1,) * T.ndim  # (coefficient, species) + cells
-        a = np.where(T > self.T_mid_K, self._high.T.reshape(shape), self._low.T.reshape(shape))
-        h = a[0] + T * (a[1] / 2 + T * (a[2] / 3 + T * (a[3] / 4 + T * a[4] / 5))) + a[5] / T
-        cp = a[0] + T * (a[1] + T * (a[2] + T * (a[3] + T * a[4])))
-        return h, cp
+        T = np.asarray(T, dtype=np.float64)
+        h, cp = _poly_nb(np.ascontiguousarray(T).reshape(-1), self.T_mid_K, self._high_c, self._low_c)
+        shape = (self._high_c.shape[0],) + T.shape
+        return h.reshape(shape), cp.reshape(shape)
 
     def _weights(self, Y, ndim):
         return Y * self._R_i.reshape((-1,) + (1,) * ndim)
@@ -216,3 +218,18 @@ class IdealGas:
 def uniform_Y(Y: np.ndarray, shape) -> np.ndarray:
     """Mass fractions ``Y`` (n_species,) broadcast to every cell: shape (n_species,) + shape."""
     return np.broadcast_to(np.asarray(Y, float).reshape((-1,) + (1,) * len(shape)), (len(Y),) + tuple(shape)).copy()
+
+
+@njit(cache=True)
+def _poly_nb(T, T_mid, high, low):
+    """(h_i / (R_i T), c_p,i / R_i), shape (n_species, T.size), of the NASA 7-coefficient polynomials
+    ``high`` (T > T_mid) and ``low`` (n_species, 7) at the temperatures ``T`` (flat)."""
+    ns, n = high.shape[0], T.shape[0]
+    h, cp = np.empty((ns, n)), np.empty((ns, n))
+    for i in range(ns):
+        for c in range(n):
+            t = T[c]
+            a = high[i] if t > T_mid else low[i]
+            h[i, c] = a[0] + t * (a[1] / 2 + t * (a[2] / 3 + t * (a[3] / 4 + t * a[4] / 5))) + a[5] / t
+            cp[i, c] = a[0] + t * (a[1] + t * (a[2] + t * (a[3] + t * a[4])))
+    return h, cp

@@ -153,13 +153,29 @@ class StencilMatrix:
         """(ab, k, order): LAPACK band storage for ``gbsv`` (k extra rows), half bandwidth, numbering."""
         num = _numbering(self.shape)
         ab = np.zeros((3 * num.half_band + 1, num.n))
-        at, values = [num.diag_at], [self.diag]
-        for a, upper, lower in self.links:
-            at += [num.upper_at[a], num.lower_at[a]]
+        at = _band_positions(self.shape, tuple(a for a, _, _ in self.links))
+        values = [self.diag]
+        for _, upper, lower in self.links:
             values += [upper, lower]
-        flat_values = tuple(_writable(np.ravel(v).astype(float, copy=False)) for v in values)
-        _band_fill_nb(ab.reshape(-1), tuple(at), flat_values)
+        _band_fill_nb(ab.reshape(-1), at, tuple(_flat_float(v) for v in values))
         return ab, num.half_band, num.order
+
+
+@lru_cache(maxsize=64)
+def _band_positions(shape: tuple[int, ...], axes: tuple[int, ...]) -> tuple[np.ndarray, ...]:
+    """Flat band-storage positions of a stencil's values [diag, upper_0, lower_0, ...] (`_Numbering`)."""
+    num = _numbering(shape)
+    at = [num.diag_at]
+    for a in axes:
+        at += [num.upper_at[a], num.lower_at[a]]
+    return tuple(at)
+
+
+def _flat_float(v: np.ndarray) -> np.ndarray:
+    """``v`` flat as a writable float64 array (a view where it already is one, else a copy)."""
+    if type(v) is np.ndarray and v.dtype == np.float64 and v.flags.c_contiguous and v.flags.writeable:
+        return v.reshape(-1)
+    return _writable(np.ravel(v).astype(float, copy=False))
 
 
 @njit(cache=True)

@@ -14,6 +14,7 @@ With one phase and alpha_f = 1 - alpha_s prescribed this is its continuity
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from ..grid import Grid, sl
 from .linsolve import assemble, solve
@@ -52,16 +53,18 @@ def solve_correction_faces(grid: Grid, C: list[np.ndarray], residual: np.ndarray
     symmetric positive definite; the solution is the same.
     """
     n = grid.shape
-    diag = np.zeros(n)
+    compiled = all(type(c) is np.ndarray and c.dtype == np.float64 and c.shape == grid.face_shape(a)
+                   for a, c in enumerate(C))
+    diag = _face_sums_nb(C[0], C[1], C[2]) if compiled else np.zeros(n)
     links = []
     for a in range(3):
-        lo, hi = sl(a, slice(None, -1)), sl(a, slice(1, None))
         Ci = C[a][sl(a, slice(1, -1))]
-        diag[lo] += Ci
-        diag[hi] += Ci
         links.append((a, -Ci, -Ci))
-        diag[sl(a, slice(0, 1))] += C[a][sl(a, slice(0, 1))]
-        diag[sl(a, slice(-1, None))] += C[a][sl(a, slice(-1, None))]
+        if not compiled:
+            diag[sl(a, slice(None, -1))] += Ci
+            diag[sl(a, slice(1, None))] += Ci
+            diag[sl(a, slice(0, 1))] += C[a][sl(a, slice(0, 1))]
+            diag[sl(a, slice(-1, None))] += C[a][sl(a, slice(-1, None))]
     b = -residual.copy()
     isolated = (diag <= 0.0) | grid.solid_mask
     if not grid.has_pressure_patch():
@@ -77,6 +80,45 @@ def solve_correction_faces(grid: Grid, C: list[np.ndarray], residual: np.ndarray
     links = [(a, upper * keep[sl(a, slice(1, None))], lower * keep[sl(a, slice(None, -1))])
              for a, upper, lower in links]
     return solver.solve(assemble(n, diag, links, keep_rows=keep), b.ravel()).reshape(n)
+
+
+@njit(cache=True)
+def _face_sums_nb(c0, c1, c2):
+    """Per cell, the sum of the coefficients of its six faces (face arrays of the three axes), added in the
+    order of the numpy form of `solve_correction_faces`: per axis the high face, the low face (inner faces),
+    then the box sides' faces."""
+    n0, n1, n2 = c0.shape[0] - 1, c1.shape[1] - 1, c2.shape[2] - 1
+    diag = np.zeros((n0, n1, n2))
+    for i in range(n0):
+        for j in range(n1):
+            for k in range(n2):
+                d = diag[i, j, k]
+                if i < n0 - 1:
+                    d += c0[i + 1, j, k]
+                if i > 0:
+                    d += c0[i, j, k]
+                if i == 0:
+                    d += c0[0, j, k]
+                if i == n0 - 1:
+                    d += c0[n0, j, k]
+                if j < n1 - 1:
+                    d += c1[i, j + 1, k]
+                if j > 0:
+                    d += c1[i, j, k]
+                if j == 0:
+                    d += c1[i, 0, k]
+                if j == n1 - 1:
+                    d += c1[i, n1, k]
+                if k < n2 - 1:
+                    d += c2[i, j, k + 1]
+                if k > 0:
+                    d += c2[i, j, k]
+                if k == 0:
+                    d += c2[i, j, 0]
+                if k == n2 - 1:
+                    d += c2[i, j, n2]
+                diag[i, j, k] = d
+    return diag
 
 
 def velocity_correction(grid: Grid, d_coef: list[np.ndarray], p_corr: np.ndarray) -> list[np.ndarray]:

@@ -68,6 +68,7 @@ import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from cdmelt.toolkit.correlations import DRAG_PAIR
 from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
@@ -271,12 +272,32 @@ class _GasContext:
 
 
 def _check_finite(state: FlowState, what: str, arr: np.ndarray, limit: float):
+    """Raise SolverDivergedError naming ``what`` and the first entry of ``arr`` not finite or above ``limit``
+    in magnitude."""
+    if _all_within(arr, limit):
+        return
     bad = ~np.isfinite(arr) | (np.abs(arr) > limit)
     if np.any(bad):
         cell = tuple(int(i) for i in np.unravel_index(np.flatnonzero(bad)[0], arr.shape))
         value = arr[cell]
         raise SolverDivergedError(f"step {state.step + 1} (t = {state.time_s:g} s): {what} = {value:g} at index "
                                   f"{cell} (limit {limit:g})")
+
+
+def _all_within(arr, limit: float) -> bool:
+    """Every entry of ``arr`` finite and at most ``limit`` in magnitude."""
+    if type(arr) is np.ndarray and arr.dtype == np.float64:
+        return _within_nb(arr.reshape(-1), float(limit))
+    return bool(np.all(np.isfinite(arr) & (np.abs(arr) <= limit)))
+
+
+@njit(cache=True)
+def _within_nb(x, limit):
+    """Every entry of ``x`` finite and at most ``limit`` in magnitude."""
+    for v in x:
+        if not (abs(v) <= limit and abs(v) < np.inf):
+            return False
+    return True
 
 
 class FluidSolver:
@@ -847,7 +868,8 @@ class FluidSolver:
             for q in range(1, N):
                 removed[q] = np.where(sinks[q], -residual[q], 0.0)
             cont_rel = self._continuity_defect(residual, sinks)[0] / self._flow_scale(state, fa, dt)
-            if not all(np.all(np.abs(v) <= s.max_speed_m_s) for f in state.fields for v in f.vel_m_s):
+            if not all(_all_within(v, s.max_speed_m_s) or np.all(np.abs(v) <= s.max_speed_m_s)
+                       for f in state.fields for v in f.vel_m_s):
                 self._check_void(state, void)  # the likely cause, named before the symptom
             for ph, f, fq in zip(state.phases, state.fields, fa):
                 rho_f = [ph.rho_kg_m3] * 3 if ph.ideal_gas is None else self._gas_face_rho(state, f.vel_m_s)

@@ -29,6 +29,8 @@ def donor_is_lo(c: np.ndarray, vel_axis: np.ndarray, axis: int) -> np.ndarray:
     A face at rest takes the side holding more of ``c`` (the side whose phase can start to move);
     the box sides have one cell only (the value of the mask there does not matter).
     """
+    if _plain_3d(c, np.float64) and _plain_3d(vel_axis, np.float64) and vel_axis.shape == _face_shape(c, axis):
+        return _donor_is_lo_nb(c, vel_axis, axis)
     first, last = sl(axis, slice(0, 1)), sl(axis, slice(-1, None))
     pad = np.concatenate([c[first], c, c[last]], axis=axis)
     lo, hi = pad[sl(axis, slice(None, -1))], pad[sl(axis, slice(1, None))]
@@ -37,9 +39,63 @@ def donor_is_lo(c: np.ndarray, vel_axis: np.ndarray, axis: int) -> np.ndarray:
 
 def donor_faces(c: np.ndarray, take_lo: np.ndarray, axis: int) -> np.ndarray:
     """Cell field ``c`` on the faces normal to ``axis`` from the donor side (`donor_is_lo`); box sides: the cell."""
+    if _plain_3d(c, np.float64) and _plain_3d(take_lo, np.bool_) and take_lo.shape == _face_shape(c, axis):
+        return _donor_faces_nb(c, take_lo, axis)
     first, last = sl(axis, slice(0, 1)), sl(axis, slice(-1, None))
     pad = np.concatenate([c[first], c, c[last]], axis=axis)
     return np.where(take_lo, pad[sl(axis, slice(None, -1))], pad[sl(axis, slice(1, None))])
+
+
+def _plain_3d(x, dtype) -> bool:
+    return type(x) is np.ndarray and x.ndim == 3 and x.dtype == dtype
+
+
+def _face_shape(c: np.ndarray, axis: int) -> tuple[int, ...]:
+    return tuple(n + 1 if a == axis else n for a, n in enumerate(c.shape))
+
+
+@njit(cache=True)
+def _donor_is_lo_nb(c, vel_axis, axis):
+    """`donor_is_lo` of a 3D cell field: the face's cells are the clamped indices f - 1 and f along ``axis``."""
+    n0, n1, n2 = vel_axis.shape
+    m = c.shape[axis] - 1
+    out = np.empty((n0, n1, n2), dtype=np.bool_)
+    for i in range(n0):
+        for j in range(n1):
+            for k in range(n2):
+                u = vel_axis[i, j, k]
+                if u > 0:
+                    out[i, j, k] = True
+                elif u == 0:
+                    if axis == 0:
+                        lo, hi = c[max(i - 1, 0), j, k], c[min(i, m), j, k]
+                    elif axis == 1:
+                        lo, hi = c[i, max(j - 1, 0), k], c[i, min(j, m), k]
+                    else:
+                        lo, hi = c[i, j, max(k - 1, 0)], c[i, j, min(k, m)]
+                    out[i, j, k] = lo >= hi
+                else:
+                    out[i, j, k] = False
+    return out
+
+
+@njit(cache=True)
+def _donor_faces_nb(c, take_lo, axis):
+    """`donor_faces` of a 3D cell field: the cell f - 1 (low) or f (high) along ``axis``, clamped to the box."""
+    n0, n1, n2 = take_lo.shape
+    m = c.shape[axis] - 1
+    out = np.empty((n0, n1, n2))
+    for i in range(n0):
+        for j in range(n1):
+            for k in range(n2):
+                low = take_lo[i, j, k]
+                if axis == 0:
+                    out[i, j, k] = c[max(i - 1, 0), j, k] if low else c[min(i, m), j, k]
+                elif axis == 1:
+                    out[i, j, k] = c[i, max(j - 1, 0), k] if low else c[i, min(j, m), k]
+                else:
+                    out[i, j, k] = c[i, j, max(k - 1, 0)] if low else c[i, j, min(k, m)]
+    return out
 
 
 def upwind_face_alpha(grid: Grid, alpha: np.ndarray, vel: list[np.ndarray], inflow_alpha) -> list[np.ndarray]:
