@@ -11,6 +11,7 @@ built once per shape.
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -19,6 +20,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numba import njit
 from scipy.linalg import lapack
+from scipy.sparse.linalg._dsolve import _superlu
 
 from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
 
@@ -231,6 +233,29 @@ def _as_csc(A: sp.spmatrix) -> sp.spmatrix:
     return A if A.format == "csc" else sp.csc_matrix(A)
 
 
+def _spsolve(A: sp.spmatrix, b: np.ndarray) -> np.ndarray:
+    """``scipy.sparse.linalg.spsolve(A, b)`` (SuperLU, its default column ordering) for a CSC ``A`` of float64
+    and one right-hand side: the same call of SuperLU's driver without spsolve's checks and conversions.
+    Anything else (or where UMFPACK would serve spsolve) goes through spsolve itself."""
+    if (A.format != "csc" or A.dtype != np.float64 or b.dtype != np.float64 or b.ndim != 1
+            or A.shape != (b.size, b.size) or not _superlu_is_spsolves()):
+        return spla.spsolve(A, b)
+    A.sum_duplicates()
+    x, info = _superlu.gssv(b.size, A.nnz, A.data, A.indices.astype(np.intc, copy=False),
+                            A.indptr.astype(np.intc, copy=False), b, 1, options=dict(ColPerm=None))
+    if info != 0:
+        warnings.warn("Matrix is exactly singular", spla.MatrixRankWarning, stacklevel=2)
+        x.fill(np.nan)
+    return x.ravel()
+
+
+@lru_cache(maxsize=1)
+def _superlu_is_spsolves() -> bool:
+    """spsolve of a vector goes to SuperLU (not to UMFPACK, which it takes where scikits.umfpack is installed)."""
+    from scipy.sparse.linalg._dsolve import linsolve as dsolve
+    return bool(dsolve.noScikit) or not getattr(dsolve.useUmfpack, "u", True)
+
+
 def _solve_banded(A: StencilMatrix, b: np.ndarray) -> np.ndarray:
     ab, k, order = A.banded()
     rhs = np.empty(A.n)
@@ -270,7 +295,7 @@ def solve(A, b: np.ndarray, *, method: str = "direct", rtol: float = 1e-12,
         if isinstance(A, StencilMatrix) and _numbering(A.shape).half_band <= BANDED_MAX_HALF_BANDWIDTH:
             x = _solve_banded(A, b)
         else:
-            x = spla.spsolve(_as_csc(as_sparse(A)), b)
+            x = _spsolve(_as_csc(as_sparse(A)), b)
     elif method == "scaled_bicgstab":
         x = _solve_scaled_bicgstab(as_sparse(A).tocsr(), b)
     elif method == "bicgstab":

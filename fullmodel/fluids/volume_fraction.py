@@ -103,6 +103,11 @@ def upwind_face_alpha(grid: Grid, alpha: np.ndarray, vel: list[np.ndarray], infl
     faces = []
     for a in range(3):
         u = vel[a]
+        if _plain_3d(alpha, np.float64) and _plain_3d(u, np.float64) and u.shape == _face_shape(alpha, a):
+            in_lo, in_hi = inflow_alpha(a, False), inflow_alpha(a, True)
+            if isinstance(in_lo, (float, int)) and isinstance(in_hi, (float, int)):
+                faces.append(_upwind_faces_nb(alpha, u, a, float(in_lo), float(in_hi)))
+                continue
         lo = np.concatenate([np.zeros_like(alpha[sl(a, slice(0, 1))]), alpha], axis=a)
         hi = np.concatenate([alpha, np.zeros_like(alpha[sl(a, slice(0, 1))])], axis=a)
         f = np.where(u > 0, lo, hi)
@@ -111,6 +116,33 @@ def upwind_face_alpha(grid: Grid, alpha: np.ndarray, vel: list[np.ndarray], infl
         f[last] = np.where(u[last] < 0, inflow_alpha(a, True), alpha[last])
         faces.append(f)
     return faces
+
+
+@njit(cache=True)
+def _upwind_faces_nb(alpha, u, axis, in_lo, in_hi):
+    """`upwind_face_alpha` along ``axis`` of a 3D field: the upstream cell's alpha on inner faces, on the box
+    sides ``in_lo`` / ``in_hi`` where the flow enters and the adjacent cell's alpha otherwise."""
+    n0, n1, n2 = u.shape
+    m = alpha.shape[axis]
+    out = np.empty((n0, n1, n2))
+    for i in range(n0):
+        for j in range(n1):
+            for k in range(n2):
+                f = i if axis == 0 else (j if axis == 1 else k)
+                v = u[i, j, k]
+                if axis == 0:
+                    a_lo, a_hi = alpha[max(i - 1, 0), j, k], alpha[min(i, m - 1), j, k]
+                elif axis == 1:
+                    a_lo, a_hi = alpha[i, max(j - 1, 0), k], alpha[i, min(j, m - 1), k]
+                else:
+                    a_lo, a_hi = alpha[i, j, max(k - 1, 0)], alpha[i, j, min(k, m - 1)]
+                if f == 0:
+                    out[i, j, k] = in_lo if v > 0 else a_hi
+                elif f == m:
+                    out[i, j, k] = in_hi if v < 0 else a_lo
+                else:
+                    out[i, j, k] = a_lo if v > 0 else a_hi
+    return out
 
 
 def solve_volume_fraction(grid: Grid, *, alpha_old: np.ndarray, vel: list[np.ndarray], S_vol_1_s: np.ndarray,
