@@ -82,8 +82,8 @@ from .momentum import face_weight, to_faces, to_faces_weighted
 from .particle_drag import particle_K_faces, push_is_lo
 from .state import Coupling, FlowState, LiquidOutlet, PhaseInlet
 from .viscosity import Laminar
-from .volume_fraction import (continuity_residual_m3_s, donor_faces, donor_is_lo, solve_volume_fraction,
-                              upwind_face_alpha)
+from .volume_fraction import (continuity_residual_m3_s, donor_faces, donor_is_lo, donor_share_faces,
+                              solve_volume_fraction, upwind_face_alpha)
 
 
 MAX_HALVINGS = 8   # a step may shrink to 1/256 of its size
@@ -483,11 +483,7 @@ class FluidSolver:
             faces = [to_faces(alpha, a) for a in range(3)]
         else:
             share = np.clip(alpha / np.where(void > 0, void, 1.0), 0.0, 1.0) * (void > 0)
-            faces = [to_faces(void, a) * donor_faces(share, donor_is_lo(share, vel[a], a), a) for a in range(3)]
-            for a in range(3):  # what enters through a box side is primary only
-                for end, inflow in ((sl(a, slice(0, 1)), vel[a][sl(a, slice(0, 1))] > 0),
-                                    (sl(a, slice(-1, None)), vel[a][sl(a, slice(-1, None))] < 0)):
-                    faces[a][end] = np.where(inflow, void[end], faces[a][end])
+            faces = [donor_share_faces(void, share, vel[a], a) for a in range(3)]  # inflow: primary only
         for side, given in self.inlets.get(name, {}).items():
             a, hi = "xyz".index(side[0]), side[1] == "+"
             end = sl(a, slice(-1, None) if hi else slice(0, 1))

@@ -51,7 +51,9 @@ def _plain_3d(x, dtype) -> bool:
 
 
 def _face_shape(c: np.ndarray, axis: int) -> tuple[int, ...]:
-    return tuple(n + 1 if a == axis else n for a, n in enumerate(c.shape))
+    shape = list(c.shape)
+    shape[axis] += 1
+    return tuple(shape)
 
 
 @njit(cache=True)
@@ -76,6 +78,46 @@ def _donor_is_lo_nb(c, vel_axis, axis):
                     out[i, j, k] = lo >= hi
                 else:
                     out[i, j, k] = False
+    return out
+
+
+def donor_share_faces(void: np.ndarray, share: np.ndarray, vel_axis: np.ndarray, axis: int) -> np.ndarray:
+    """The face void times the donor cell's ``share`` (`donor_is_lo` of ``share``) on the faces normal to
+    ``axis``; on a box side where the flow enters, the adjacent cell's void."""
+    if (_plain_3d(void, np.float64) and _plain_3d(share, np.float64) and _plain_3d(vel_axis, np.float64)
+            and share.shape == void.shape and vel_axis.shape == _face_shape(void, axis)):
+        return _donor_share_faces_nb(void, share, vel_axis, axis)
+    faces = to_faces(void, axis) * donor_faces(share, donor_is_lo(share, vel_axis, axis), axis)
+    for end, inflow in ((sl(axis, slice(0, 1)), vel_axis[sl(axis, slice(0, 1))] > 0),
+                        (sl(axis, slice(-1, None)), vel_axis[sl(axis, slice(-1, None))] < 0)):
+        faces[end] = np.where(inflow, void[end], faces[end])
+    return faces
+
+
+@njit(cache=True)
+def _donor_share_faces_nb(void, share, vel_axis, axis):
+    """`donor_share_faces` of 3D fields in one pass (the same products)."""
+    n0, n1, n2 = vel_axis.shape
+    m = void.shape[axis]
+    out = np.empty((n0, n1, n2))
+    for i in range(n0):
+        for j in range(n1):
+            for k in range(n2):
+                f = i if axis == 0 else (j if axis == 1 else k)
+                if axis == 0:
+                    lo, hi = (max(i - 1, 0), j, k), (min(i, m - 1), j, k)
+                elif axis == 1:
+                    lo, hi = (i, max(j - 1, 0), k), (i, min(j, m - 1), k)
+                else:
+                    lo, hi = (i, j, max(k - 1, 0)), (i, j, min(k, m - 1))
+                u = vel_axis[i, j, k]
+                if f == 0 and u > 0:
+                    out[i, j, k] = void[hi]
+                elif f == m and u < 0:
+                    out[i, j, k] = void[lo]
+                else:
+                    take_lo = u > 0 or (u == 0 and share[lo] >= share[hi])
+                    out[i, j, k] = 0.5 * (void[lo] + void[hi]) * (share[lo] if take_lo else share[hi])
     return out
 
 
