@@ -351,6 +351,7 @@ class FluidSolver:
         self._views: dict[tuple[int, str], Grid] = {}
         self._gas_ctx: _GasContext | None = None
         self._geometries: dict[tuple[int, str, int], momentum.ComponentGeometry] = {}
+        self._face_volumes: dict[int, np.ndarray] = {}
 
     # -- set-up per phase ------------------------------------------------------------------------------
 
@@ -447,6 +448,14 @@ class FluidSolver:
                     patches[side] = Patch("wall")  # a secondary phase that does not enter: closed and adiabatic
             self._views[key] = dataclasses.replace(g, patches=patches)
         return self._views[key]
+
+    def _face_volume_m3(self, d: int) -> np.ndarray:
+        """Control volume of each face normal to ``d`` [m^3] (`momentum.face_weight`), kept per axis; read-only."""
+        if d not in self._face_volumes:
+            vol = self.grid.cell_volume_m3 * face_weight(self.grid, d)
+            vol.flags.writeable = False
+            self._face_volumes[d] = vol
+        return self._face_volumes[d]
 
     def _geometry(self, q: int, name: str, d: int) -> momentum.ComponentGeometry:
         """The grid-only part of this phase's momentum of component ``d``, kept like its view."""
@@ -819,9 +828,10 @@ class FluidSolver:
         K_fixed = self._drag(state) if own_primary else None
         converged, res, cont_rel, it, prev = False, np.inf, np.inf, 0, None
         p_solver = self._sequence(s.pressure_method, True, "pressure correction")
+        wet = [np.isfinite(r).astype(float) for r in rates]  # rates: `_removal_rate` of each phase
         alpha_solvers = [self._sequence(s.fraction_method, False, f"volume fraction of {n}") for n in names]
         for it in range(1, s.max_outer + 1):
-            res, D = self._momentum(state, old, couplings, views, mus, void, alpha0, dt, K_fixed)
+            res, D = self._momentum(state, old, couplings, views, mus, void, alpha0, dt, K_fixed, wet)
             if it > 1 and res < s.tol and cont_rel < s.tol:
                 # the state before this iteration's solve already satisfied momentum: keep it
                 for f, fprev in zip(state.fields, prev):
@@ -986,13 +996,15 @@ class FluidSolver:
         """K_qr per cell for every ordered pair of coupled phases."""
         return self._pair_fields(state, "momentum_K", "drag", "K", "kg/(m^3 s)")
 
-    def _momentum(self, state, old, couplings, views, mus, void, alpha0, dt, K_fixed=None):
-        """Predict every phase's face velocities; return the relative residual and the correction coefficients."""
+    def _momentum(self, state, old, couplings, views, mus, void, alpha0, dt, K_fixed=None, wet=None):
+        """Predict every phase's face velocities; return the relative residual and the correction coefficients.
+        ``wet``: per phase, 1.0 where no `LiquidOutlet` empties the cell, else 0.0 (from the outlets if None)."""
         g, s = self.grid, self.settings
         N = len(state.phases)
         K_cells = self._drag(state) if K_fixed is None else K_fixed
         # a cell that a LiquidOutlet empties holds none of its phase: the drag on a face beside it is the other side's
-        wet = [np.isfinite(self._removal_rate(ph.name)).astype(float) for ph in state.phases]
+        if wet is None:
+            wet = [np.isfinite(self._removal_rate(ph.name)).astype(float) for ph in state.phases]
         donors = [None] + [self._donors(state, views, q) for q in range(1, N)]
         force_alpha = [None] + [self._force_alpha(state.fields[q].alpha, donors[q]) for q in range(1, N)]
         if N > 1:  # the primary's force on its flux fraction (with no secondary phase there: the face void)
@@ -1001,7 +1013,7 @@ class FluidSolver:
         D = [[None] * 3 for _ in range(N)]
         controls = momentum.StepControls(dt, s.relax_u, s.gravity_m_s2, s.algorithm == "simplec", s.alpha_floor)
         for d in range(3):
-            vol = g.cell_volume_m3 * face_weight(g, d)
+            vol = self._face_volume_m3(d)
             K_faces = {(q, r): to_faces_weighted(k, d, wet[q] * wet[r]) * vol for (q, r), k in K_cells.items()}
             systems = []
             for q, (ph, f, fo, c) in enumerate(zip(state.phases, state.fields, old, couplings)):
