@@ -122,8 +122,15 @@ class NasaThermo:
         h_target = np.asarray(h_J_kg, float)
         lo, hi = self.T_range_K
         T = np.clip(np.broadcast_to(np.asarray(T_guess_K, float), h_target.shape), lo, hi)
-        below, above = np.full(h_target.shape, lo), np.full(h_target.shape, hi)
         w = self._weights(Y, T.ndim)
+        if h_target.size > 1 and w.shape == (self._high_c.shape[0],) + h_target.shape and w.dtype == np.float64:
+            flat = h_target.shape
+            T, dT = _bracketed_newton_nb(np.ascontiguousarray(h_target).reshape(-1), np.ascontiguousarray(T).reshape(-1),
+                                         np.ascontiguousarray(w).reshape(w.shape[0], -1), float(lo), float(hi),
+                                         self.T_mid_K, self._high_c, self._low_c, self.NEWTON_RTOL,
+                                         self.NEWTON_ITERATIONS)
+            return self._finish_newton(T.reshape(flat), dT.reshape(flat))
+        below, above = np.full(h_target.shape, lo), np.full(h_target.shape, hi)
 
         def residual_and_step(T):
             hp, cpp = self._poly(T)
@@ -140,6 +147,11 @@ class NasaThermo:
             T = np.where((T_new > below) & (T_new < above), T_new, 0.5 * (below + above))
         else:
             f, dT = residual_and_step(T)
+        return self._finish_newton(T, dT)
+
+    def _finish_newton(self, T, dT):
+        """The last Newton step of `temperature_K` and its ends: a root within NEWTON_RTOL of an end is that end."""
+        lo, hi = self.T_range_K
         T = T + dT  # the last Newton step: converged, or the extrapolation from an end for h out of range
         near_end = (np.abs(T - lo) <= self.NEWTON_RTOL * lo) | (np.abs(T - hi) <= self.NEWTON_RTOL * hi)
         T = np.where(near_end, np.where(T < 0.5 * (lo + hi), lo, hi), T)
@@ -233,3 +245,44 @@ def _poly_nb(T, T_mid, high, low):
             h[i, c] = a[0] + t * (a[1] / 2 + t * (a[2] / 3 + t * (a[3] / 4 + t * a[4] / 5))) + a[5] / t
             cp[i, c] = a[0] + t * (a[1] + t * (a[2] + t * (a[3] + t * a[4])))
     return h, cp
+
+
+@njit(cache=True)
+def _bracketed_newton_nb(h_target, T, w, lo, hi, T_mid, high, low, rtol, max_iterations):
+    """The bracketed Newton iteration of `NasaThermo.temperature_K` on flat cells (``w``: Y_i R_i, (n_species,
+    cells)): the same operations in the same order as its numpy form (species summed in order); returns the
+    last iterate T and its Newton step dT."""
+    n, ns = T.shape[0], w.shape[0]
+    T = T.copy()
+    below, above = np.full(n, lo), np.full(n, hi)
+    f, dT = np.empty(n), np.empty(n)
+    for _ in range(max_iterations):
+        hp, cpp = _poly_nb(T, T_mid, high, low)
+        converged = True
+        for c in range(n):
+            sh, sc = w[0, c] * hp[0, c], w[0, c] * cpp[0, c]
+            for i in range(1, ns):
+                sh += w[i, c] * hp[i, c]
+                sc += w[i, c] * cpp[i, c]
+            f[c] = sh * T[c] - h_target[c]
+            dT[c] = -f[c] / sc
+            if not abs(dT[c]) <= rtol * T[c]:
+                converged = False
+        if converged:
+            return T, dT
+        for c in range(n):
+            if f[c] > 0.0:
+                above[c] = T[c]
+            else:
+                below[c] = T[c]
+            T_new = T[c] + dT[c]
+            T[c] = T_new if (T_new > below[c]) and (T_new < above[c]) else 0.5 * (below[c] + above[c])
+    hp, cpp = _poly_nb(T, T_mid, high, low)
+    for c in range(n):
+        sh, sc = w[0, c] * hp[0, c], w[0, c] * cpp[0, c]
+        for i in range(1, ns):
+            sh += w[i, c] * hp[i, c]
+            sc += w[i, c] * cpp[i, c]
+        f[c] = sh * T[c] - h_target[c]
+        dT[c] = -f[c] / sc
+    return T, dT
