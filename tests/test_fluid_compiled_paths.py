@@ -162,3 +162,21 @@ def test_all_within_is_finite_and_bounded():
     assert not _all_within(np.array([1.0, np.nan]), np.inf)
     assert not _all_within(np.array([np.inf]), np.inf)
     assert _all_within(np.array([1, 2]), 2.0)  # not float64: the numpy form
+
+
+def test_largest_summed_flux_matches_numpy():
+    from cdmelt.fullmodel.fluids.solver import FluidSolver
+
+    class Field:
+        def __init__(self, vel):
+            self.vel_m_s = vel
+
+    rng = np.random.default_rng(6)
+    for n_phases in (1, 2, 3):
+        fa = [[rng.uniform(size=(9, 4, 3)) for _ in range(3)] for _ in range(n_phases)]
+        fields = [Field([rng.normal(size=(9, 4, 3)) for _ in range(3)]) for _ in range(n_phases)]
+        for a in range(3):
+            want = float(np.max(sum(np.abs(fq[a] * f.vel_m_s[a]) for fq, f in zip(fa, fields))))
+            assert FluidSolver._largest_summed_flux(fa, fields, a) == want
+    fields[0].vel_m_s[1][2, 1, 0] = np.nan
+    assert np.isnan(FluidSolver._largest_summed_flux(fa, fields, 1))

@@ -300,6 +300,21 @@ def _within_nb(x, limit):
     return True
 
 
+@njit(cache=True)
+def _largest_summed_product_nb(xs, us):
+    """max_e sum_q |xs[q][e] us[q][e]| (phases summed in order), NaN where any sum is NaN (as ``np.max``)."""
+    best = -np.inf
+    for e in range(xs[0].shape[0]):
+        total = abs(xs[0][e] * us[0][e])
+        for q in range(1, len(xs)):
+            total += abs(xs[q][e] * us[q][e])
+        if total != total:
+            return total
+        if total > best:
+            best = total
+    return best
+
+
 class FluidSolver:
     """Advance a `FlowState` by one implicit step given the particle `Coupling` of each phase.
 
@@ -937,10 +952,20 @@ class FluidSolver:
         return sum(r + rm for r, rm in zip(self._residuals(state, old, fa, S_vol, dt), removed))
 
     def _flow_scale(self, state, fa, dt) -> float:
+        """V/dt plus the largest summed |alpha_face u| A of all phases on any face [m^3/s]."""
         g = self.grid
-        Q = max(float(np.max(sum(np.abs(fq[a] * f.vel_m_s[a]) for fq, f in zip(fa, state.fields))))
-                * g.face_area_m2(a) for a in range(3))
+        Q = max(self._largest_summed_flux(fa, state.fields, a) * g.face_area_m2(a) for a in range(3))
         return g.cell_volume_m3 / dt + Q
+
+    @staticmethod
+    def _largest_summed_flux(fa, fields, a: int) -> float:
+        """max over the faces normal to ``a`` of sum over phases |alpha_face u| [m/s] (NaN where any is NaN)."""
+        parts = [(fq[a], f.vel_m_s[a]) for fq, f in zip(fa, fields)]
+        if all(type(x) is np.ndarray and x.dtype == np.float64 and x.shape == parts[0][0].shape
+               for pair in parts for x in pair):
+            return float(_largest_summed_product_nb(tuple(np.ascontiguousarray(x).reshape(-1) for x, _ in parts),
+                                                    tuple(np.ascontiguousarray(u).reshape(-1) for _, u in parts)))
+        return float(np.max(sum(np.abs(x * u) for x, u in parts)))
 
     def _continuity_defect(self, residual, sinks) -> tuple[float, int, tuple]:
         """Largest |continuity residual| of any phase [m^3/s] (outside a phase's `LiquidOutlet` cells), the phase
