@@ -315,6 +315,25 @@ def _largest_summed_product_nb(xs, us):
     return best
 
 
+@njit(cache=True)
+def _gas_residual_nb(fluid, rho, alpha, rho_old, alpha_old, S_total, F0, F1, F2, V, dt):
+    """`FluidSolver._gas_residual_kg_s` of float64 fields in one pass (its numpy form's operations, in its order)."""
+    n0, n1, n2 = alpha.shape
+    out = np.empty((n0, n1, n2))
+    for i in range(n0):
+        for j in range(n1):
+            for k in range(n2):
+                if not fluid[i, j, k]:
+                    out[i, j, k] = 0.0
+                    continue
+                div = 0.0 + (F0[i + 1, j, k] - F0[i, j, k])  # the 0 that sum() starts from
+                div += F1[i, j + 1, k] - F1[i, j, k]
+                div += F2[i, j, k + 1] - F2[i, j, k]
+                out[i, j, k] = ((rho[i, j, k] * alpha[i, j, k] - rho_old[i, j, k] * alpha_old[i, j, k]) * V / dt + div
+                                - S_total[i, j, k] * V)
+    return out
+
+
 class FluidSolver:
     """Advance a `FlowState` by one implicit step given the particle `Coupling` of each phase.
 
@@ -581,6 +600,11 @@ class FluidSolver:
     def _gas_residual_kg_s(self, state: FlowState, old, F, dt: float) -> np.ndarray:
         """(rho alpha - rho^n alpha^n) V/dt + sum_f F - S V of the gas per cell [kg/s] (zero in masked cells)."""
         g, f, fo = self.grid, state.fields[0], old[0]
+        fields = (f.rho_kg_m3, f.alpha, fo.rho_kg_m3, fo.alpha, self._gas_ctx.S_total)
+        if (all(type(x) is np.ndarray and x.dtype == np.float64 and x.shape == g.shape for x in fields)
+                and all(type(F[a]) is np.ndarray and F[a].dtype == np.float64 and F[a].shape == g.face_shape(a)
+                        for a in range(3))):
+            return _gas_residual_nb(g.fluid, *fields, F[0], F[1], F[2], float(g.cell_volume_m3), float(dt))
         div = sum(np.diff(F[a], axis=a) for a in range(3))
         r = (f.rho_kg_m3 * f.alpha - fo.rho_kg_m3 * fo.alpha) * g.cell_volume_m3 / dt + div \
             - self._gas_ctx.S_total * g.cell_volume_m3
