@@ -1062,6 +1062,12 @@ class FluidSolver:
         D = [[None] * 3 for _ in range(N)]
         controls = momentum.StepControls(dt, s.relax_u, s.gravity_m_s2, s.algorithm == "simplec", s.alpha_floor)
         for d in range(3):
+            geos = [self._geometry(q, ph.name, d) for q, ph in enumerate(state.phases)]
+            if all(geo.fixed.all() for geo in geos):  # e.g. the cross components of a 1D column: no system
+                for q, f in enumerate(state.fields):  # what its assembly gives on fixed faces: u = value, d = 0
+                    f.vel_m_s[d] = geos[q].value.copy()
+                    D[q][d] = np.zeros(g.face_shape(d))
+                continue
             vol = self._face_volume_m3(d)
             K_faces = {(q, r): to_faces_weighted(k, d, wet[q] * wet[r]) * vol for (q, r), k in K_cells.items()}
             systems = []
