@@ -17,6 +17,7 @@ from functools import lru_cache
 from typing import Protocol
 
 import numpy as np
+from numba import njit
 
 from cdmelt.toolkit.composition import fraction_vector
 from cdmelt.toolkit.errors import ConfigError, ModelRangeError
@@ -70,6 +71,8 @@ class NasaThermo:
             raise ConfigError(f"NASA polynomials of the gas mixture switch at different temperatures {mids}")
         self.T_mid_K = float(mids[0])
         self._high, self._low = coeffs[:, 1:8], coeffs[:, 8:15]
+        self._high_c = np.ascontiguousarray(self._high, dtype=np.float64)
+        self._low_c = np.ascontiguousarray(self._low, dtype=np.float64)
         self.T_range_K = (max(sp.thermo.min_temp for sp in gas.species()),
                           min(sp.thermo.max_temp for sp in gas.species()))
         self._R_i = R_J_molK / self.molar_mass_kg_mol  # specific gas constant of each species [J/(kg K)]
@@ -85,11 +88,10 @@ class NasaThermo:
 
     def _poly(self, T):
         """(h_i / (R_i T), c_p,i / R_i) per species, shape (n_species,) + T.shape."""
-        shape = self._high.T.shape + (1,) * T.ndim  # (coefficient, species) + cells
-        a = np.where(T > self.T_mid_K, self._high.T.reshape(shape), self._low.T.reshape(shape))
-        h = a[0] + T * (a[1] / 2 + T * (a[2] / 3 + T * (a[3] / 4 + T * a[4] / 5))) + a[5] / T
-        cp = a[0] + T * (a[1] + T * (a[2] + T * (a[3] + T * a[4])))
-        return h, cp
+        T = np.asarray(T, dtype=np.float64)
+        h, cp = _poly_nb(np.ascontiguousarray(T).reshape(-1), self.T_mid_K, self._high_c, self._low_c)
+        shape = (self._high_c.shape[0],) + T.shape
+        return h.reshape(shape), cp.reshape(shape)
 
     def _weights(self, Y, ndim):
         return Y * self._R_i.reshape((-1,) + (1,) * ndim)
@@ -120,8 +122,15 @@ class NasaThermo:
         h_target = np.asarray(h_J_kg, float)
         lo, hi = self.T_range_K
         T = np.clip(np.broadcast_to(np.asarray(T_guess_K, float), h_target.shape), lo, hi)
-        below, above = np.full(h_target.shape, lo), np.full(h_target.shape, hi)
         w = self._weights(Y, T.ndim)
+        if h_target.size > 1 and w.shape == (self._high_c.shape[0],) + h_target.shape and w.dtype == np.float64:
+            flat = h_target.shape
+            T, dT = _bracketed_newton_nb(np.ascontiguousarray(h_target).reshape(-1), np.ascontiguousarray(T).reshape(-1),
+                                         np.ascontiguousarray(w).reshape(w.shape[0], -1), float(lo), float(hi),
+                                         self.T_mid_K, self._high_c, self._low_c, self.NEWTON_RTOL,
+                                         self.NEWTON_ITERATIONS)
+            return self._finish_newton(T.reshape(flat), dT.reshape(flat))
+        below, above = np.full(h_target.shape, lo), np.full(h_target.shape, hi)
 
         def residual_and_step(T):
             hp, cpp = self._poly(T)
@@ -138,6 +147,11 @@ class NasaThermo:
             T = np.where((T_new > below) & (T_new < above), T_new, 0.5 * (below + above))
         else:
             f, dT = residual_and_step(T)
+        return self._finish_newton(T, dT)
+
+    def _finish_newton(self, T, dT):
+        """The last Newton step of `temperature_K` and its ends: a root within NEWTON_RTOL of an end is that end."""
+        lo, hi = self.T_range_K
         T = T + dT  # the last Newton step: converged, or the extrapolation from an end for h out of range
         near_end = (np.abs(T - lo) <= self.NEWTON_RTOL * lo) | (np.abs(T - hi) <= self.NEWTON_RTOL * hi)
         T = np.where(near_end, np.where(T < 0.5 * (lo + hi), lo, hi), T)
@@ -216,3 +230,59 @@ class IdealGas:
 def uniform_Y(Y: np.ndarray, shape) -> np.ndarray:
     """Mass fractions ``Y`` (n_species,) broadcast to every cell: shape (n_species,) + shape."""
     return np.broadcast_to(np.asarray(Y, float).reshape((-1,) + (1,) * len(shape)), (len(Y),) + tuple(shape)).copy()
+
+
+@njit(cache=True)
+def _poly_nb(T, T_mid, high, low):
+    """(h_i / (R_i T), c_p,i / R_i), shape (n_species, T.size), of the NASA 7-coefficient polynomials
+    ``high`` (T > T_mid) and ``low`` (n_species, 7) at the temperatures ``T`` (flat)."""
+    ns, n = high.shape[0], T.shape[0]
+    h, cp = np.empty((ns, n)), np.empty((ns, n))
+    for i in range(ns):
+        for c in range(n):
+            t = T[c]
+            a = high[i] if t > T_mid else low[i]
+            h[i, c] = a[0] + t * (a[1] / 2 + t * (a[2] / 3 + t * (a[3] / 4 + t * a[4] / 5))) + a[5] / t
+            cp[i, c] = a[0] + t * (a[1] + t * (a[2] + t * (a[3] + t * a[4])))
+    return h, cp
+
+
+@njit(cache=True)
+def _bracketed_newton_nb(h_target, T, w, lo, hi, T_mid, high, low, rtol, max_iterations):
+    """The bracketed Newton iteration of `NasaThermo.temperature_K` on flat cells (``w``: Y_i R_i, (n_species,
+    cells)): the same operations in the same order as its numpy form (species summed in order); returns the
+    last iterate T and its Newton step dT."""
+    n, ns = T.shape[0], w.shape[0]
+    T = T.copy()
+    below, above = np.full(n, lo), np.full(n, hi)
+    f, dT = np.empty(n), np.empty(n)
+    for _ in range(max_iterations):
+        hp, cpp = _poly_nb(T, T_mid, high, low)
+        converged = True
+        for c in range(n):
+            sh, sc = w[0, c] * hp[0, c], w[0, c] * cpp[0, c]
+            for i in range(1, ns):
+                sh += w[i, c] * hp[i, c]
+                sc += w[i, c] * cpp[i, c]
+            f[c] = sh * T[c] - h_target[c]
+            dT[c] = -f[c] / sc
+            if not abs(dT[c]) <= rtol * T[c]:
+                converged = False
+        if converged:
+            return T, dT
+        for c in range(n):
+            if f[c] > 0.0:
+                above[c] = T[c]
+            else:
+                below[c] = T[c]
+            T_new = T[c] + dT[c]
+            T[c] = T_new if (T_new > below[c]) and (T_new < above[c]) else 0.5 * (below[c] + above[c])
+    hp, cpp = _poly_nb(T, T_mid, high, low)
+    for c in range(n):
+        sh, sc = w[0, c] * hp[0, c], w[0, c] * cpp[0, c]
+        for i in range(1, ns):
+            sh += w[i, c] * hp[i, c]
+            sc += w[i, c] * cpp[i, c]
+        f[c] = sh * T[c] - h_target[c]
+        dT[c] = -f[c] / sc
+    return T, dT

@@ -68,6 +68,7 @@ import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from cdmelt.toolkit.correlations import DRAG_PAIR
 from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
@@ -81,8 +82,8 @@ from .momentum import face_weight, to_faces, to_faces_weighted
 from .particle_drag import particle_K_faces, push_is_lo
 from .state import Coupling, FlowState, LiquidOutlet, PhaseInlet
 from .viscosity import Laminar
-from .volume_fraction import (continuity_residual_m3_s, donor_faces, donor_is_lo, solve_volume_fraction,
-                              upwind_face_alpha)
+from .volume_fraction import (continuity_residual_m3_s, donor_faces, donor_is_lo, donor_share_faces,
+                              solve_volume_fraction, upwind_face_alpha)
 
 
 MAX_HALVINGS = 8   # a step may shrink to 1/256 of its size
@@ -271,12 +272,66 @@ class _GasContext:
 
 
 def _check_finite(state: FlowState, what: str, arr: np.ndarray, limit: float):
+    """Raise SolverDivergedError naming ``what`` and the first entry of ``arr`` not finite or above ``limit``
+    in magnitude."""
+    if _all_within(arr, limit):
+        return
     bad = ~np.isfinite(arr) | (np.abs(arr) > limit)
     if np.any(bad):
         cell = tuple(int(i) for i in np.unravel_index(np.flatnonzero(bad)[0], arr.shape))
         value = arr[cell]
         raise SolverDivergedError(f"step {state.step + 1} (t = {state.time_s:g} s): {what} = {value:g} at index "
                                   f"{cell} (limit {limit:g})")
+
+
+def _all_within(arr, limit: float) -> bool:
+    """Every entry of ``arr`` finite and at most ``limit`` in magnitude."""
+    if type(arr) is np.ndarray and arr.dtype == np.float64:
+        return _within_nb(arr.reshape(-1), float(limit))
+    return bool(np.all(np.isfinite(arr) & (np.abs(arr) <= limit)))
+
+
+@njit(cache=True)
+def _within_nb(x, limit):
+    """Every entry of ``x`` finite and at most ``limit`` in magnitude."""
+    for v in x:
+        if not (abs(v) <= limit and abs(v) < np.inf):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _largest_summed_product_nb(xs, us):
+    """max_e sum_q |xs[q][e] us[q][e]| (phases summed in order), NaN where any sum is NaN (as ``np.max``)."""
+    best = -np.inf
+    for e in range(xs[0].shape[0]):
+        total = abs(xs[0][e] * us[0][e])
+        for q in range(1, len(xs)):
+            total += abs(xs[q][e] * us[q][e])
+        if total != total:
+            return total
+        if total > best:
+            best = total
+    return best
+
+
+@njit(cache=True)
+def _gas_residual_nb(fluid, rho, alpha, rho_old, alpha_old, S_total, F0, F1, F2, V, dt):
+    """`FluidSolver._gas_residual_kg_s` of float64 fields in one pass (its numpy form's operations, in its order)."""
+    n0, n1, n2 = alpha.shape
+    out = np.empty((n0, n1, n2))
+    for i in range(n0):
+        for j in range(n1):
+            for k in range(n2):
+                if not fluid[i, j, k]:
+                    out[i, j, k] = 0.0
+                    continue
+                div = 0.0 + (F0[i + 1, j, k] - F0[i, j, k])  # the 0 that sum() starts from
+                div += F1[i, j + 1, k] - F1[i, j, k]
+                div += F2[i, j, k + 1] - F2[i, j, k]
+                out[i, j, k] = ((rho[i, j, k] * alpha[i, j, k] - rho_old[i, j, k] * alpha_old[i, j, k]) * V / dt + div
+                                - S_total[i, j, k] * V)
+    return out
 
 
 class FluidSolver:
@@ -330,6 +385,7 @@ class FluidSolver:
         self._views: dict[tuple[int, str], Grid] = {}
         self._gas_ctx: _GasContext | None = None
         self._geometries: dict[tuple[int, str, int], momentum.ComponentGeometry] = {}
+        self._face_volumes: dict[int, np.ndarray] = {}
 
     # -- set-up per phase ------------------------------------------------------------------------------
 
@@ -427,6 +483,14 @@ class FluidSolver:
             self._views[key] = dataclasses.replace(g, patches=patches)
         return self._views[key]
 
+    def _face_volume_m3(self, d: int) -> np.ndarray:
+        """Control volume of each face normal to ``d`` [m^3] (`momentum.face_weight`), kept per axis; read-only."""
+        if d not in self._face_volumes:
+            vol = self.grid.cell_volume_m3 * face_weight(self.grid, d)
+            vol.flags.writeable = False
+            self._face_volumes[d] = vol
+        return self._face_volumes[d]
+
     def _geometry(self, q: int, name: str, d: int) -> momentum.ComponentGeometry:
         """The grid-only part of this phase's momentum of component ``d``, kept like its view."""
         key = (q, name, d)
@@ -462,11 +526,7 @@ class FluidSolver:
             faces = [to_faces(alpha, a) for a in range(3)]
         else:
             share = np.clip(alpha / np.where(void > 0, void, 1.0), 0.0, 1.0) * (void > 0)
-            faces = [to_faces(void, a) * donor_faces(share, donor_is_lo(share, vel[a], a), a) for a in range(3)]
-            for a in range(3):  # what enters through a box side is primary only
-                for end, inflow in ((sl(a, slice(0, 1)), vel[a][sl(a, slice(0, 1))] > 0),
-                                    (sl(a, slice(-1, None)), vel[a][sl(a, slice(-1, None))] < 0)):
-                    faces[a][end] = np.where(inflow, void[end], faces[a][end])
+            faces = [donor_share_faces(void, share, vel[a], a) for a in range(3)]  # inflow: primary only
         for side, given in self.inlets.get(name, {}).items():
             a, hi = "xyz".index(side[0]), side[1] == "+"
             end = sl(a, slice(-1, None) if hi else slice(0, 1))
@@ -540,6 +600,11 @@ class FluidSolver:
     def _gas_residual_kg_s(self, state: FlowState, old, F, dt: float) -> np.ndarray:
         """(rho alpha - rho^n alpha^n) V/dt + sum_f F - S V of the gas per cell [kg/s] (zero in masked cells)."""
         g, f, fo = self.grid, state.fields[0], old[0]
+        fields = (f.rho_kg_m3, f.alpha, fo.rho_kg_m3, fo.alpha, self._gas_ctx.S_total)
+        if (all(type(x) is np.ndarray and x.dtype == np.float64 and x.shape == g.shape for x in fields)
+                and all(type(F[a]) is np.ndarray and F[a].dtype == np.float64 and F[a].shape == g.face_shape(a)
+                        for a in range(3))):
+            return _gas_residual_nb(g.fluid, *fields, F[0], F[1], F[2], float(g.cell_volume_m3), float(dt))
         div = sum(np.diff(F[a], axis=a) for a in range(3))
         r = (f.rho_kg_m3 * f.alpha - fo.rho_kg_m3 * fo.alpha) * g.cell_volume_m3 / dt + div \
             - self._gas_ctx.S_total * g.cell_volume_m3
@@ -802,9 +867,10 @@ class FluidSolver:
         K_fixed = self._drag(state) if own_primary else None
         converged, res, cont_rel, it, prev = False, np.inf, np.inf, 0, None
         p_solver = self._sequence(s.pressure_method, True, "pressure correction")
+        wet = [np.isfinite(r).astype(float) for r in rates]  # rates: `_removal_rate` of each phase
         alpha_solvers = [self._sequence(s.fraction_method, False, f"volume fraction of {n}") for n in names]
         for it in range(1, s.max_outer + 1):
-            res, D = self._momentum(state, old, couplings, views, mus, void, alpha0, dt, K_fixed)
+            res, D = self._momentum(state, old, couplings, views, mus, void, alpha0, dt, K_fixed, wet)
             if it > 1 and res < s.tol and cont_rel < s.tol:
                 # the state before this iteration's solve already satisfied momentum: keep it
                 for f, fprev in zip(state.fields, prev):
@@ -847,7 +913,8 @@ class FluidSolver:
             for q in range(1, N):
                 removed[q] = np.where(sinks[q], -residual[q], 0.0)
             cont_rel = self._continuity_defect(residual, sinks)[0] / self._flow_scale(state, fa, dt)
-            if not all(np.all(np.abs(v) <= s.max_speed_m_s) for f in state.fields for v in f.vel_m_s):
+            if not all(_all_within(v, s.max_speed_m_s) or np.all(np.abs(v) <= s.max_speed_m_s)
+                       for f in state.fields for v in f.vel_m_s):
                 self._check_void(state, void)  # the likely cause, named before the symptom
             for ph, f, fq in zip(state.phases, state.fields, fa):
                 rho_f = [ph.rho_kg_m3] * 3 if ph.ideal_gas is None else self._gas_face_rho(state, f.vel_m_s)
@@ -909,10 +976,20 @@ class FluidSolver:
         return sum(r + rm for r, rm in zip(self._residuals(state, old, fa, S_vol, dt), removed))
 
     def _flow_scale(self, state, fa, dt) -> float:
+        """V/dt plus the largest summed |alpha_face u| A of all phases on any face [m^3/s]."""
         g = self.grid
-        Q = max(float(np.max(sum(np.abs(fq[a] * f.vel_m_s[a]) for fq, f in zip(fa, state.fields))))
-                * g.face_area_m2(a) for a in range(3))
+        Q = max(self._largest_summed_flux(fa, state.fields, a) * g.face_area_m2(a) for a in range(3))
         return g.cell_volume_m3 / dt + Q
+
+    @staticmethod
+    def _largest_summed_flux(fa, fields, a: int) -> float:
+        """max over the faces normal to ``a`` of sum over phases |alpha_face u| [m/s] (NaN where any is NaN)."""
+        parts = [(fq[a], f.vel_m_s[a]) for fq, f in zip(fa, fields)]
+        if all(type(x) is np.ndarray and x.dtype == np.float64 and x.shape == parts[0][0].shape
+               for pair in parts for x in pair):
+            return float(_largest_summed_product_nb(tuple(np.ascontiguousarray(x).reshape(-1) for x, _ in parts),
+                                                    tuple(np.ascontiguousarray(u).reshape(-1) for _, u in parts)))
+        return float(np.max(sum(np.abs(x * u) for x, u in parts)))
 
     def _continuity_defect(self, residual, sinks) -> tuple[float, int, tuple]:
         """Largest |continuity residual| of any phase [m^3/s] (outside a phase's `LiquidOutlet` cells), the phase
@@ -968,13 +1045,15 @@ class FluidSolver:
         """K_qr per cell for every ordered pair of coupled phases."""
         return self._pair_fields(state, "momentum_K", "drag", "K", "kg/(m^3 s)")
 
-    def _momentum(self, state, old, couplings, views, mus, void, alpha0, dt, K_fixed=None):
-        """Predict every phase's face velocities; return the relative residual and the correction coefficients."""
+    def _momentum(self, state, old, couplings, views, mus, void, alpha0, dt, K_fixed=None, wet=None):
+        """Predict every phase's face velocities; return the relative residual and the correction coefficients.
+        ``wet``: per phase, 1.0 where no `LiquidOutlet` empties the cell, else 0.0 (from the outlets if None)."""
         g, s = self.grid, self.settings
         N = len(state.phases)
         K_cells = self._drag(state) if K_fixed is None else K_fixed
         # a cell that a LiquidOutlet empties holds none of its phase: the drag on a face beside it is the other side's
-        wet = [np.isfinite(self._removal_rate(ph.name)).astype(float) for ph in state.phases]
+        if wet is None:
+            wet = [np.isfinite(self._removal_rate(ph.name)).astype(float) for ph in state.phases]
         donors = [None] + [self._donors(state, views, q) for q in range(1, N)]
         force_alpha = [None] + [self._force_alpha(state.fields[q].alpha, donors[q]) for q in range(1, N)]
         if N > 1:  # the primary's force on its flux fraction (with no secondary phase there: the face void)
@@ -983,7 +1062,13 @@ class FluidSolver:
         D = [[None] * 3 for _ in range(N)]
         controls = momentum.StepControls(dt, s.relax_u, s.gravity_m_s2, s.algorithm == "simplec", s.alpha_floor)
         for d in range(3):
-            vol = g.cell_volume_m3 * face_weight(g, d)
+            geos = [self._geometry(q, ph.name, d) for q, ph in enumerate(state.phases)]
+            if all(geo.fixed.all() for geo in geos):  # e.g. the cross components of a 1D column: no system
+                for q, f in enumerate(state.fields):  # what its assembly gives on fixed faces: u = value, d = 0
+                    f.vel_m_s[d] = geos[q].value.copy()
+                    D[q][d] = np.zeros(g.face_shape(d))
+                continue
+            vol = self._face_volume_m3(d)
             K_faces = {(q, r): to_faces_weighted(k, d, wet[q] * wet[r]) * vol for (q, r), k in K_cells.items()}
             systems = []
             for q, (ph, f, fo, c) in enumerate(zip(state.phases, state.fields, old, couplings)):

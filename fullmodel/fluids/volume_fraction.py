@@ -29,6 +29,8 @@ def donor_is_lo(c: np.ndarray, vel_axis: np.ndarray, axis: int) -> np.ndarray:
     A face at rest takes the side holding more of ``c`` (the side whose phase can start to move);
     the box sides have one cell only (the value of the mask there does not matter).
     """
+    if _plain_3d(c, np.float64) and _plain_3d(vel_axis, np.float64) and vel_axis.shape == _face_shape(c, axis):
+        return _donor_is_lo_nb(c, vel_axis, axis)
     first, last = sl(axis, slice(0, 1)), sl(axis, slice(-1, None))
     pad = np.concatenate([c[first], c, c[last]], axis=axis)
     lo, hi = pad[sl(axis, slice(None, -1))], pad[sl(axis, slice(1, None))]
@@ -37,9 +39,105 @@ def donor_is_lo(c: np.ndarray, vel_axis: np.ndarray, axis: int) -> np.ndarray:
 
 def donor_faces(c: np.ndarray, take_lo: np.ndarray, axis: int) -> np.ndarray:
     """Cell field ``c`` on the faces normal to ``axis`` from the donor side (`donor_is_lo`); box sides: the cell."""
+    if _plain_3d(c, np.float64) and _plain_3d(take_lo, np.bool_) and take_lo.shape == _face_shape(c, axis):
+        return _donor_faces_nb(c, take_lo, axis)
     first, last = sl(axis, slice(0, 1)), sl(axis, slice(-1, None))
     pad = np.concatenate([c[first], c, c[last]], axis=axis)
     return np.where(take_lo, pad[sl(axis, slice(None, -1))], pad[sl(axis, slice(1, None))])
+
+
+def _plain_3d(x, dtype) -> bool:
+    return type(x) is np.ndarray and x.ndim == 3 and x.dtype == dtype
+
+
+def _face_shape(c: np.ndarray, axis: int) -> tuple[int, ...]:
+    shape = list(c.shape)
+    shape[axis] += 1
+    return tuple(shape)
+
+
+@njit(cache=True)
+def _donor_is_lo_nb(c, vel_axis, axis):
+    """`donor_is_lo` of a 3D cell field: the face's cells are the clamped indices f - 1 and f along ``axis``."""
+    n0, n1, n2 = vel_axis.shape
+    m = c.shape[axis] - 1
+    out = np.empty((n0, n1, n2), dtype=np.bool_)
+    for i in range(n0):
+        for j in range(n1):
+            for k in range(n2):
+                u = vel_axis[i, j, k]
+                if u > 0:
+                    out[i, j, k] = True
+                elif u == 0:
+                    if axis == 0:
+                        lo, hi = c[max(i - 1, 0), j, k], c[min(i, m), j, k]
+                    elif axis == 1:
+                        lo, hi = c[i, max(j - 1, 0), k], c[i, min(j, m), k]
+                    else:
+                        lo, hi = c[i, j, max(k - 1, 0)], c[i, j, min(k, m)]
+                    out[i, j, k] = lo >= hi
+                else:
+                    out[i, j, k] = False
+    return out
+
+
+def donor_share_faces(void: np.ndarray, share: np.ndarray, vel_axis: np.ndarray, axis: int) -> np.ndarray:
+    """The face void times the donor cell's ``share`` (`donor_is_lo` of ``share``) on the faces normal to
+    ``axis``; on a box side where the flow enters, the adjacent cell's void."""
+    if (_plain_3d(void, np.float64) and _plain_3d(share, np.float64) and _plain_3d(vel_axis, np.float64)
+            and share.shape == void.shape and vel_axis.shape == _face_shape(void, axis)):
+        return _donor_share_faces_nb(void, share, vel_axis, axis)
+    faces = to_faces(void, axis) * donor_faces(share, donor_is_lo(share, vel_axis, axis), axis)
+    for end, inflow in ((sl(axis, slice(0, 1)), vel_axis[sl(axis, slice(0, 1))] > 0),
+                        (sl(axis, slice(-1, None)), vel_axis[sl(axis, slice(-1, None))] < 0)):
+        faces[end] = np.where(inflow, void[end], faces[end])
+    return faces
+
+
+@njit(cache=True)
+def _donor_share_faces_nb(void, share, vel_axis, axis):
+    """`donor_share_faces` of 3D fields in one pass (the same products)."""
+    n0, n1, n2 = vel_axis.shape
+    m = void.shape[axis]
+    out = np.empty((n0, n1, n2))
+    for i in range(n0):
+        for j in range(n1):
+            for k in range(n2):
+                f = i if axis == 0 else (j if axis == 1 else k)
+                if axis == 0:
+                    lo, hi = (max(i - 1, 0), j, k), (min(i, m - 1), j, k)
+                elif axis == 1:
+                    lo, hi = (i, max(j - 1, 0), k), (i, min(j, m - 1), k)
+                else:
+                    lo, hi = (i, j, max(k - 1, 0)), (i, j, min(k, m - 1))
+                u = vel_axis[i, j, k]
+                if f == 0 and u > 0:
+                    out[i, j, k] = void[hi]
+                elif f == m and u < 0:
+                    out[i, j, k] = void[lo]
+                else:
+                    take_lo = u > 0 or (u == 0 and share[lo] >= share[hi])
+                    out[i, j, k] = 0.5 * (void[lo] + void[hi]) * (share[lo] if take_lo else share[hi])
+    return out
+
+
+@njit(cache=True)
+def _donor_faces_nb(c, take_lo, axis):
+    """`donor_faces` of a 3D cell field: the cell f - 1 (low) or f (high) along ``axis``, clamped to the box."""
+    n0, n1, n2 = take_lo.shape
+    m = c.shape[axis] - 1
+    out = np.empty((n0, n1, n2))
+    for i in range(n0):
+        for j in range(n1):
+            for k in range(n2):
+                low = take_lo[i, j, k]
+                if axis == 0:
+                    out[i, j, k] = c[max(i - 1, 0), j, k] if low else c[min(i, m), j, k]
+                elif axis == 1:
+                    out[i, j, k] = c[i, max(j - 1, 0), k] if low else c[i, min(j, m), k]
+                else:
+                    out[i, j, k] = c[i, j, max(k - 1, 0)] if low else c[i, j, min(k, m)]
+    return out
 
 
 def upwind_face_alpha(grid: Grid, alpha: np.ndarray, vel: list[np.ndarray], inflow_alpha) -> list[np.ndarray]:
@@ -47,6 +145,11 @@ def upwind_face_alpha(grid: Grid, alpha: np.ndarray, vel: list[np.ndarray], infl
     faces = []
     for a in range(3):
         u = vel[a]
+        if _plain_3d(alpha, np.float64) and _plain_3d(u, np.float64) and u.shape == _face_shape(alpha, a):
+            in_lo, in_hi = inflow_alpha(a, False), inflow_alpha(a, True)
+            if isinstance(in_lo, (float, int)) and isinstance(in_hi, (float, int)):
+                faces.append(_upwind_faces_nb(alpha, u, a, float(in_lo), float(in_hi)))
+                continue
         lo = np.concatenate([np.zeros_like(alpha[sl(a, slice(0, 1))]), alpha], axis=a)
         hi = np.concatenate([alpha, np.zeros_like(alpha[sl(a, slice(0, 1))])], axis=a)
         f = np.where(u > 0, lo, hi)
@@ -55,6 +158,33 @@ def upwind_face_alpha(grid: Grid, alpha: np.ndarray, vel: list[np.ndarray], infl
         f[last] = np.where(u[last] < 0, inflow_alpha(a, True), alpha[last])
         faces.append(f)
     return faces
+
+
+@njit(cache=True)
+def _upwind_faces_nb(alpha, u, axis, in_lo, in_hi):
+    """`upwind_face_alpha` along ``axis`` of a 3D field: the upstream cell's alpha on inner faces, on the box
+    sides ``in_lo`` / ``in_hi`` where the flow enters and the adjacent cell's alpha otherwise."""
+    n0, n1, n2 = u.shape
+    m = alpha.shape[axis]
+    out = np.empty((n0, n1, n2))
+    for i in range(n0):
+        for j in range(n1):
+            for k in range(n2):
+                f = i if axis == 0 else (j if axis == 1 else k)
+                v = u[i, j, k]
+                if axis == 0:
+                    a_lo, a_hi = alpha[max(i - 1, 0), j, k], alpha[min(i, m - 1), j, k]
+                elif axis == 1:
+                    a_lo, a_hi = alpha[i, max(j - 1, 0), k], alpha[i, min(j, m - 1), k]
+                else:
+                    a_lo, a_hi = alpha[i, j, max(k - 1, 0)], alpha[i, j, min(k, m - 1)]
+                if f == 0:
+                    out[i, j, k] = in_lo if v > 0 else a_hi
+                elif f == m:
+                    out[i, j, k] = in_hi if v < 0 else a_lo
+                else:
+                    out[i, j, k] = a_lo if v > 0 else a_hi
+    return out
 
 
 def solve_volume_fraction(grid: Grid, *, alpha_old: np.ndarray, vel: list[np.ndarray], S_vol_1_s: np.ndarray,
