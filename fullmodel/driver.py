@@ -585,6 +585,14 @@ class FullRun:
             row += self.softening_row(p)
         return row
 
+    def lifted_heat_J(self) -> dict:
+        """Heat into the particles so far from the switched-on lifts [J]: ``liquid_solid`` (from the melt),
+        ``contact`` (net through contacts: the walls' share, pairs cancel) and ``contact_gross`` (the
+        particles' contact heat in summed magnitudes); zeros with both switches off (`heat_sources`)."""
+        if self.heat_sources is None:
+            return {"liquid_solid": 0.0, "contact": 0.0, "contact_gross": 0.0}
+        return dict(self.heat_sources.totals_J)
+
     def finished(self) -> bool:
         return not len(self.particles) and not len(self.handover.mass_kg)
 
@@ -708,7 +716,8 @@ def run_scene(scene, out_dir, restart_from=None, progress=True, stop_when_melted
              "fluid_phases": [ph.name for ph in run.s.state.phases],
              "removal_handover": run.mode, "restarted": restart_from is not None,
              "unconverged_fluid_steps": run.unconverged, "halved_fluid_steps": run.halved,
-             "fluid_scheme_defects": run.defects, "threads": numba.get_num_threads()}
+             "fluid_scheme_defects": run.defects, "lifted_heat_J": run.lifted_heat_J(),
+             "threads": numba.get_num_threads()}
     output.write_summary(out_dir, scene, wall, run.s.state.time_s, ledger, _metrics(rows, run),
                          {**extra, "plan": make_plan(scene).text()})
     return output.results.read_summary(out_dir)
@@ -717,7 +726,8 @@ def run_scene(scene, out_dir, restart_from=None, progress=True, stop_when_melted
 def _save(run: FullRun, out_dir: Path, rows, frames, wall_s: float):
     meta = {"wall_time_s": wall_s, "events": run.events, "max_closure": run.max_closure, "timers": run.timers,
             "unconverged": run.unconverged, "halved": run.halved, "defects": run.defects, "dem_steps": run.dem_steps,
-            "last": run.last, "liquid_removed": run.removed, "fluid_frames": frames.entries if frames else [],
+            "last": run.last, "liquid_removed": run.removed, "lifted_heat_J": run.lifted_heat_J(),
+            "fluid_frames": frames.entries if frames else [],
             "particle_frames": frames.particles.frames if frames else [],
             "scene": checkpoint.scene_record(run.scene)}
     output.save_checkpoint(out_dir, state=run.s.state, particles=run.particles, engine=run.s.engine,
@@ -750,4 +760,6 @@ def _restore(run: FullRun, arrays: dict, info: dict) -> float:
     run.halved = {k: math.nan if v is None else v for k, v in info.get("halved", run.halved).items()}
     run.defects = dict(info.get("defects", run.defects))
     run.dem_steps = dict(info.get("dem_steps", run.dem_steps))
+    if run.heat_sources is not None:
+        run.heat_sources.totals_J.update(info.get("lifted_heat_J", {}))
     return float(info["wall_time_s"])

@@ -141,6 +141,21 @@ def test_three_fluid_restart_reproduces_the_run(tmp_path):
     assert full["ledger"]["max_relative_error"]["mass_kg"] < 1e-6
 
 
+def test_restart_keeps_the_lifted_heat_totals(tmp_path):
+    """summary.json's liquid-solid heat into the particles, continued from a checkpoint at t = 3 s (the melt
+    has reached the parcel), is the uninterrupted run's: the totals are in the checkpoint."""
+    more = ("solids.wax.T_initial_K=321", "numerics.output_interval_s=1", "outputs.fields=false",
+            "physics.liquid_solid_heat=true")
+    full = driver.run_scene(parcel(1.0, *more, "numerics.t_end_s=5"), tmp_path / "full", progress=False,
+                            packing_cache=None)
+    part = driver.run_scene(parcel(1.0, *more, "numerics.t_end_s=3"), tmp_path / "part", progress=False,
+                            packing_cache=None)
+    again = driver.run_scene(parcel(1.0, *more, "numerics.t_end_s=5"), tmp_path / "part",
+                             restart_from=tmp_path / "part", progress=False, packing_cache=None)
+    assert 0 < part["lifted_heat_J"]["liquid_solid"] < full["lifted_heat_J"]["liquid_solid"]
+    assert again["lifted_heat_J"] == full["lifted_heat_J"]
+
+
 def test_mass_closure_error_is_the_fluid_schemes_own_defect():
     """At a loose fluid tolerance (1e-6) the mass ledger does not close to round-off: what is missing is
     exactly the solver's reported defect (the unconverged part of the primary's continuity), summed by the
