@@ -187,7 +187,7 @@ def wax_bed_1d_lifted_assumptions(out: Path) -> CaseResult:
     res.notes.append(f"Shortest melting: {shortest.melting_duration_s:.0f} s ({shortest.label}), against the thesis's "
                      f"about {melt.value:g} s; highest probe peak: {highest.p_peak_mbar:.2f} mbar ({highest.label}), "
                      f"against the experiment's about {peak.value:g} mbar. The full model's switches: "
-                     "benchmarks/results/fullmodel_lifted_switches.md.")
+                     "case full_lifted_switches.")
     return res
 
 

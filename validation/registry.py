@@ -141,7 +141,8 @@ def cases_for(suite: str) -> list[Case]:
 #: Modules that register cases; a new model adds its module here.
 CASE_MODULES = ("cdmelt.validation.cases_contact", "cdmelt.validation.cases_particle", "cdmelt.validation.cases_resolved",
                 "cdmelt.validation.cases_dem", "cdmelt.validation.cases_bed1d", "cdmelt.validation.cases_reactive",
-                "cdmelt.validation.cases_gasifier", "cdmelt.validation.cases_full", "cdmelt.validation.cases_full_stability",
+                "cdmelt.validation.cases_gasifier", "cdmelt.validation.cases_full", "cdmelt.validation.cases_full_lifted",
+                "cdmelt.validation.cases_full_stability",
                 "cdmelt.validation.cases_wax_layer")
 
 
