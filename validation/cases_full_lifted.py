@@ -128,7 +128,7 @@ def full_lifted_switches(out: Path) -> CaseResult:
                                 "a contact between two particles gives one what it takes from the other"))
     res.checks.append(reported("the ice's energy gain over the off run [J]", "full",
                                on.particle_energy_J - off.particle_energy_J, "heat from the walls", on.wall_J,
-                               note="not equal: the gas's heat and the melt leaving the ice change with it"))
+                               note="not equal: the water's heat to the ice and the melt leaving it change too"))
     off, lsh, buoy = (by[("wax parcel", k)] for k in ("off", "liquid-solid heat", "liquid buoyancy"))
     res.checks.append(check_true("liquid-solid heat into the parcel [J]", "full", lsh.liquid_solid_J,
                                  lsh.liquid_solid_J > 0 and off.liquid_solid_J == 0, "> 0 (0 with the switch off)",
