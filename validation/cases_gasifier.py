@@ -5,7 +5,11 @@ All three cases are in the ``full`` suite. Run one directly with::
 
     PYTHONPATH=. python -m cdmelt.validation.cases_gasifier {recycling,long,sensitivity} [OUT_DIR]
 
-which prints its checks. The thesis's protocol (5000 s start-up, 600 s with and without recycling) is a
+which prints its checks. The sensitivity study runs the sweep validation/cases/sweeps/gasifier_sensitivity.toml
+on the sweep engine (a folder per case, ``sweep.csv``, finished cases skipped when run again into the same
+folder); ``--workers N`` runs its cases on a local Dask cluster, ``--labels`` only the named ones.
+
+The thesis's protocol (5000 s start-up, 600 s with and without recycling) is a
 transient: its figures are window means with their standard deviations. The steady states (the start-up
 marched until the relative accumulation per step stays below 1e-3, :mod:`reduced.gasifier1d.model`) are
 reported beside them and make the sensitivity table.
@@ -14,6 +18,7 @@ reported beside them and make the sensitivity table.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 import sys
 import time
@@ -27,12 +32,13 @@ from cdmelt.reduced.gasifier1d.params import GasifierParams, params_from_scene
 from cdmelt.reduced.gasifier1d.transient import branch
 from cdmelt.toolkit import particle_laws as pl
 from cdmelt.toolkit import refdata
-from cdmelt.toolkit.errors import CdmeltError
+from cdmelt.toolkit.errors import ConfigError
 from cdmelt.toolkit.gasmix import SPECIES
 from cdmelt.toolkit.scene import load_scene
 
 from .plotting import figure, save
-from .registry import CaseResult, case, check_below, check_true, reported
+from .registry import CaseResult, Check, case, check_below, check_true, reported
+from .studies import SWEEPS, StudyCase, run_study
 
 SCENE = Path(__file__).parent / "cases" / "gasifier.toml"
 MODEL = "cdmelt.reduced.gasifier1d"
@@ -43,20 +49,18 @@ LONG_T_END_S = 24000.0
 LONG_WINDOW_S = 4000.0
 LATE_T_END_S = 8600.0
 
-#: assumed parameters and the values the sensitivity table tries (base values: the scene's)
-SENSITIVITY = (
-    ("main_tuyere_O2_mole_fraction", (0.25, 0.35)),
-    ("main_tuyere_blast_height_m", (0.0, 0.2)),
-    ("secondary_tuyere_Nm3_h", (0.0, 200.0)),
-    ("bottom_diameter_m", (0.8, 1.2)),
-    ("height_m", (3.0, 5.0)),
-    ("wall_htc_W_m2K", (0.0, 10.0)),
-    ("liquid_slag_viscosity_Pa_s", (2.5, 100.0)),
-    ("bed_particle_conductivity_W_mK", (0.25, 4.0)),
-    ("bed_emissivity", (0.7, 1.0)),
-)
+SENSITIVITY_SWEEP = "gasifier_sensitivity.toml"
+"""The sweep file (validation/cases/sweeps) of the sensitivity study: the base case and each assumed parameter
+at two values, one at a time, as scene keys."""
+SHAFT_SIZE_KEYS = {"geometry.size_m.0": "bottom_diameter_m", "geometry.size_m.1": "top_diameter_m",
+                   "geometry.size_m.2": "height_m"}
+"""The GasifierParams field each element of a shaft scene's ``geometry.size_m`` sets (params_from_scene)."""
 SENSITIVITY_QUANTITIES = ("slag_tap_T_K", "slag_tap_kg_h", "holdup_liquid_kg", "gas_T_bottom_K", "gas_T_bed_surface_K",
                           "gas_T_freeboard_K", "gas_T_exit_K", "bed_surface_m", "X_exit_CO", "X_exit_H2")
+SENSITIVITY_COLUMNS = ["parameter", "value", "steady", "t_steady_s", "residual", "wall_s",
+                       *(f for q in SENSITIVITY_QUANTITIES for f in (q, q + "_std")), "diagnostic"]
+"""Columns of gasifier_sensitivity.csv: t_steady_s is the time the criterion was met (the last simulated time
+if it was not), residual the one it judged last, wall_s the steady solve's (start included)."""
 
 
 def base_params(**changes) -> GasifierParams:
@@ -264,56 +268,91 @@ def gasifier_long_run(out: Path) -> CaseResult:
     return res
 
 
+def sensitivity_parameter(key: str) -> str:
+    """The :class:`GasifierParams` field a scene key of the sensitivity sweep sets (as
+    :func:`reduced.gasifier1d.params.params_from_scene` reads the scene): ``gasifier.<field>`` is that field,
+    ``geometry.size_m.0/1/2`` the bottom diameter, top diameter and height of the shaft."""
+    section, _, rest = key.partition(".")
+    if section == "gasifier" and rest in {f.name for f in dataclasses.fields(GasifierParams)}:
+        return rest
+    if key in SHAFT_SIZE_KEYS:
+        return SHAFT_SIZE_KEYS[key]
+    raise ConfigError(f"gasifier sensitivity: scene key {key!r} sets no GasifierParams field; allowed: "
+                      f"gasifier.<field> or {', '.join(SHAFT_SIZE_KEYS)}")
+
+
+def sensitivity_row(c: StudyCase) -> tuple[dict, Check]:
+    """The table row (:data:`SENSITIVITY_COLUMNS`) and the reported check of one case of the sensitivity sweep:
+    the parameter it changes (``base``: none), its value, the steady state's outcome and the
+    :data:`SENSITIVITY_QUANTITIES` (mean and std over the judged steps) from its ``summary.json``; a failed
+    case (the run stopped: its one-line error names the term and the cell) is a row with steady False and the
+    error as its diagnostic."""
+    if len(c.values) > 1:
+        raise ConfigError(f"gasifier sensitivity: case {c.label!r} sets {len(c.values)} scene keys "
+                          f"({', '.join(c.values)}); a one-at-a-time case sets at most one")
+    if c.values:
+        (key, v), = c.values.items()
+        name = sensitivity_parameter(key)
+    else:
+        name, v = "base", None
+    row = {"parameter": name, "value": "" if v is None else v, "diagnostic": ""}
+    if c.status != "done":
+        row.update(steady=False, wall_s="" if c.wall_s is None else round(c.wall_s, 1), diagnostic=c.error)
+        return row, reported(f"{name} = {v}: stopped", MODEL, math.nan, c.error)
+    m = c.summary["metrics"]
+    converged = bool(m["steady_converged"])
+    row.update(steady=converged, t_steady_s=float(m["steady_t_s"]) if converged else float(c.summary["sim_time_s"]),
+               residual=float(f"{c.metric('steady_criterion_residual'):.3g}"), wall_s=round(m["steady_wall_s"], 1))
+    for q in SENSITIVITY_QUANTITIES:
+        row[q], row[q + "_std"] = (math.nan if x is None else float(x) for x in m[q])
+    return row, reported(f"{name} = {v}: slag tap T [K]", MODEL, row["slag_tap_T_K"], "sensitivity (no reference)")
+
+
 @case("gasifier_sensitivity", "Slagging gasifier: sensitivity to the assumed parameters", suite="full",
       scenes=("gasifier.toml",), models=(MODEL,))
-def gasifier_sensitivity(out: Path) -> CaseResult:
+def gasifier_sensitivity(out: Path, workers: int = 1, labels=None) -> CaseResult:
+    """The cases of :data:`SENSITIVITY_SWEEP` through the sweep engine into ``out`` (a folder per case,
+    ``sweep.csv``; a case done before with the same scene is not run again), then ``gasifier_sensitivity.csv``
+    from their summaries. ``workers``: 1 runs the cases here, more on a local Dask cluster; ``labels``: only
+    these cases (default all)."""
     res = CaseResult("gasifier_sensitivity", "Slagging gasifier: sensitivity to each assumed parameter")
     res.setup = ("each run from its relaxed start (reduced.gasifier1d.model) to its steady state (accumulation "
                  f"over {WINDOW_STEPS} steps < steady_tol of the throughput, at most steady_t_max_s), metrics "
-                 "over those steps; one "
-                 "parameter changed at a time from the scene's values")
-    t0 = time.perf_counter()
+                 "over those steps; one parameter changed at a time from the scene's values: the cases of the "
+                 f"sweep {SENSITIVITY_SWEEP} (runner gasifier_steady; folders and sweep.csv here)")
     out.mkdir(parents=True, exist_ok=True)
-    fields = ["parameter", "value", "steady", "t_steady_s", "residual", "wall_s"]
-    fields += [f for q in SENSITIVITY_QUANTITIES for f in (q, q + "_std")] + ["diagnostic"]
+    cases = run_study(SWEEPS / SENSITIVITY_SWEEP, out, labels=labels, workers=workers, allow_failed=True)
     with open(out / "gasifier_sensitivity.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=fields)
+        w = csv.DictWriter(fh, fieldnames=SENSITIVITY_COLUMNS)
         w.writeheader()
-        for name, values in (("base", (None,)),) + SENSITIVITY:
-            for v in values:
-                change = {} if v is None else {name: v}
-                row = {"parameter": name, "value": "" if v is None else v, "diagnostic": ""}
-                t_run = time.perf_counter()
-                try:
-                    r, st = g1d.run_steady(base_params(**change), start=STEADY_START,
-                                           criterion=STEADY_CRITERION)
-                except CdmeltError as exc:      # a run that stops names the term and the cell: a result too
-                    row.update(steady=False, wall_s=round(time.perf_counter() - t_run, 1), diagnostic=str(exc))
-                    res.checks.append(reported(f"{name} = {v}: stopped", MODEL, math.nan, str(exc)))
-                else:
-                    row.update(steady=st.converged, t_steady_s=st.t_steady_s if st.converged else r.shaft.t_s,
-                               residual=float(f"{st.residual:.3g}"), wall_s=round(st.wall_time_s, 1))
-                    for q in SENSITIVITY_QUANTITIES:
-                        row[q], row[q + "_std"] = r.metrics[q]
-                    res.checks.append(reported(f"{name} = {v}: slag tap T [K]", MODEL, row["slag_tap_T_K"],
-                                               "sensitivity (no reference)"))
-                w.writerow(row)
-                fh.flush()
-    res.wall_s[MODEL] = time.perf_counter() - t0
-    res.notes.append("table: gasifier_sensitivity.csv")
+        for c in cases:
+            row, check = sensitivity_row(c)
+            w.writerow(row)
+            res.checks.append(check)
+    res.wall_s[MODEL] = sum(c.wall_s for c in cases if c.wall_s is not None)
+    res.notes.append("table: gasifier_sensitivity.csv; wall time: the cases' own, summed (case.json)")
     return res
 
 
 def main(argv) -> None:
-    which = {"recycling": gasifier_recycling, "long": gasifier_long_run, "sensitivity": gasifier_sensitivity}
-    fn = which[argv[1]]
-    out = Path(argv[2]) if len(argv) > 2 else Path("results") / f"gasifier_{argv[1]}"
-    res = fn(out)
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="python -m cdmelt.validation.cases_gasifier", description=__doc__.split("\n")[0])
+    parser.add_argument("which", choices=("recycling", "long", "sensitivity"))
+    parser.add_argument("out", nargs="?", type=Path, help="output folder (default results/gasifier_<which>)")
+    parser.add_argument("--workers", type=int, default=1, help="sensitivity: Dask worker processes (1: here)")
+    parser.add_argument("--labels", nargs="+", help="sensitivity: only these cases of the sweep file")
+    args = parser.parse_args(argv[1:])
+    out = args.out if args.out is not None else Path("results") / f"gasifier_{args.which}"
+    if args.which == "sensitivity":
+        res = gasifier_sensitivity(out, workers=args.workers, labels=args.labels)
+    else:
+        res = {"recycling": gasifier_recycling, "long": gasifier_long_run}[args.which](out)
     print(res.title, f"wall {sum(res.wall_s.values()):.1f} s")
     for c in res.checks:
         ref = "" if c.reference is None else f" (ref {c.reference:g})"
         print(f"  [{c.kind}] {c.quantity}: {c.value:.6g}{ref} {c.tolerance} -- {c.source}")
-    if argv[1] == "sensitivity":
+    if args.which == "sensitivity":
         print((out / "gasifier_sensitivity.csv").read_text())
 
 

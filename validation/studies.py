@@ -6,7 +6,8 @@ and model: :func:`cdmelt.sweep.case_hash`; the code's version is not in it, so a
 after a change of the models keeps the earlier results of its cases). The cases run one after the other
 in the suite's process (``workers = 1``, the sweep's synchronous mode) or on a local Dask cluster of
 ``workers`` processes. A failed case raises :class:`StudyError` naming it, so the validation case is
-reported as crashed, as it is when a model run inside it raises.
+reported as crashed, as it is when a model run inside it raises; with ``allow_failed`` (a study in which a
+run that stops is a result) the failed cases are returned with their status and one-line error instead.
 
 What a study compares is read back from each case's ``summary.json`` (floats written in full, so a value
 equals the one the run computed) and, for plots, ``timeseries.csv`` (ten significant digits).
@@ -33,12 +34,17 @@ class StudyError(CdmeltError):
 
 @dataclass(frozen=True)
 class StudyCase:
-    """One finished case of a study: label, design values (key -> value), folder and ``summary.json``."""
+    """One case of a study: label, design values (key -> value), folder, ``summary.json`` (empty for a failed
+    case), status (``done`` or ``failed``), the one-line error of a failed case and the case's wall time [s]
+    (``case.json``: the runner's call, None where the worker could not record it)."""
 
     label: str
     values: dict
     folder: Path
     summary: dict
+    status: str = "done"
+    error: str = ""
+    wall_s: float | None = None
 
     def metric(self, *path: str) -> float:
         """A number of ``summary.json``'s metrics by its key path; NaN for null (an event not reached)."""
@@ -56,13 +62,15 @@ class StudyCase:
 
 
 def run_study(sweep_file: str | Path, out: str | Path, model: str | None = None, runner: str | None = None,
-              labels=None, workers: int = 1, fixed: tuple[str, ...] = ()) -> list[StudyCase]:
+              labels=None, workers: int = 1, fixed: tuple[str, ...] = (), allow_failed: bool = False) -> list[StudyCase]:
     """Run the cases of ``sweep_file`` into ``out`` (``out/<label>``, ``out/sweep.csv``) and return them in
     the sweep file's order. ``model``: the model to run instead of the sweep file's (one of
     :data:`cdmelt.sweep.design.MODELS`); ``runner``: the runner instead of the sweep file's (one of
     :data:`cdmelt.sweep.runner.RUNNERS`); ``labels``: only the cases with these labels (default all);
     ``workers``: 1 runs the cases here, more on a local cluster; ``fixed``: overrides put before every case's
-    own (e.g. ``outputs.fields=false``: a study that reads only the summaries writes no profiles)."""
+    own (e.g. ``outputs.fields=false``: a study that reads only the summaries writes no profiles);
+    ``allow_failed``: return failed cases (status ``failed``, their error, an empty summary) instead of raising
+    :class:`StudyError` (a case not run, ``pending``, raises either way)."""
     from cdmelt.sweep import load_sweep, run_sweep
     from cdmelt.sweep.design import MODELS
     from cdmelt.sweep.runner import RUNNERS, read_summary
@@ -92,11 +100,15 @@ def run_study(sweep_file: str | Path, out: str | Path, model: str | None = None,
         result = run_sweep(sweep, out, progress=False, in_process=True)
     else:
         result = run_sweep(sweep, out, progress=False, workers=workers)
+    accepted = ("done", "failed") if allow_failed else ("done",)
     for row in result.rows:
-        if row["status"] != "done":
+        if row["status"] not in accepted:
             raise StudyError(f"study {Path(sweep_file).name}: case {row['label']!r} is {row['status']}"
                              + (f": {row['error']}" if row.get("error") else ""))
-    return [StudyCase(c.label, dict(c.values), result.out / c.label, read_summary(result.out / c.label))
+    rows = {row["label"]: row for row in result.rows}
+    return [StudyCase(c.label, dict(c.values), result.out / c.label,
+                      read_summary(result.out / c.label) if rows[c.label]["status"] == "done" else {},
+                      rows[c.label]["status"], rows[c.label].get("error") or "", rows[c.label].get("wall_s"))
             for c in sweep.cases]
 
 

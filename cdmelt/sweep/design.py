@@ -164,8 +164,42 @@ def _explicit(sets, scene_data) -> list[Case]:
         for o in ov:
             parts, v = parse_override(o)
             values[".".join(parts)] = v
-        cases.append(Case(_label(str(s.get("label", f"set{i:03d}"))), tuple(ov), values))
+        cases.append(Case(_label(str(s.get("label", f"set{i:03d}"))), _element_overrides(ov, scene_data), values))
     return cases
+
+
+def _plain_array(scene_data: dict, parts: list[str], key: str) -> list | None:
+    """The scene's array at ``parts`` if it is a plain one (no tables), else None."""
+    try:
+        node = _lookup(scene_data, parts, key)
+    except ConfigError:
+        return None
+    return node if isinstance(node, list) and not any(isinstance(x, dict) for x in node) else None
+
+
+def _element_overrides(overrides: list[str], scene_data: dict) -> tuple[str, ...]:
+    """``overrides`` as given, but those of one element of a plain array of the scene (``geometry.size_m.0=0.8``)
+    gathered into one override of the whole array (the other elements the scene's) where the first of them
+    stands: the scene loader sets fields of tables, not elements of arrays."""
+    items: list = []                    # an override as given, or the key of a gathered array
+    arrays: dict[str, list] = {}
+    for o in overrides:
+        parts, v = parse_override(o)
+        parent = ".".join(parts[:-1])
+        if parts[-1].isdigit() and parent not in arrays:
+            current = _plain_array(scene_data, parts[:-1], o)
+            if current is not None:
+                arrays[parent] = list(current)
+                items.append(("array", parent))
+        if parts[-1].isdigit() and parent in arrays:
+            idx = int(parts[-1])
+            if idx >= len(arrays[parent]):
+                raise ConfigError(f"sweep: override {o!r}: index {idx} is out of range ({len(arrays[parent])} "
+                                  "elements)")
+            arrays[parent][idx] = v
+        else:
+            items.append(("as given", o))
+    return tuple(f"{x}={_format_value(arrays[x])}" if kind == "array" else x for kind, x in items)
 
 
 def _grid(grid: dict, scene_data) -> list[Case]:

@@ -167,7 +167,10 @@ def run_steady(params: GasifierParams, shaft: Shaft | None = None, scene=None, s
     """March ``shaft`` (default: a new one, :func:`reduced.gasifier1d.model.starting_shaft` with ``start``) to
     the steady state (``criterion`` with ``params.steady_tol``, for at most ``params.steady_t_max_s`` of
     marching, as :func:`reduced.gasifier1d.model.solve_steady`); metrics over the steps the criterion judged
-    (``SETTLE_STEPS`` or ``WINDOW_STEPS``); the wall time includes the start."""
+    (``SETTLE_STEPS`` or ``WINDOW_STEPS``), with the march's outcome (``steady_converged``, ``steady_t_s``: nan
+    if not converged, ``steady_steps``, ``steady_start_steps``, ``steady_wall_s``, ``steady_criterion``,
+    ``steady_criterion_residual``: the residual the criterion judged last, :attr:`SteadyState.residual`); the
+    wall time includes the start."""
     t0 = time.perf_counter()
     sh = shaft if shaft is not None else starting_shaft(params, start)
     start_steps = sh.steps if shaft is None else 0
@@ -179,7 +182,8 @@ def run_steady(params: GasifierParams, shaft: Shaft | None = None, scene=None, s
                                         f"{st.residual:.3g} ({criterion}; tolerance {params.steady_tol:.1g})"]
     r = _result(sh, series, st.settle_steps * params.dt_s * (1.0 - 1e-9), scene, t0, warnings)
     r.metrics.update(steady_converged=st.converged, steady_t_s=st.t_steady_s, steady_steps=st.steps,
-                     steady_start_steps=start_steps, steady_wall_s=st.wall_time_s, steady_criterion=criterion)
+                     steady_start_steps=start_steps, steady_wall_s=st.wall_time_s, steady_criterion=criterion,
+                     steady_criterion_residual=st.residual)
     return r, st
 
 
