@@ -281,6 +281,11 @@ def sensitivity_parameter(key: str) -> str:
                       f"gasifier.<field> or {', '.join(SHAFT_SIZE_KEYS)}")
 
 
+def _number(x) -> float:
+    """A number of summary.json as a float: NaN for null (JSON has no NaN) or missing."""
+    return math.nan if x is None else float(x)
+
+
 def sensitivity_row(c: StudyCase) -> tuple[dict, Check]:
     """The table row (:data:`SENSITIVITY_COLUMNS`) and the reported check of one case of the sensitivity sweep:
     the parameter it changes (``base``: none), its value, the steady state's outcome and the
@@ -302,9 +307,9 @@ def sensitivity_row(c: StudyCase) -> tuple[dict, Check]:
     m = c.summary["metrics"]
     converged = bool(m["steady_converged"])
     row.update(steady=converged, t_steady_s=float(m["steady_t_s"]) if converged else float(c.summary["sim_time_s"]),
-               residual=float(f"{c.metric('steady_criterion_residual'):.3g}"), wall_s=round(m["steady_wall_s"], 1))
+               residual=float(f"{_number(m.get('steady_criterion_residual')):.3g}"), wall_s=round(m["steady_wall_s"], 1))
     for q in SENSITIVITY_QUANTITIES:
-        row[q], row[q + "_std"] = (math.nan if x is None else float(x) for x in m[q])
+        row[q], row[q + "_std"] = (_number(x) for x in m[q])
     return row, reported(f"{name} = {v}: slag tap T [K]", MODEL, row["slag_tap_T_K"], "sensitivity (no reference)")
 
 
