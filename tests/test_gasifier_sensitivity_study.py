@@ -2,8 +2,9 @@
 GasifierParams of the scene with exactly its one parameter changed, a failed case is a row (with
 ``allow_failed``) and not a crash, and the table's figures are those of a direct ``run_steady`` call.
 
-The first tests take seconds (scenes only, the lumped ice sphere); the comparison with the direct runs is
-slow (four steady solves of the gasifier from the relaxed start, a few minutes on two cores).
+The first tests take seconds (scenes only, the lumped ice sphere); the comparison with the direct runs makes
+four steady solves of the gasifier from the relaxed start (about 13 s on two shared cores once its numba
+kernels are compiled and cached, as by the other gasifier tests).
 """
 
 import csv
@@ -98,7 +99,6 @@ def _csv_rows(path: Path) -> list[dict]:
         return list(csv.DictReader(fh))
 
 
-@pytest.mark.slow
 def test_the_study_table_holds_what_run_steady_computes_for_the_same_parameters(tmp_path):
     """Two cases (the base and the wall loss doubled) through the validation case on the sweep engine and by a
     direct run_steady call with the study's start and criterion: every figure of the table is the same number
