@@ -91,10 +91,12 @@ def reduced_cell(sh, i: int) -> dict:
     return out
 
 
-def run_full(sh, steps: int, cells: int, speed: str) -> list[dict]:
-    """The full column's cells (mean over the last 10 steps) after ``steps`` steps at S = 1; ``speed``
-    'full' (as the model takes it) or '1d' (the main-tuyere cell's parcels on the 1D's superficial speed)."""
-    parts, _info = column_from_shaft(sh, dt_s=0.01, moving=True, solids_time_factor=1.0)
+def run_full(sh, steps: int, cells: int, speed: str, solids_s: float = 0.0, factor: float = 1000.0):
+    """The full column's cells (mean over the last 10 steps of ``steps`` at S = 1), after ``solids_s`` of
+    solids' time at S = ``factor`` from the 1D state (0: on the 1D's particles); ``speed`` 'full' (as the
+    model takes it) or '1d' (the main-tuyere cell's parcels on the 1D's superficial speed, in both parts).
+    Returns the cells' terms and the census of their particles."""
+    parts, _info = column_from_shaft(sh, dt_s=0.01, moving=True, solids_time_factor=factor if solids_s else 1.0)
     bed = ReactingBed(parts)
     g = parts.grid
     A = g.h[0] * g.h[1]
@@ -123,6 +125,9 @@ def run_full(sh, steps: int, cells: int, speed: str) -> list[dict]:
         captured.update(T=f.T_K.ravel().copy(), Y=f.Y.reshape(f.Y.shape[0], -1).copy())
         apply(grid, st, exchange)
 
+    while bed.solids_time_s < solids_s - 1e-9:
+        bed.step()
+    parts.solids_time_factor = 1.0
     bedmod.apply_to_gas = apply_probe
     rows = []
     try:
@@ -166,7 +171,42 @@ def run_full(sh, steps: int, cells: int, speed: str) -> list[dict]:
     finally:
         bedmod.apply_to_gas = apply
     last = rows
-    return [{key: float(np.mean([r[i][key] for r in last])) for key in last[0][i]} for i in range(cells)]
+    return ([{key: float(np.mean([r[i][key] for r in last])) for key in last[0][i]} for i in range(cells)],
+            census(bed, cells))
+
+
+def census(bed: ReactingBed, cells: int) -> list[dict]:
+    """Per cell and class: particle count, char and ash [kg], count-mean T [K] of the full column."""
+    p, S = bed.particles, bed.law_state_array()
+    W = bed.kernel.matrix(p.x).tocsr()
+    out = []
+    for i in range(cells):
+        sel = np.asarray(W[:, i].todense()).ravel() > 0
+        row = {}
+        for c, name in enumerate(("msw", "coal", "slag")):
+            m = sel & (p.cls == c)
+            n = p.n_p[m]
+            row[name] = (float(n.sum()), float((n * S[m, pl.CHAR]).sum()), float((n * S[m, pl.ASH]).sum()),
+                         float((n * S[m, pl.STATE_T_K]).sum() / n.sum()) if n.sum() > 0 else float("nan"))
+        out.append(row)
+    return out
+
+
+def reduced_census(sh, cells: int) -> list[dict]:
+    spread, _s, _b = sh.column.spread(sh.grid, sh.params.bed_voidage)
+    out = []
+    for i in range(cells):
+        row = {}
+        for c, name in enumerate(("msw", "coal", "slag")):
+            N = T = ch = ash = 0.0
+            for q in np.flatnonzero(spread.cell == i):
+                n = float(sh.column.counts[int(spread.layer[q]), c]) * float(spread.weight[q])
+                s = sh.column.states[c][int(spread.layer[q])]
+                if n > 0 and s[:pl.N_MASSES].sum() > 0:
+                    N, T, ch, ash = N + n, T + n * s[pl.STATE_T_K], ch + n * s[pl.CHAR], ash + n * s[pl.ASH]
+            row[name] = (N, ch, ash, T / N if N > 0 else float("nan"))
+        out.append(row)
+    return out
 
 
 def main(argv=None):
@@ -174,19 +214,29 @@ def main(argv=None):
     ap.add_argument("--shaft", default="/tmp/shaft_1m.pkl", help="a pickled steady 1D Shaft")
     ap.add_argument("--steps", type=int, default=60)
     ap.add_argument("--cells", type=int, default=3)
+    ap.add_argument("--solids-s", type=float, default=0.0,
+                    help="solids' time [s] the full column runs at --solids-time-factor before the balance (0: none)")
+    ap.add_argument("--solids-time-factor", type=float, default=1000.0)
     args = ap.parse_args(argv)
     with open(args.shaft, "rb") as fh:
         sh = pickle.load(fh)
-    full = run_full(sh, args.steps, args.cells, "full")
-    matched = run_full(sh, args.steps, args.cells, "1d")
+    full, c_full = run_full(sh, args.steps, args.cells, "full", args.solids_s, args.solids_time_factor)
+    matched, c_matched = run_full(sh, args.steps, args.cells, "1d", args.solids_s, args.solids_time_factor)
+    c_red = reduced_census(sh, args.cells)
+    where = (f"after {args.solids_s:g} s of solids' time at S = {args.solids_time_factor:g}" if args.solids_s
+             else "on the 1D's particles")
     for i in range(args.cells):
         red = reduced_cell(sh, i)
-        print(f"\ncell {i} ({sh.grid.z_lo_m[i]:.3f}-{sh.grid.z_hi_m[i]:.3f} m; kW unless stated)")
+        print(f"\ncell {i} ({sh.grid.z_lo_m[i]:.3f}-{sh.grid.z_hi_m[i]:.3f} m; kW unless stated; full {where})")
         print(f"| {'term':34s} | {'1D':>9s} | {'full':>9s} | {'full, 1D speed':>14s} |")
         print(f"|{'-' * 36}|{'-' * 11}|{'-' * 11}|{'-' * 16}|")
         for key in red:
             print(f"| {key:34s} | {red[key]:9.3f} | {full[i][key]:9.3f} | {matched[i][key]:14.3f} |")
-    return red, full, matched
+        for name in ("msw", "coal", "slag"):
+            cells = [f"{n:7.0f} / {ch:6.2f} / {a:6.2f} / {T:6.0f}" for n, ch, a, T in
+                     (c[i][name] for c in (c_red, c_full, c_matched))]
+            print(f"| {name + ': count / char kg / ash kg / T':34s} | " + " | ".join(cells) + " |")
+    return full, matched
 
 
 if __name__ == "__main__":
