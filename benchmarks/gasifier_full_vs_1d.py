@@ -37,6 +37,16 @@ RESULTS = ROOT / "benchmarks" / "results"
 WATCH = (0, 1, 2, 3, 10, -1)
 
 
+def steady_1d_shaft(diameter_m: float):
+    """The 1D gasifier of ``gasifier.toml`` on a cylinder of ``diameter_m`` marched to its steady state:
+    (shaft, `SteadyState`, wall time [s])."""
+    t0 = time.perf_counter()
+    prm = params_from_scene(load_scene(ROOT / "validation" / "cases" / "gasifier.toml"),
+                            bottom_diameter_m=diameter_m, top_diameter_m=diameter_m)
+    reduced, steady = run_steady(prm)
+    return reduced.shaft, steady, time.perf_counter() - t0
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--dt", type=float, default=0.01, help="fluid step of the full column [s]")
@@ -44,12 +54,7 @@ def main(argv=None):
     ap.add_argument("--diameter", type=float, default=1.0, help="shaft diameter, bottom and top [m]")
     ap.add_argument("--out", type=Path, default=RESULTS / "gasifier_full_vs_1d")
     args = ap.parse_args(argv)
-    t0 = time.perf_counter()
-    prm = params_from_scene(load_scene(ROOT / "validation" / "cases" / "gasifier.toml"),
-                            bottom_diameter_m=args.diameter, top_diameter_m=args.diameter)
-    reduced, steady = run_steady(prm)
-    sh = reduced.shaft
-    wall_1d = time.perf_counter() - t0
+    sh, steady, wall_1d = steady_1d_shaft(args.diameter)
     parts, info = column_from_shaft(sh, dt_s=args.dt)
     bed = ReactingBed(parts)
     n_steps = int(round(args.t_end / args.dt))

@@ -28,10 +28,8 @@ import numpy as np
 from cdmelt.fullmodel.gasifier.bed import ReactingBed
 from cdmelt.fullmodel.gasifier.from_reduced import column_from_shaft
 from cdmelt.fullmodel.gasifier.run import exit_gas
-from cdmelt.reduced.gasifier1d.params import params_from_scene
-from cdmelt.reduced.gasifier1d.run import run_steady
 from cdmelt.toolkit.gasmix import SPECIES
-from cdmelt.toolkit.scene import load_scene
+from gasifier_full_vs_1d import steady_1d_shaft
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
@@ -89,12 +87,7 @@ def main(argv=None):
     ap.add_argument("--diameter", type=float, default=1.0, help="shaft diameter, bottom and top [m]")
     ap.add_argument("--out", type=Path, default=RESULTS / "gasifier_full_vs_1d_moving")
     args = ap.parse_args(argv)
-    t0 = time.perf_counter()
-    prm = params_from_scene(load_scene(ROOT / "validation" / "cases" / "gasifier.toml"),
-                            bottom_diameter_m=args.diameter, top_diameter_m=args.diameter)
-    reduced, steady = run_steady(prm)
-    sh = reduced.shaft
-    wall_1d = time.perf_counter() - t0
+    sh, steady, wall_1d = steady_1d_shaft(args.diameter)
     parts, info = column_from_shaft(sh, dt_s=args.dt, moving=True, solids_time_factor=args.solids_time_factor)
     bed = ReactingBed(parts, log=print)
     t1 = time.perf_counter()
