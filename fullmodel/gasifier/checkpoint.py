@@ -59,6 +59,7 @@ def save(bed: ReactingBed, out_dir: Path, rows: list, columns: list[str], scene,
             "feed": None if bed.feed_state is None else [bed.feed_state.step, bed.feed_state.time_s],
             "ledger": {"stores": led.stores, "initial": led.initial, "flows": led.flows, "steps": led.steps},
             "max_closure": bed.max_closure, "counts": bed.counts, "worst": bed.worst, "timers": bed.timers,
+            "solids_time_s": bed.solids_time_s, "fluid_stored": bed.fluid_stored,
             "scene": checkpoint.scene_record(scene)}
     return checkpoint.write_npz(Path(out_dir) / CHECKPOINT, data, info)
 
@@ -106,6 +107,8 @@ def restore(bed: ReactingBed, folder: Path, scene, columns: list[str], log=None)
                                                                                  led["flows"], led["steps"])
     bed.max_closure, bed.counts, bed.worst, bed.timers = (info["max_closure"], info["counts"], info["worst"],
                                                           info["timers"])
+    bed.solids_time_s = float(info.get("solids_time_s", st.time_s))
+    bed.fluid_stored = info.get("fluid_stored") or bed._fluid_stored(bed.ledger.stores)
     return [list(r) for r in arrays["rows"]], float(info["wall_time_s"])
 
 
