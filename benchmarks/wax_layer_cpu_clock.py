@@ -2,7 +2,7 @@
 and summary ``timers_s``) on the process CPU clock, ``time.process_time``, instead of the wall clock.
 
 With ``NUMBA_NUM_THREADS=1`` (and ``--threads 1``) the DEM timer is then the CPU time the DEM took, not the share
-of a core that other processes on the machine left it; for A/B comparisons on a shared machine. The columns keep
+of a core that other processes on the machine left it; for A/B comparisons beside other work. The columns keep
 their names; a restart adds to the restored wall-clock timers. Run:
 
 ``NUMBA_NUM_THREADS=1 PYTHONPATH=. python benchmarks/wax_layer_cpu_clock.py OUT --threads 1 [cases_wax_layer options]``

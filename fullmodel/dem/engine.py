@@ -207,7 +207,7 @@ class Engine:
 
         ``c_end`` (N,): each particle's contact factor c = contact radius over its solid's radius = 1 - s
         (s its `Particles.softening_shrinkage`) at the end, in (0, 1 - s]. Before the k-th of the next
-        steps the factor is c0 + (c_end - c0) k / n (c0 = 1 - s now; c_end at the last): s = 1 - c,
+        steps the factor is c0 + (c_end - c0) k / n (c0 = 1 - s at the call; c_end at the last): s = 1 - c,
         never below the s it has, and the radius and moment of inertia follow as `Particles` derives
         them (mass and solid volume stay). The steps run in `run`, in the chunked kernels, across runs
         and list rebuilds; a new schedule replaces what is left of an old one. Returns nothing.
