@@ -248,24 +248,32 @@ def _poly_nb(T, T_mid, high, low):
 
 
 @njit(cache=True)
+def _newton_step_nb(h_target, T, w, T_mid, high, low, f, dT):
+    """Residual f = h(T) - h_target and Newton step dT = -f / c_p of every cell at T, into ``f`` and ``dT``
+    (``w``: Y_i R_i, species summed in order)."""
+    hp, cpp = _poly_nb(T, T_mid, high, low)
+    for c in range(T.shape[0]):
+        sh, sc = w[0, c] * hp[0, c], w[0, c] * cpp[0, c]
+        for i in range(1, w.shape[0]):
+            sh += w[i, c] * hp[i, c]
+            sc += w[i, c] * cpp[i, c]
+        f[c] = sh * T[c] - h_target[c]
+        dT[c] = -f[c] / sc
+
+
+@njit(cache=True)
 def _bracketed_newton_nb(h_target, T, w, lo, hi, T_mid, high, low, rtol, max_iterations):
     """The bracketed Newton iteration of `NasaThermo.temperature_K` on flat cells (``w``: Y_i R_i, (n_species,
     cells)): the same operations in the same order as its numpy form (species summed in order); returns the
     last iterate T and its Newton step dT."""
-    n, ns = T.shape[0], w.shape[0]
+    n = T.shape[0]
     T = T.copy()
     below, above = np.full(n, lo), np.full(n, hi)
     f, dT = np.empty(n), np.empty(n)
     for _ in range(max_iterations):
-        hp, cpp = _poly_nb(T, T_mid, high, low)
+        _newton_step_nb(h_target, T, w, T_mid, high, low, f, dT)
         converged = True
         for c in range(n):
-            sh, sc = w[0, c] * hp[0, c], w[0, c] * cpp[0, c]
-            for i in range(1, ns):
-                sh += w[i, c] * hp[i, c]
-                sc += w[i, c] * cpp[i, c]
-            f[c] = sh * T[c] - h_target[c]
-            dT[c] = -f[c] / sc
             if not abs(dT[c]) <= rtol * T[c]:
                 converged = False
         if converged:
@@ -277,12 +285,5 @@ def _bracketed_newton_nb(h_target, T, w, lo, hi, T_mid, high, low, rtol, max_ite
                 below[c] = T[c]
             T_new = T[c] + dT[c]
             T[c] = T_new if (T_new > below[c]) and (T_new < above[c]) else 0.5 * (below[c] + above[c])
-    hp, cpp = _poly_nb(T, T_mid, high, low)
-    for c in range(n):
-        sh, sc = w[0, c] * hp[0, c], w[0, c] * cpp[0, c]
-        for i in range(1, ns):
-            sh += w[i, c] * hp[i, c]
-            sc += w[i, c] * cpp[i, c]
-        f[c] = sh * T[c] - h_target[c]
-        dT[c] = -f[c] / sc
+    _newton_step_nb(h_target, T, w, T_mid, high, low, f, dT)
     return T, dT
