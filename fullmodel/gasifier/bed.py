@@ -49,6 +49,8 @@ FLUID_STORES = ("gas", "liquid", "pending_melt", "pending_heat")
 """Accounts that advance in the fluids' time (`ReactingBedParts.solids_time_factor`); 'particles' is the solids'."""
 FLUID_FLOWS = ("tuyeres", "wall_loss", "gas_in", "gas_out", "gas_defect", "slag_tap", "liquid_defect")
 """Ledger flows through the fluids' boundaries and schemes, integrated over the fluid step."""
+SOLID_FLOWS = ("feed", "discarded", "left_domain", "solids_renewed")
+"""Ledger flows of the solids, integrated over the solids' step."""
 UPTAKE_ITERATIONS = 6
 """Re-runs of the particle laws on scaled partial pressures before an overdrawn cell stops the run."""
 EXPLICIT_LIMIT = 1.0
@@ -523,6 +525,10 @@ class ReactingBed:
         """The step's flows in the solids' time (`ReactingBedParts.solids_time_factor` S): the fluids' flows
         S times, and -(S - 1) times the fluids' change of store as the flow 'fluid_time_scaling'."""
         S = self.parts.solids_time_factor
+        unknown = sorted(set(flows) - set(FLUID_FLOWS) - set(SOLID_FLOWS))
+        if unknown:
+            raise ConfigError(f"reacting bed: ledger flows {unknown} are neither fluids' nor solids' flows: "
+                              f"solids_time_factor = {S!r} cannot scale them (allowed: 1)")
         now = self._fluid_stored(stores)
         out = {k: ({q: S * v for q, v in amounts.items()} if k in FLUID_FLOWS else amounts)
                for k, amounts in flows.items()}
