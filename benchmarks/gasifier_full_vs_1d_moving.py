@@ -10,11 +10,19 @@ a pseudo-transient path whose steady state is that of S = 1), so that the solids
 Steady state (stated criterion): the means over the last ``--window`` seconds of solids' time and over
 the window before it differ by less than 5 mm in bed surface, 10 K in the gas temperature at the main
 tuyeres and at the exit, and 0.005 in every exit mole fraction. The run stops there or at ``--t-end``
-(solids' time). Written: ``OUT.json`` (both models' numbers and the criterion), ``OUT_history.csv``.
+(solids' time). With ``--liquid-window`` W the melt must be steady too: over the last W seconds of fluid
+time and the W before, the mean hold-up differs by less than 1 % and the tapped slag's temperature by
+less than 10 K (the melt drains on the fluid's time). Written: ``OUT.json`` (both models' numbers and the
+criterion), ``OUT_history.csv``.
 
 Usage::
 
     python benchmarks/gasifier_full_vs_1d_moving.py [--solids-time-factor 100] [--dt 0.01] [--t-end 6000]
+        [--liquid-start empty|reduced] [--liquid-window 10]
+
+From empty the melt fills the column on the fluid's time, about 15 min of it for the scene's hold-up;
+``--liquid-start reduced`` starts the slag phase from the 1D hold-up (`column_from_shaft`'s
+``liquid_from_reduced``), so that it only relaxes to the full model's own.
 """
 from __future__ import annotations
 
@@ -35,9 +43,12 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 COLUMNS = (["t_solids_s", "t_fluid_s", "bed_surface_m", "n_parcels", "gas_T_main_tuyeres_K", "gas_T_exit_K"]
            + [f"exit_X_{s}" for s in SPECIES] + ["liquid_mass_kg", "liquid_T_tap_cell_K", "slag_tapped_kg",
-                                                 "worst_ledger_closure", "wall_s"])
+                                                 "slag_tapped_enthalpy_J", "worst_ledger_closure", "wall_s"])
 TOLERANCE = {"bed_surface_m": 0.005, "gas_T_main_tuyeres_K": 10.0, "gas_T_exit_K": 10.0,
              **{f"exit_X_{s}": 0.005 for s in SPECIES}}
+LIQUID_TOLERANCE = {"held_fraction": 0.01, "tap_T_K": 10.0}
+"""The melt's steady criterion over two windows of fluid time: the mean hold-up differs by less than 1 % of
+itself, the tapped slag's temperature by less than 10 K."""
 
 
 def record(bed: ReactingBed, wall_s: float) -> list[float]:
@@ -46,10 +57,12 @@ def record(bed: ReactingBed, wall_s: float) -> list[float]:
     liquid = st.fields[1]
     m_l = float((liquid.alpha * st.phases[1].rho_kg_m3).sum() * bed.parts.grid.cell_volume_m3)
     T_l = float(st.temperature_K(1).ravel()[0]) if liquid.alpha.ravel()[0] > 0 else float("nan")
-    tapped = -bed.ledger.flows.get("slag_tap", {}).get("mass_kg", 0.0)
+    tap = bed.ledger.flows.get("slag_tap", {})
+    tapped = -tap.get("mass_kg", 0.0)
+    H_tapped = -tap.get("energy_J", 0.0) - bed.liquid_offset_J_kg * tapped   # the liquid phase's own h
     return ([bed.solids_time_s, st.time_s, bed.parts.engine.bed_surface_m, len(bed.particles),
              float(st.fields[0].T_K.ravel()[0]), T_exit] + [float(x) for x in X_exit]
-            + [m_l, T_l, tapped, max(bed.max_closure.values()), wall_s])
+            + [m_l, T_l, tapped, H_tapped, max(bed.max_closure.values()), wall_s])
 
 
 def window_means(rows: list, window_s: float) -> tuple[dict, dict] | None:
@@ -65,16 +78,48 @@ def window_means(rows: list, window_s: float) -> tuple[dict, dict] | None:
             {k: float(a[before, i].mean()) for k, i in cols.items()})
 
 
-def liquid_trend(rows: list, window_s: float) -> dict:
-    """The melt held in the column over the last window: its growth per second of fluid time and per second
-    of solids' time, and what the tap let out over the window [kg] (a steady melt neither grows nor stops
-    reaching the tap)."""
+def liquid_trend(rows: list, window_s: float, slag) -> dict:
+    """The melt over the last window of solids' time: the mass held in the column and its growth per second
+    of fluid time; what the tap let out in the ledger's (solids') time [kg] and as a rate [kg/h] (the
+    ledger counts the fluids' flows S times, so this is the tap's true rate); the temperature of the
+    tapped slag (its enthalpy over its mass, ``slag`` the liquid phase). A steady melt neither grows
+    nor stops reaching the tap."""
     a = np.array(rows)
     last = a[:, 0] > a[-1, 0] - window_s
-    t_f, m_l, tapped = (a[last, COLUMNS.index(k)] for k in ("t_fluid_s", "liquid_mass_kg", "slag_tapped_kg"))
+    t_s, t_f, m_l, tapped, H = (a[last, COLUMNS.index(k)] for k in ("t_solids_s", "t_fluid_s", "liquid_mass_kg",
+                                                                     "slag_tapped_kg", "slag_tapped_enthalpy_J"))
     slope = float(np.polyfit(t_f, m_l, 1)[0]) if last.sum() > 1 else float("nan")
-    return {"held_kg": float(m_l[-1]), "growth_kg_per_fluid_s": slope,
-            "tapped_over_window_kg": float(tapped[-1] - tapped[0]), "window_fluid_s": float(t_f[-1] - t_f[0])}
+    dm, dH, dt = float(tapped[-1] - tapped[0]), float(H[-1] - H[0]), float(t_s[-1] - t_s[0])
+    return {"held_kg": float(m_l[-1]), "held_at_window_start_kg": float(m_l[0]), "growth_kg_per_fluid_s": slope,
+            "tapped_over_window_kg": dm, "tap_rate_kg_h": dm / dt * 3600.0 if dt > 0 else float("nan"),
+            "tap_T_K": float(slag.temperature_K(dH / dm)) if dm > 0 else float("nan"),
+            "window_fluid_s": float(t_f[-1] - t_f[0])}
+
+
+def liquid_windows(rows: list, window_fluid_s: float, slag) -> tuple[dict, dict] | None:
+    """The melt over the last two windows of fluid time: the mean hold-up [kg] and the tapped slag's
+    temperature [K] (its enthalpy over its mass) in each, or None while the history is shorter."""
+    a = np.array(rows)
+    t_f = a[:, COLUMNS.index("t_fluid_s")]
+    if t_f[-1] - t_f[0] < 2.0 * window_fluid_s:
+        return None
+    out = []
+    for lo, hi in ((t_f[-1] - window_fluid_s, t_f[-1]), (t_f[-1] - 2.0 * window_fluid_s, t_f[-1] - window_fluid_s)):
+        w = (t_f >= lo) & (t_f <= hi)
+        m, H = (a[w, COLUMNS.index(k)] for k in ("slag_tapped_kg", "slag_tapped_enthalpy_J"))
+        dm = float(m[-1] - m[0])
+        out.append({"held_kg": float(a[w, COLUMNS.index("liquid_mass_kg")].mean()),
+                    "tap_T_K": float(slag.temperature_K((H[-1] - H[0]) / dm)) if dm > 0 else float("nan")})
+    return out[0], out[1]
+
+
+def liquid_steady(windows) -> bool:
+    """`LIQUID_TOLERANCE` met by the two windows of `liquid_windows`."""
+    if windows is None:
+        return False
+    last, before = windows
+    return (abs(last["held_kg"] - before["held_kg"]) < LIQUID_TOLERANCE["held_fraction"] * last["held_kg"]
+            and abs(last["tap_T_K"] - before["tap_T_K"]) < LIQUID_TOLERANCE["tap_T_K"])
 
 
 def main(argv=None):
@@ -85,13 +130,20 @@ def main(argv=None):
     ap.add_argument("--window", type=float, default=500.0, help="steady-state window of solids' time [s]")
     ap.add_argument("--record-every", type=float, default=5.0, help="history interval of solids' time [s]")
     ap.add_argument("--diameter", type=float, default=1.0, help="shaft diameter, bottom and top [m]")
+    ap.add_argument("--liquid-start", choices=("empty", "reduced"), default="empty",
+                    help="the slag phase at the start: empty, or the 1D steady hold-up per cell")
+    ap.add_argument("--liquid-window", type=float, default=None,
+                    help="with it, the steady state also needs the melt steady over two windows of this much "
+                         "fluid time [s] (`LIQUID_TOLERANCE`)")
     ap.add_argument("--out", type=Path, default=RESULTS / "gasifier_full_vs_1d_moving")
     args = ap.parse_args(argv)
     sh, steady, wall_1d = steady_1d_shaft(args.diameter)
-    parts, info = column_from_shaft(sh, dt_s=args.dt, moving=True, solids_time_factor=args.solids_time_factor)
+    parts, info = column_from_shaft(sh, dt_s=args.dt, moving=True, solids_time_factor=args.solids_time_factor,
+                                    liquid_from_reduced=args.liquid_start == "reduced")
     bed = ReactingBed(parts, log=print)
     t1 = time.perf_counter()
-    rows, steady_at, means = [], None, None
+    rows, steady_at, means, melt = [], None, None, None
+    slag = parts.state.phases[1]
     next_record = 0.0
     while bed.solids_time_s < args.t_end:
         bed.step()
@@ -99,12 +151,16 @@ def main(argv=None):
             rows.append(record(bed, time.perf_counter() - t1))
             next_record += args.record_every
             means = window_means(rows, args.window)
-            if means is not None and all(abs(means[0][k] - means[1][k]) < tol for k, tol in TOLERANCE.items()):
+            if args.liquid_window is not None:
+                melt = liquid_windows(rows, args.liquid_window, slag)
+            if (means is not None and all(abs(means[0][k] - means[1][k]) < tol for k, tol in TOLERANCE.items())
+                    and (args.liquid_window is None or liquid_steady(melt))):
                 steady_at = bed.solids_time_s
                 break
             if len(rows) % 20 == 0:
                 print(f"t_solids = {bed.solids_time_s:.0f} s, bed surface {rows[-1][2]:.3f} m, "
-                      f"T tuyeres {rows[-1][4]:.0f} K, wall {rows[-1][-1]:.0f} s", flush=True)
+                      f"T tuyeres {rows[-1][4]:.0f} K, melt held {rows[-1][COLUMNS.index('liquid_mass_kg')]:.2f} kg, "
+                      f"wall {rows[-1][-1]:.0f} s", flush=True)
     wall_full = time.perf_counter() - t1
     last = means[0] if means is not None else dict(zip(COLUMNS, rows[-1]))
     X_1d = sh.gas.X_out[-1] / sh.gas.X_out[-1].sum()
@@ -113,6 +169,8 @@ def main(argv=None):
                       **{f"exit_X_{s}": float(X_1d[i]) for i, s in enumerate(SPECIES)}}
     result = {
         "shaft_diameter_m": args.diameter, "dt_s": args.dt, "solids_time_factor": args.solids_time_factor,
+        "liquid_start": args.liquid_start, "liquid_window_fluid_s": args.liquid_window,
+        "liquid_tolerance": LIQUID_TOLERANCE, "full_liquid_windows": melt,
         "window_s": args.window, "tolerance": TOLERANCE, "steady": steady_at is not None,
         "steady_at_solids_time_s": steady_at, "solids_time_s": bed.solids_time_s, "fluid_time_s": parts.state.time_s,
         "reduced_steady_converged": bool(steady.converged), "reduced_wall_s": wall_1d, "full_wall_s": wall_full,
@@ -121,7 +179,9 @@ def main(argv=None):
         "difference": {k: last[k] - reduced_values[k] for k in reduced_values},
         "reduced_tap_T_K": float(sh.liquid.tap_T_K), "reduced_liquid_holdup_kg": float(
             np.sum(sh.liquid.holdup.ash_kg) + np.sum(sh.liquid.holdup.char_kg)),
-        "full_liquid": liquid_trend(rows, args.window), "full_last_row": dict(zip(COLUMNS, rows[-1])),
+        "reduced_tap_rate_kg_h": 3600.0 * float(sh.liquid.tap_ash_kg_s + sh.liquid.tap_char_kg_s),
+        "full_liquid": liquid_trend(rows, args.window, parts.state.phases[1]),
+        "full_last_row": dict(zip(COLUMNS, rows[-1])),
         "fluid_time_scaling": bed.ledger.flows.get("fluid_time_scaling"), "counts": bed.counts,
         "worst_explicit_ratios": bed.worst, "timers_s": bed.timers,
     }

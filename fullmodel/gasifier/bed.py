@@ -95,6 +95,9 @@ class ReactingBedParts:
     radiation: object | None = None
     """`dem.radiation.RadiationData` of the bed's particle-particle radiation between cells (None: off)."""
     chemistry_threads: int = 1
+    liquid_components_kg: np.ndarray | None = None
+    """Component masses (`particle_laws` slots, (N_MASSES,)) [kg] of the melt that ``state``'s slag phase holds
+    at the start; None: the slag phase starts empty. Their sum must be the phase's mass."""
     solids_time_factor: float = 1.0
     """S [-], >= 1: per fluid step dt the solids (particle laws, feed, radiation) advance by S dt while the gas
     and the melt advance by dt and receive the parcels' exchange as rates, 1/S of what the parcels gave over
@@ -155,7 +158,7 @@ class ReactingBed:
             given = parts.wall_loss.area_m2
             self.wall_area_m2 = lateral_wall_area_m2(g) if given is None else np.asarray(given, float).reshape(g.shape)
         self.liquid_offset_J_kg = self._liquid_offset() if self.three else 0.0
-        self.liquid_components_kg = np.zeros(N_MASSES)
+        self.liquid_components_kg = self._start_liquid_components()
         self.pending_melt = PendingMelt()
         self.pending_heat = (np.zeros((0, 3)), np.zeros(0))   # positions and energy for the gas [J]
         self.heat_src = CellSources(g)
@@ -189,6 +192,24 @@ class ReactingBed:
 
     def _class_id(self):
         return self.particles.cls.astype(np.int64)
+
+    def _start_liquid_components(self) -> np.ndarray:
+        """The melt's component masses at the start (``ReactingBedParts.liquid_components_kg``), checked
+        against the slag phase's mass."""
+        given = self.parts.liquid_components_kg
+        held = phase_inventory(self.parts.grid, self.parts.state, 1)[0] if self.three else 0.0
+        if given is None:
+            if held > 0.0:
+                raise ConfigError(f"reacting bed: the slag phase holds {held:.6g} kg at the start but "
+                                  "liquid_components_kg is not given (allowed: components summing to that mass)")
+            return np.zeros(N_MASSES)
+        comps = np.asarray(given, float)
+        if comps.shape != (N_MASSES,) or not np.all(np.isfinite(comps)) or comps.min() < 0.0:
+            raise ConfigError(f"reacting bed: liquid_components_kg = {given!r}; need {N_MASSES} finite masses >= 0")
+        if not np.isclose(comps.sum(), held, rtol=1e-9, atol=1e-12):
+            raise ConfigError(f"reacting bed: liquid_components_kg sums to {comps.sum():.9g} kg, the slag phase "
+                              f"holds {held:.9g} kg (allowed: equal to 1e-9)")
+        return comps.copy()
 
     def _liquid_offset(self) -> float:
         """Absolute enthalpy of the melt per kg less the liquid phase's own h, both at the slag solidus [J/kg]."""

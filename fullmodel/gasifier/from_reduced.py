@@ -60,15 +60,18 @@ class FixedParcels:
 
 
 def column_from_shaft(shaft, dt_s: float = 0.01, hold_solids: bool = False, moving: bool = False,
-                      solids_time_factor: float = 1.0, layer_interval_s: float | None = None
-                      ) -> tuple[ReactingBedParts, dict]:
+                      solids_time_factor: float = 1.0, layer_interval_s: float | None = None,
+                      liquid_from_reduced: bool = False) -> tuple[ReactingBedParts, dict]:
     """The full model's column of a 1D ``shaft`` (`reduced.gasifier1d.transient.Shaft`) and what was left
     out building it ({'left_out_mass_kg', 'bed_mass_kg', 'parcels'}). ``hold_solids``: every parcel keeps
     its 1D state (`ReactingBedParts.hold_solids`); off by default, since a snapshot's cohort whose law acts
     within one 1D step (a devolatilizing MSW layer) would then release at its instantaneous rate for ever,
     far above the steady bed's average. ``moving``: the parcels descend as a plug at the 1D bed's voidage
     and the 1D feed enters every ``layer_interval_s`` of solids' time (default the 1D step), with
-    ``solids_time_factor`` (`ReactingBedParts.solids_time_factor`)."""
+    ``solids_time_factor`` (`ReactingBedParts.solids_time_factor`). ``liquid_from_reduced``: the slag phase
+    starts with the 1D hold-up of each cell (its ash and char, at the 1D liquid's temperature, the gas's
+    where a cell holds none), at rest; else it starts empty. The melt then relaxes from the 1D hold-up
+    instead of filling the column on the fluid's time (about holdup / melt rate: 15 min for the scene's)."""
     if moving and hold_solids:
         raise ConfigError("moving = True with hold_solids = True: a held bed does not move (allowed: one of them)")
     prm, g1 = shaft.params, shaft.grid
@@ -126,6 +129,9 @@ def column_from_shaft(shaft, dt_s: float = 0.01, hold_solids: bool = False, movi
     f.Y = np.moveaxis(Y, -1, 0).reshape((len(SPECIES),) + grid.shape).copy()
     f.h_J_kg = gas.ideal_gas.thermo.enthalpy_J_kg(f.T_K, f.Y)
     f.rho_kg_m3 = gas.ideal_gas.density_kg_m3(f.T_K, f.Y)
+    liquid_components = None
+    if liquid_from_reduced:
+        liquid_components = _liquid_from_shaft(shaft, state, grid)
     main_Y, air_Y = (composition.mass_fraction_table({"O2": x, "N2": 1.0 - x}, "mole", key) for x, key in
                      ((prm.main_tuyere_O2_mole_fraction, "main_tuyere_O2_mole_fraction"),
                       (prm.secondary_air_O2_mole_fraction, "secondary_air_O2_mole_fraction")))
@@ -154,12 +160,35 @@ def column_from_shaft(shaft, dt_s: float = 0.01, hold_solids: bool = False, movi
     parts = ReactingBedParts(grid=grid, solver=solver, state=state, engine=engine, law_states=states,
                              law_settings=settings, dt_s=dt_s, dem_substeps=1, kernel="cell", gas_sources=sources,
                              feed=feed, solids_time_factor=solids_time_factor,
+                             liquid_components_kg=liquid_components,
                              wall_loss=WallLoss(prm.wall_htc_W_m2K, prm.ambient_T_K,
                                                 np.asarray(g1.wall_area_m2, float).reshape(grid.shape)),
                              film_diffusion=prm.film_diffusion, hold_solids=hold_solids,
                              radiation=(radiation_data(prm.bed_emissivity, prm.bed_particle_conductivity_W_mK)
                                         if prm.bed_conduction else None))
     return parts, {"left_out_mass_kg": left_out, "bed_mass_kg": bed, "parcels": len(d)}
+
+
+def _liquid_from_shaft(shaft, state, grid) -> np.ndarray:
+    """Put the 1D shaft's liquid hold-up into ``state``'s slag phase (fraction and enthalpy per cell);
+    returns the melt's component masses [kg] (`particle_laws` slots)."""
+    held = shaft.holdup
+    if shaft.liquid is None:
+        raise ConfigError("liquid_from_reduced = True but the 1D shaft has no liquid state yet: step it first")
+    m_kg = np.asarray(held.mass_kg(), float)
+    slag, f = state.phases[1], state.fields[1]
+    alpha = m_kg / (slag.rho_kg_m3 * grid.cell_volume_m3)
+    if np.any(alpha >= 1.0):
+        i = int(np.argmax(alpha))
+        raise ConfigError(f"liquid_from_reduced: the 1D hold-up of cell {i} ({m_kg[i]:.6g} kg) fills the cell "
+                          f"(fraction {alpha[i]:.6g}, allowed < 1)")
+    T = np.asarray(shaft.liquid.T_K, float)
+    T = np.where(np.isfinite(T) & (m_kg > 0.0), T, state.fields[0].T_K.ravel())
+    f.alpha = alpha.reshape(grid.shape)
+    f.h_J_kg = np.asarray(slag.enthalpy_J_kg(T), float).reshape(grid.shape)
+    comps = np.zeros(pl.N_MASSES)
+    comps[pl.ASH], comps[pl.CHAR] = float(np.sum(held.ash_kg)), float(np.sum(held.char_kg))
+    return comps
 
 
 __all__ = ["FixedParcels", "column_from_shaft"]
