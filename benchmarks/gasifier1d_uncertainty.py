@@ -22,36 +22,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from cdmelt.validation.uncertainty import (GEOMETRY_NAMES, OBSERVED_TAP_K, OBSERVED_TAP_UNC_K, OUTPUTS, chart, load,
+                                           ranking, summarise)
+
 ROOT = Path(__file__).resolve().parents[1]
 SWEEP = ROOT / "validation" / "cases" / "sweeps" / "gasifier_uncertainty.toml"
 RESULTS = ROOT / "benchmarks" / "results"
-OUTPUTS = ("slag_tap_T_K", "bed_surface_m", "gas_T_exit_K", "gas_T_bottom_K", "slag_tap_kg_h",
-           "holdup_liquid_kg", "X_exit_CO", "X_exit_H2", "X_exit_CO2", "X_exit_H2O", "X_exit_CH4", "X_exit_N2",
-           "X_exit_O2")
-#: thesis §6.4 (ref. 161): observed slag outlet temperature
-OBSERVED_TAP_K, OBSERVED_TAP_UNC_K = 1638.0, 43.0
-
-
-def load(folders: list[Path]) -> pd.DataFrame:
-    frames = []
-    for f in folders:
-        t = pd.read_csv(f / "sweep.csv", keep_default_na=False, na_values=[""])
-        t.insert(0, "sweep", f.name)
-        frames.append(t)
-    return pd.concat(frames, ignore_index=True)
-
-
-def inputs_of(table: pd.DataFrame) -> list[str]:
-    return [c for c in table.columns if c.startswith(("gasifier.", "geometry."))]
-
-
-GEOMETRY_NAMES = {"geometry.size_m.0": "geometry.bottom_diameter_m", "geometry.size_m.1": "geometry.top_diameter_m",
-                  "geometry.size_m.2": "geometry.height_m"}
-
-
-def expand_geometry(table: pd.DataFrame) -> pd.DataFrame:
-    """The shaft's array elements (``geometry.size_m.0`` ...) under the names of what they are."""
-    return table.rename(columns=GEOMETRY_NAMES)
 
 
 def ranges_table(sweep_file: Path) -> list[str]:
@@ -79,7 +55,7 @@ def cells_of(sweep_stems: list[str]) -> set[int]:
     cells = set()
     for stem in sweep_stems:
         sweep = load_sweep(SWEEP.parent / f"{stem}.toml")
-        scene_cells = load_scene(sweep.scene).numerics.gasifier_cells
+        scene_cells = load_scene(sweep.scene_path).numerics.gasifier_cells
         for c in sweep.cases:
             set_here = [o.split("=", 1)[1] for o in c.overrides if o.startswith("numerics.gasifier_cells=")]
             cells.add(int(set_here[-1]) if set_here else scene_cells)
@@ -114,56 +90,23 @@ def discretisation_note(sweep_stems: list[str], band_width_K: float) -> str:
 
 
 def analyse(folders: list[Path], wall_s: float | None = None, command: str = "", note: str = "") -> str:
-    from scipy.stats import spearmanr
-
-    from cdmelt.validation.plotting import figure, save
-
-    table = expand_geometry(load(folders))
-    inputs = inputs_of(table)
+    s = summarise(load(folders))
+    table, inputs, done, steady, failed = s.table, s.inputs, s.done, s.steady, s.failed
+    bands, rho, pval, rho_stop = s.bands, s.rho, s.pval, s.rho_stopped
     n_all = len(table)
-    done = table[table["status"] == "done"]
-    steady = done[done["steady_converged"].astype(str) == "True"]
-    failed = table[table["status"] == "failed"]
     RESULTS.mkdir(parents=True, exist_ok=True)
     keep = ["sweep", "label", *inputs, "status", "steady_converged", "wall_s", *OUTPUTS, "error"]
     table[[c for c in keep if c in table]].to_csv(RESULTS / "gasifier1d_uncertainty.csv", index=False)
-    outs = [o for o in OUTPUTS if o in steady]
-    bands = {o: np.percentile(steady[o].astype(float), [5, 50, 95]) for o in outs}
-    rho = pd.DataFrame(index=inputs, columns=outs, dtype=float)
-    pval = pd.DataFrame(index=inputs, columns=outs, dtype=float)
-    for i in inputs:
-        for o in outs:
-            r = spearmanr(steady[i].astype(float), steady[o].astype(float))
-            rho.loc[i, o], pval.loc[i, o] = r.statistic, r.pvalue
+    outs = list(bands)
     sp = rho.copy()
     sp.columns = [f"rho_{o}" for o in outs]
     sp = sp.join(pval.rename(columns={o: f"p_{o}" for o in outs}))
     sp.index.name = "input"
     sp.to_csv(RESULTS / "gasifier1d_uncertainty_spearman.csv", float_format="%.4g")
-    rank = rho["slag_tap_T_K"].abs().sort_values(ascending=False)
-    ran = table[table["status"].isin(["done", "failed"])]
-    stopped = (ran["status"] == "failed").astype(float)
-    rho_stop = {i: spearmanr(ran[i].astype(float), stopped).statistic if stopped.any() else float("nan")
-                for i in inputs}
-
-    fig, (ax1, ax2) = figure(ncols=2)
+    rank = ranking(s)
+    chart(s, RESULTS, "gasifier1d_uncertainty.png")
     tap = steady["slag_tap_T_K"].astype(float)
-    ax1.hist(tap, bins=16, color="0.5")
     lo, _med, hi = bands["slag_tap_T_K"]
-    ax1.axvspan(lo, hi, color="C0", alpha=0.25, label=f"model 5-95 %: {lo:.0f}-{hi:.0f} K")
-    ax1.axvspan(OBSERVED_TAP_K - OBSERVED_TAP_UNC_K, OBSERVED_TAP_K + OBSERVED_TAP_UNC_K, color="C3", alpha=0.25,
-                label=f"observed {OBSERVED_TAP_K:.0f} +- {OBSERVED_TAP_UNC_K:.0f} K")
-    ax1.set_xlabel("slag tap temperature [K]"), ax1.set_ylabel("cases"), ax1.legend(fontsize=7)
-    show = [o for o in ("slag_tap_T_K", "bed_surface_m", "X_exit_CO", "X_exit_H2", "gas_T_exit_K") if o in outs]
-    im = ax2.imshow(rho[show].to_numpy(dtype=float), cmap="RdBu_r", vmin=-1, vmax=1, aspect="auto")
-    ax2.set_xticks(range(len(show)), [s.replace("_K", "").replace("X_exit_", "X ") for s in show], rotation=45,
-                   fontsize=7, ha="right")
-    ax2.set_yticks(range(len(inputs)), [i.split(".")[-1] for i in inputs], fontsize=7)
-    for a in range(len(inputs)):
-        for b, o in enumerate(show):
-            ax2.text(b, a, f"{rho.loc[inputs[a], o]:.2f}", ha="center", va="center", fontsize=6)
-    fig.colorbar(im, ax=ax2, label="Spearman rank correlation")
-    save(fig, RESULTS, "gasifier1d_uncertainty.png")
 
     lines = ["# 1D gasifier: uncertainty of the ASSUMED inputs (Latin hypercube, steady states)", ""]
     if command:
@@ -195,7 +138,7 @@ def analyse(folders: list[Path], wall_s: float | None = None, command: str = "",
               "all cases that ran."), "",
               "| input | rho tap T | p | rho bed height | rho X_CO | rho X_H2 | rho stopped |",
               "|---|---|---|---|---|---|---|"]
-    for i in rank.index:
+    for i in rank:
         lines.append(f"| {i} | {rho.loc[i, 'slag_tap_T_K']:+.2f} | {pval.loc[i, 'slag_tap_T_K']:.2g} | "
                      f"{rho.loc[i, 'bed_surface_m']:+.2f} | {rho.loc[i, 'X_exit_CO']:+.2f} | "
                      f"{rho.loc[i, 'X_exit_H2']:+.2f} | {rho_stop[i]:+.2f} |")

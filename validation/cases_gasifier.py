@@ -37,7 +37,7 @@ from cdmelt.toolkit.gasmix import SPECIES
 from cdmelt.toolkit.scene import load_scene
 
 from .plotting import figure, save
-from .registry import CaseResult, Check, case, check_below, check_true, reported
+from .registry import CaseResult, Check, Table, case, check_below, check_true, reported
 from .studies import SWEEPS, StudyCase, run_study
 
 SCENE = Path(__file__).parent / "cases" / "gasifier.toml"
@@ -50,6 +50,7 @@ LONG_WINDOW_S = 4000.0
 LATE_T_END_S = 8600.0
 
 SENSITIVITY_SWEEP = "gasifier_sensitivity.toml"
+UNCERTAINTY_SWEEP = "gasifier_uncertainty.toml"
 """The sweep file (validation/cases/sweeps) of the sensitivity study: the base case and each assumed parameter
 at two values, one at a time, as scene keys."""
 SHAFT_SIZE_KEYS = {"geometry.size_m.0": "bottom_diameter_m", "geometry.size_m.1": "top_diameter_m",
@@ -336,6 +337,41 @@ def gasifier_sensitivity(out: Path, workers: int = 1, labels=None) -> CaseResult
             res.checks.append(check)
     res.wall_s[MODEL] = sum(c.wall_s for c in cases if c.wall_s is not None)
     res.notes.append("table: gasifier_sensitivity.csv; wall time: the cases' own, summed (case.json)")
+    return res
+
+
+@case("gasifier_uncertainty", "Slagging gasifier: uncertainty of the assumed inputs (Latin hypercube)", suite="full",
+      scenes=("gasifier.toml",), models=(MODEL,))
+def gasifier_uncertainty(out: Path, workers: int = 2) -> CaseResult:
+    """The Latin-hypercube cases of :data:`UNCERTAINTY_SWEEP` (256 steady states over stated ranges of twelve
+    ASSUMED inputs) through the sweep engine into ``out`` on ``workers`` local Dask workers (a case done
+    before with the same scene is not run again), then the 5-95 % bands over the steady cases, the
+    Spearman ranking of the inputs and their chart (`validation.uncertainty`)."""
+    from .uncertainty import OBSERVED_TAP_K, OBSERVED_TAP_UNC_K, chart, load, ranking, summarise
+
+    res = CaseResult("gasifier_uncertainty", "Slagging gasifier: uncertainty of the assumed inputs")
+    res.setup = (f"the sweep {UNCERTAINTY_SWEEP} (runner gasifier_steady, each case its steady state from the "
+                 "relaxed start); bands and correlations over the cases that reached it, so conditional on that")
+    run_study(SWEEPS / UNCERTAINTY_SWEEP, out, workers=workers, allow_failed=True)
+    s = summarise(load([out]))
+    res.plots.append(chart(s, out, "gasifier_uncertainty.png").name)
+    res.tables.append(Table("Bands over the steady cases", ["output", "5 %", "median", "95 %"],
+                            [[o, *(float(f"{v:.4g}") for v in b)] for o, b in s.bands.items()]))
+    res.tables.append(Table("Ranking by |Spearman rho| with the slag tap temperature",
+                            ["input", "rho tap T", "p", "rho bed surface", "rho stopped"],
+                            [[i, round(float(s.rho.loc[i, "slag_tap_T_K"]), 2),
+                              float(f"{s.pval.loc[i, 'slag_tap_T_K']:.2g}"),
+                              round(float(s.rho.loc[i, "bed_surface_m"]), 2), round(float(s.rho_stopped[i]), 2)]
+                             for i in ranking(s)]))
+    lo, med, hi = s.bands["slag_tap_T_K"]
+    source = f"{len(s.steady)} steady of {len(s.table)} cases; ranges ASSUMED ({UNCERTAINTY_SWEEP})"
+    observed = f"observed {OBSERVED_TAP_K:.0f} +- {OBSERVED_TAP_UNC_K:.0f} K (thesis §6.4, ref. 161)"
+    res.checks += [reported("slag tap T, 5 % of the steady cases [K]", MODEL, lo, source, note=observed),
+                   reported("slag tap T, median [K]", MODEL, med, source, note=observed),
+                   reported("slag tap T, 95 % of the steady cases [K]", MODEL, hi, source, note=observed),
+                   reported("cases stopped with a diagnostic", MODEL, len(s.failed), source)]
+    res.wall_s[MODEL] = float(s.table["wall_s"].astype(float).sum())
+    res.notes.append("wall time: the cases' own, summed (sweep.csv); bench analysis: benchmarks/gasifier1d_uncertainty.py")
     return res
 
 
