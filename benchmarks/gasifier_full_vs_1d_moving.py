@@ -113,13 +113,109 @@ def liquid_windows(rows: list, window_fluid_s: float, slag) -> tuple[dict, dict]
     return out[0], out[1]
 
 
-def liquid_steady(windows) -> bool:
-    """`LIQUID_TOLERANCE` met by the two windows of `liquid_windows`."""
+def liquid_steady(windows, tolerance: dict = LIQUID_TOLERANCE) -> bool:
+    """``tolerance`` (`LIQUID_TOLERANCE`'s keys) met by the two windows of `liquid_windows`."""
     if windows is None:
         return False
     last, before = windows
-    return (abs(last["held_kg"] - before["held_kg"]) < LIQUID_TOLERANCE["held_fraction"] * last["held_kg"]
-            and abs(last["tap_T_K"] - before["tap_T_K"]) < LIQUID_TOLERANCE["tap_T_K"])
+    return (abs(last["held_kg"] - before["held_kg"]) < tolerance["held_fraction"] * last["held_kg"]
+            and abs(last["tap_T_K"] - before["tap_T_K"]) < tolerance["tap_T_K"])
+
+
+def tap_relaxation(rows: list, slag, bin_fluid_s: float = 25.0) -> dict | None:
+    """An exponential h(t) = h_inf - B exp(-t / tau) fitted to the tapped slag's enthalpy per kg in bins of
+    ``bin_fluid_s`` of fluid time (the first bin left out: it holds the start's dump of the tap cell): its
+    tau [s of fluid time] and asymptote as a temperature, each with the fit's standard error. An
+    extrapolation of the relaxation, not a steady state reached; None while fewer than five bins."""
+    from scipy.optimize import curve_fit
+
+    a = np.array(rows)
+    t, m, H = (a[:, COLUMNS.index(k)] for k in ("t_fluid_s", "slag_tapped_kg", "slag_tapped_enthalpy_J"))
+    edges = np.arange(bin_fluid_s, t[-1] + 1e-9, bin_fluid_s)
+    t_mid, h = [], []
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        w = np.flatnonzero((t >= lo) & (t <= hi))
+        if len(w) > 1 and m[w[-1]] > m[w[0]]:
+            t_mid.append(0.5 * (lo + hi))
+            h.append((H[w[-1]] - H[w[0]]) / (m[w[-1]] - m[w[0]]))
+    if len(h) < 5:
+        return None
+    t_mid, h = np.array(t_mid), np.array(h)
+    model = lambda x, h_inf, B, tau: h_inf - B * np.exp(-x / tau)   # noqa: E731
+    try:
+        (h_inf, B, tau), cov = curve_fit(model, t_mid, h, p0=(h[-1], h[-1] - h[0], t_mid[-1] / 2), maxfev=20000)
+    except RuntimeError:
+        return None
+    err = np.sqrt(np.diag(cov))
+    cp = float(slag.cp_J_kgK)
+    return {"bins": len(h), "bin_fluid_s": bin_fluid_s, "tau_fluid_s": float(tau), "tau_se_fluid_s": float(err[2]),
+            "tap_T_inf_K": float(slag.temperature_K(np.array([h_inf]))[0]), "tap_T_inf_se_K": float(err[0] / cp),
+            "tap_T_last_bin_K": float(slag.temperature_K(np.array([h[-1]]))[0])}
+
+
+def write_result(args, sh, steady, wall_1d, bed, info, rows, means, melt, steady_at, wall_full,
+                 liquid_tolerance) -> dict:
+    """Both models' numbers and the criterion into ``args.out`` .json, the history beside it; returns them."""
+    last = means[0] if means is not None else dict(zip(COLUMNS, rows[-1]))
+    X_1d = sh.gas.X_out[-1] / sh.gas.X_out[-1].sum()
+    reduced_values = {"bed_surface_m": float(sh.bed_surface_m), "gas_T_main_tuyeres_K": float(sh.gas.T_out_K[0]),
+                      "gas_T_exit_K": float(sh.gas.T_out_K[-1]),
+                      **{f"exit_X_{s}": float(X_1d[i]) for i, s in enumerate(SPECIES)}}
+    result = {
+        "shaft_diameter_m": args.diameter, "dt_s": args.dt, "solids_time_factor": args.solids_time_factor,
+        "liquid_start": args.liquid_start, "liquid_window_fluid_s": args.liquid_window,
+        "liquid_tolerance": liquid_tolerance, "full_liquid_windows": melt,
+        "window_s": args.window, "tolerance": TOLERANCE, "steady": steady_at is not None,
+        "steady_at_solids_time_s": steady_at, "solids_time_s": bed.solids_time_s, "fluid_time_s": bed.parts.state.time_s,
+        "reduced_steady_converged": bool(steady.converged), "reduced_wall_s": wall_1d, "full_wall_s": wall_full,
+        "full_parcels_start": info["parcels"], "worst_ledger_closure": max(bed.max_closure.values()),
+        "full_last_window_mean": last, "reduced": reduced_values,
+        "difference": {k: last[k] - reduced_values[k] for k in reduced_values},
+        "reduced_tap_T_K": float(sh.liquid.tap_T_K), "reduced_liquid_holdup_kg": float(
+            np.sum(sh.liquid.holdup.ash_kg) + np.sum(sh.liquid.holdup.char_kg)),
+        "reduced_tap_rate_kg_h": 3600.0 * float(sh.liquid.tap_ash_kg_s + sh.liquid.tap_char_kg_s),
+        "full_liquid": liquid_trend(rows, args.window, bed.parts.state.phases[1]),
+        "full_last_row": dict(zip(COLUMNS, rows[-1])),
+        "tap_T_relaxation_fit": tap_relaxation(rows, bed.parts.state.phases[1]),
+        "fluid_time_scaling": bed.ledger.flows.get("fluid_time_scaling"), "counts": bed.counts,
+        "worst_explicit_ratios": bed.worst, "timers_s": bed.timers,
+    }
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    np.savetxt(args.out.with_name(args.out.name + "_history.csv"), np.array(rows), delimiter=",",
+               header=",".join(COLUMNS), comments="", fmt="%.6g")
+    args.out.with_suffix(".json").write_text(json.dumps(result, indent=2, default=float))
+    return result
+
+
+def plot_melt(out: Path, bin_fluid_s: float = 25.0) -> Path:
+    """``OUT_melt.png`` from ``OUT.json`` and its history: the melt held in the column and the tapped slag's
+    temperature (per bin of fluid time) against the 1D steady state's."""
+    from cdmelt.fullmodel.fluids import FluidPhase
+    from cdmelt.fullmodel.gasifier.build import SLAG_CP_J_KGK, SLAG_K_W_MK
+    from cdmelt.validation.plotting import figure, save
+
+    result = json.loads(out.with_suffix(".json").read_text())
+    a = np.loadtxt(out.with_name(out.name + "_history.csv"), delimiter=",", skiprows=1, ndmin=2)
+    t, held, m, H = (a[:, COLUMNS.index(k)] for k in ("t_fluid_s", "liquid_mass_kg", "slag_tapped_kg",
+                                                      "slag_tapped_enthalpy_J"))
+    slag = FluidPhase("slag", 1.0, 1.0, SLAG_CP_J_KGK, SLAG_K_W_MK)   # only its h(T) is used
+    edges = np.arange(bin_fluid_s, t[-1] + 1e-9, bin_fluid_s)
+    t_bin, T_bin = [], []
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        w = np.flatnonzero((t >= lo) & (t <= hi))
+        if len(w) > 1 and m[w[-1]] > m[w[0]]:
+            t_bin.append(0.5 * (lo + hi))
+            T_bin.append(float(slag.temperature_K(np.array([(H[w[-1]] - H[w[0]]) / (m[w[-1]] - m[w[0]])]))[0]))
+    fig, (ax1, ax2) = figure(ncols=2)
+    ax1.plot(t, held, color="C0", label="full column")
+    ax1.axhline(result["reduced_liquid_holdup_kg"], color="k", ls="--", label="1D steady")
+    ax1.set_xlabel("fluid time [s]"), ax1.set_ylabel("melt held in the column [kg]"), ax1.legend(fontsize=7)
+    ax2.plot(t_bin, T_bin, "o-", color="C3", ms=3, label=f"full column, tapped slag per {bin_fluid_s:g} s")
+    ax2.axhline(result["reduced_tap_T_K"], color="k", ls="--", label="1D steady tap")
+    ax2.set_xlabel("fluid time [s]"), ax2.set_ylabel("slag tap temperature [K]"), ax2.legend(fontsize=7)
+    name = out.name + "_melt.png"
+    save(fig, out.parent, name)
+    return out.parent / name
 
 
 def main(argv=None):
@@ -135,8 +231,17 @@ def main(argv=None):
     ap.add_argument("--liquid-window", type=float, default=None,
                     help="with it, the steady state also needs the melt steady over two windows of this much "
                          "fluid time [s] (`LIQUID_TOLERANCE`)")
+    ap.add_argument("--liquid-tap-tolerance", type=float, default=LIQUID_TOLERANCE["tap_T_K"],
+                    help="the melt's criterion: the tapped slag's temperature between the two windows [K]")
+    ap.add_argument("--write-every", type=int, default=0,
+                    help="also write OUT.json and the history every this many records (0: at the end only)")
     ap.add_argument("--out", type=Path, default=RESULTS / "gasifier_full_vs_1d_moving")
+    ap.add_argument("--plot", action="store_true", help="only draw OUT_melt.png from OUT.json and its history")
     args = ap.parse_args(argv)
+    if args.plot:
+        print(plot_melt(args.out))
+        return None
+    liquid_tolerance = dict(LIQUID_TOLERANCE, tap_T_K=args.liquid_tap_tolerance)
     sh, steady, wall_1d = steady_1d_shaft(args.diameter)
     parts, info = column_from_shaft(sh, dt_s=args.dt, moving=True, solids_time_factor=args.solids_time_factor,
                                     liquid_from_reduced=args.liquid_start == "reduced")
@@ -154,41 +259,18 @@ def main(argv=None):
             if args.liquid_window is not None:
                 melt = liquid_windows(rows, args.liquid_window, slag)
             if (means is not None and all(abs(means[0][k] - means[1][k]) < tol for k, tol in TOLERANCE.items())
-                    and (args.liquid_window is None or liquid_steady(melt))):
+                    and (args.liquid_window is None or liquid_steady(melt, liquid_tolerance))):
                 steady_at = bed.solids_time_s
                 break
+            if args.write_every and len(rows) % args.write_every == 0:
+                write_result(args, sh, steady, wall_1d, bed, info, rows, means, melt, None, time.perf_counter() - t1,
+                             liquid_tolerance)
             if len(rows) % 20 == 0:
                 print(f"t_solids = {bed.solids_time_s:.0f} s, bed surface {rows[-1][2]:.3f} m, "
                       f"T tuyeres {rows[-1][4]:.0f} K, melt held {rows[-1][COLUMNS.index('liquid_mass_kg')]:.2f} kg, "
                       f"wall {rows[-1][-1]:.0f} s", flush=True)
-    wall_full = time.perf_counter() - t1
-    last = means[0] if means is not None else dict(zip(COLUMNS, rows[-1]))
-    X_1d = sh.gas.X_out[-1] / sh.gas.X_out[-1].sum()
-    reduced_values = {"bed_surface_m": float(sh.bed_surface_m), "gas_T_main_tuyeres_K": float(sh.gas.T_out_K[0]),
-                      "gas_T_exit_K": float(sh.gas.T_out_K[-1]),
-                      **{f"exit_X_{s}": float(X_1d[i]) for i, s in enumerate(SPECIES)}}
-    result = {
-        "shaft_diameter_m": args.diameter, "dt_s": args.dt, "solids_time_factor": args.solids_time_factor,
-        "liquid_start": args.liquid_start, "liquid_window_fluid_s": args.liquid_window,
-        "liquid_tolerance": LIQUID_TOLERANCE, "full_liquid_windows": melt,
-        "window_s": args.window, "tolerance": TOLERANCE, "steady": steady_at is not None,
-        "steady_at_solids_time_s": steady_at, "solids_time_s": bed.solids_time_s, "fluid_time_s": parts.state.time_s,
-        "reduced_steady_converged": bool(steady.converged), "reduced_wall_s": wall_1d, "full_wall_s": wall_full,
-        "full_parcels_start": info["parcels"], "worst_ledger_closure": max(bed.max_closure.values()),
-        "full_last_window_mean": last, "reduced": reduced_values,
-        "difference": {k: last[k] - reduced_values[k] for k in reduced_values},
-        "reduced_tap_T_K": float(sh.liquid.tap_T_K), "reduced_liquid_holdup_kg": float(
-            np.sum(sh.liquid.holdup.ash_kg) + np.sum(sh.liquid.holdup.char_kg)),
-        "reduced_tap_rate_kg_h": 3600.0 * float(sh.liquid.tap_ash_kg_s + sh.liquid.tap_char_kg_s),
-        "full_liquid": liquid_trend(rows, args.window, parts.state.phases[1]),
-        "full_last_row": dict(zip(COLUMNS, rows[-1])),
-        "fluid_time_scaling": bed.ledger.flows.get("fluid_time_scaling"), "counts": bed.counts,
-        "worst_explicit_ratios": bed.worst, "timers_s": bed.timers,
-    }
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    np.savetxt(args.out.with_name(args.out.name + "_history.csv"), np.array(rows), delimiter=",",
-               header=",".join(COLUMNS), comments="", fmt="%.6g")
-    args.out.with_suffix(".json").write_text(json.dumps(result, indent=2, default=float))
+    result = write_result(args, sh, steady, wall_1d, bed, info, rows, means, melt, steady_at,
+                          time.perf_counter() - t1, liquid_tolerance)
     print(json.dumps({k: result[k] for k in ("steady", "steady_at_solids_time_s", "difference", "full_wall_s")},
                      default=float))
     return result
