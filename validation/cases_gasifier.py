@@ -50,9 +50,10 @@ LONG_WINDOW_S = 4000.0
 LATE_T_END_S = 8600.0
 
 SENSITIVITY_SWEEP = "gasifier_sensitivity.toml"
-UNCERTAINTY_SWEEP = "gasifier_uncertainty.toml"
 """The sweep file (validation/cases/sweeps) of the sensitivity study: the base case and each assumed parameter
 at two values, one at a time, as scene keys."""
+UNCERTAINTY_SWEEP = "gasifier_uncertainty.toml"
+"""The sweep file of the uncertainty study: a seeded Latin hypercube over stated ranges of the assumed inputs."""
 SHAFT_SIZE_KEYS = {"geometry.size_m.0": "bottom_diameter_m", "geometry.size_m.1": "top_diameter_m",
                    "geometry.size_m.2": "height_m"}
 """The GasifierParams field each element of a shaft scene's ``geometry.size_m`` sets (params_from_scene)."""
