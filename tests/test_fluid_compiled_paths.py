@@ -120,30 +120,10 @@ def test_nasa_polynomials_and_temperature_match_numpy():
 
 
 def _temperature_np(th, h_target, Y, T_guess):
-    """`NasaThermo.temperature_K` in numpy (its bracketed Newton iteration, all cells in step)."""
+    """`NasaThermo.temperature_K` by its numpy iteration (all cells in step), whatever the input's shape."""
     lo, hi = th.T_range_K
     T = np.clip(np.broadcast_to(np.asarray(T_guess, float), h_target.shape), lo, hi)
-    below, above = np.full(h_target.shape, lo), np.full(h_target.shape, hi)
-    w = th._weights(Y, T.ndim)
-
-    def residual_and_step(T):
-        hp, cpp = th._poly(T)
-        f = np.sum(w * hp, axis=0) * T - h_target
-        return f, -f / np.sum(w * cpp, axis=0)
-
-    for _ in range(th.NEWTON_ITERATIONS):
-        f, dT = residual_and_step(T)
-        if np.all(np.abs(dT) <= th.NEWTON_RTOL * T):
-            break
-        high = f > 0.0
-        above, below = np.where(high, T, above), np.where(high, below, T)
-        T_new = T + dT
-        T = np.where((T_new > below) & (T_new < above), T_new, 0.5 * (below + above))
-    else:
-        f, dT = residual_and_step(T)
-    T = T + dT
-    near_end = (np.abs(T - lo) <= th.NEWTON_RTOL * lo) | (np.abs(T - hi) <= th.NEWTON_RTOL * hi)
-    return np.where(near_end, np.where(T < 0.5 * (lo + hi), lo, hi), T)
+    return th._finish_newton(*th._bracketed_newton_np(h_target, T, th._weights(Y, T.ndim)))
 
 
 def test_superlu_call_matches_spsolve():

@@ -130,6 +130,12 @@ class NasaThermo:
                                          self.T_mid_K, self._high_c, self._low_c, self.NEWTON_RTOL,
                                          self.NEWTON_ITERATIONS)
             return self._finish_newton(T.reshape(flat), dT.reshape(flat))
+        return self._finish_newton(*self._bracketed_newton_np(h_target, T, w))
+
+    def _bracketed_newton_np(self, h_target, T, w):
+        """The bracketed Newton iteration of `temperature_K` in numpy, all cells in step, from ``T`` (inside
+        ``T_range_K``) with the species weights ``w``: (T, its last Newton step), for `_finish_newton`."""
+        lo, hi = self.T_range_K
         below, above = np.full(h_target.shape, lo), np.full(h_target.shape, hi)
 
         def residual_and_step(T):
@@ -147,7 +153,7 @@ class NasaThermo:
             T = np.where((T_new > below) & (T_new < above), T_new, 0.5 * (below + above))
         else:
             f, dT = residual_and_step(T)
-        return self._finish_newton(T, dT)
+        return T, dT
 
     def _finish_newton(self, T, dT):
         """The last Newton step of `temperature_K` and its ends: a root within NEWTON_RTOL of an end is that end."""
