@@ -122,15 +122,10 @@ def liquid_steady(windows, tolerance: dict = LIQUID_TOLERANCE) -> bool:
             and abs(last["tap_T_K"] - before["tap_T_K"]) < tolerance["tap_T_K"])
 
 
-def tap_relaxation(rows: list, slag, bin_fluid_s: float = 25.0) -> dict | None:
-    """An exponential h(t) = h_inf - B exp(-t / tau) fitted to the tapped slag's enthalpy per kg in bins of
-    ``bin_fluid_s`` of fluid time (the first bin left out: it holds the start's dump of the tap cell): its
-    tau [s of fluid time] and asymptote as a temperature, each with the fit's standard error. An
-    extrapolation of the relaxation, not a steady state reached; None while fewer than five bins."""
-    from scipy.optimize import curve_fit
-
-    a = np.array(rows)
-    t, m, H = (a[:, COLUMNS.index(k)] for k in ("t_fluid_s", "slag_tapped_kg", "slag_tapped_enthalpy_J"))
+def tapped_slag_bins(history: np.ndarray, bin_fluid_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """The tapped slag's enthalpy per kg [J/kg] (the liquid phase's own h) in bins of ``bin_fluid_s`` of fluid
+    time from ``bin_fluid_s`` on, at each bin's middle [s]; bins where nothing was tapped are left out."""
+    t, m, H = (history[:, COLUMNS.index(k)] for k in ("t_fluid_s", "slag_tapped_kg", "slag_tapped_enthalpy_J"))
     edges = np.arange(bin_fluid_s, t[-1] + 1e-9, bin_fluid_s)
     t_mid, h = [], []
     for lo, hi in zip(edges[:-1], edges[1:]):
@@ -138,9 +133,19 @@ def tap_relaxation(rows: list, slag, bin_fluid_s: float = 25.0) -> dict | None:
         if len(w) > 1 and m[w[-1]] > m[w[0]]:
             t_mid.append(0.5 * (lo + hi))
             h.append((H[w[-1]] - H[w[0]]) / (m[w[-1]] - m[w[0]]))
+    return np.array(t_mid), np.array(h)
+
+
+def tap_relaxation(rows: list, slag, bin_fluid_s: float = 25.0) -> dict | None:
+    """An exponential h(t) = h_inf - B exp(-t / tau) fitted to the tapped slag's enthalpy per kg in bins of
+    ``bin_fluid_s`` of fluid time (the first bin left out: it holds the start's dump of the tap cell): its
+    tau [s of fluid time] and asymptote as a temperature, each with the fit's standard error. An
+    extrapolation of the relaxation, not a steady state reached; None while fewer than five bins."""
+    from scipy.optimize import curve_fit
+
+    t_mid, h = tapped_slag_bins(np.array(rows), bin_fluid_s)
     if len(h) < 5:
         return None
-    t_mid, h = np.array(t_mid), np.array(h)
     model = lambda x, h_inf, B, tau: h_inf - B * np.exp(-x / tau)   # noqa: E731
     try:
         (h_inf, B, tau), cov = curve_fit(model, t_mid, h, p0=(h[-1], h[-1] - h[0], t_mid[-1] / 2), maxfev=20000)
@@ -196,16 +201,10 @@ def plot_melt(out: Path, bin_fluid_s: float = 25.0) -> Path:
 
     result = json.loads(out.with_suffix(".json").read_text())
     a = np.loadtxt(out.with_name(out.name + "_history.csv"), delimiter=",", skiprows=1, ndmin=2)
-    t, held, m, H = (a[:, COLUMNS.index(k)] for k in ("t_fluid_s", "liquid_mass_kg", "slag_tapped_kg",
-                                                      "slag_tapped_enthalpy_J"))
+    t, held = (a[:, COLUMNS.index(k)] for k in ("t_fluid_s", "liquid_mass_kg"))
     slag = FluidPhase("slag", 1.0, 1.0, SLAG_CP_J_KGK, SLAG_K_W_MK)   # only its h(T) is used
-    edges = np.arange(bin_fluid_s, t[-1] + 1e-9, bin_fluid_s)
-    t_bin, T_bin = [], []
-    for lo, hi in zip(edges[:-1], edges[1:]):
-        w = np.flatnonzero((t >= lo) & (t <= hi))
-        if len(w) > 1 and m[w[-1]] > m[w[0]]:
-            t_bin.append(0.5 * (lo + hi))
-            T_bin.append(float(slag.temperature_K(np.array([(H[w[-1]] - H[w[0]]) / (m[w[-1]] - m[w[0]])]))[0]))
+    t_bin, h_bin = tapped_slag_bins(a, bin_fluid_s)
+    T_bin = slag.temperature_K(h_bin)
     fig, (ax1, ax2) = figure(ncols=2)
     ax1.plot(t, held, color="C0", label="full column")
     ax1.axhline(result["reduced_liquid_holdup_kg"], color="k", ls="--", label="1D steady")
