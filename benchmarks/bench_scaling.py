@@ -70,8 +70,19 @@ def base_packing():
     return scene, p, layer_of_pid
 
 
-def tiled_scene_and_packing(kx: int, ky: int, cache: Path):
-    """The tiled scene and its packing, written to ``cache`` under the key the full model looks it up by."""
+#: fluid linear solvers of the scaling runs: the case's own, or those whose cost grows linearly with the cells
+#: (multigrid-preconditioned CG for the pressure, Jacobi-preconditioned BiCGSTAB for the fractions and the
+#: momentum)
+SOLVER_SETS = {
+    "case": [],
+    "scalable": ["numerics.fluid_pressure_solver=amg", "numerics.fluid_fraction_solver=jacobi",
+                 "numerics.fluid_momentum_solver=scaled_bicgstab", "numerics.fluid_energy_solver=scaled_bicgstab"],
+}
+
+
+def tiled_scene_and_packing(kx: int, ky: int, cache: Path, solvers: str = "case"):
+    """The tiled scene and its packing, written to ``cache`` under the key the full model looks it up by;
+    ``solvers`` names the fluid's linear solvers (`SOLVER_SETS`)."""
     from dataclasses import replace
 
     from cdmelt.fullmodel.dem.packing import save_packing
@@ -94,7 +105,8 @@ def tiled_scene_and_packing(kx: int, ky: int, cache: Path):
     counts = [int(np.count_nonzero(p.cls == k)) for k in range(len(scene0.solids))]
     scene = load_scene(SCENE, overrides=["geometry.shape=box",
                                          f"geometry.size_m=[{kx * TILE_M:.6f},{ky * TILE_M:.6f},{HEIGHT_M}]",
-                                         f"dem.quasi_static_window_s={WINDOW_S}", "dem.rest_displacement_m=1.0"])
+                                         f"dem.quasi_static_window_s={WINDOW_S}", "dem.rest_displacement_m=1.0"]
+                       + SOLVER_SETS[solvers])
     scene = replace(scene, solids=tuple(replace(s, count=c) for s, c in zip(scene.solids, counts)))
     key = packing_key(scene, 0) + f"-layered-{scene.bed.packing_time_s:g}"
     cache.mkdir(parents=True, exist_ok=True)
@@ -117,31 +129,42 @@ def matrix_bytes(n_cells: int) -> int:
 
 
 def pressure_solve_s(setup, repeats: int = 3) -> float:
-    """Mean seconds of one pressure-correction solve on the setup's grid, with its solver's method."""
+    """Mean seconds of one pressure-correction solve on the setup's grid, with its solver's pressure method
+    (`sequence_solve.SequenceSolver`; a fresh one per solve, so that each builds its factors or hierarchy the
+    way a step's first system does)."""
     from cdmelt.fullmodel.fluids.pressure import solve_correction_faces
-    g = setup.grid
+    from cdmelt.fullmodel.fluids.sequence_solve import SequenceSolver
+    g, settings = setup.grid, setup.solver.settings
     C = [np.full(tuple(n + (a == d) for d, n in enumerate(g.shape)), 1e-6) for a in range(3)]
     residual = np.where(g.fluid, np.random.default_rng(1).standard_normal(g.shape) * 1e-6, 0.0)
-    solve_correction_faces(g, C, residual, method=setup.solver.settings.method)
+
+    def once():
+        solver = (None if settings.pressure_method == "direct" else
+                  SequenceSolver(settings.pressure_method, symmetric=True, what="pressure correction"))
+        solve_correction_faces(g, C, residual, method=settings.method, solver=solver)
+
+    once()
     t0 = time.perf_counter()
     for _ in range(repeats):
-        solve_correction_faces(g, C, residual, method=setup.solver.settings.method)
+        once()
     return (time.perf_counter() - t0) / repeats
 
 
-def child(kx: int, ky: int, threads: int, dem_steps: int, fluid_steps: int, fluid_max_cells: int) -> dict:
+def child(kx: int, ky: int, threads: int, dem_steps: int, fluid_steps: int, fluid_max_cells: int,
+          solvers: str = "case") -> dict:
     import numba
     numba.set_num_threads(threads)
     from cdmelt.fullmodel.dem.engine import _pair_forces
     from cdmelt.fullmodel.driver import FullRun
     with tempfile.TemporaryDirectory() as tmp:
-        scene = tiled_scene_and_packing(kx, ky, Path(tmp))
+        scene = tiled_scene_and_packing(kx, ky, Path(tmp), solvers)
         t0 = time.perf_counter()
         run = FullRun(scene, packing_cache=Path(tmp))
         setup_s = time.perf_counter() - t0
     s = run.s
     n, cells = len(run.particles), int(np.count_nonzero(s.grid.fluid))
-    out = {"tiles": f"{kx}x{ky}", "threads": threads, "parcels": n, "cells": cells, "setup_s": setup_s}
+    out = {"tiles": f"{kx}x{ky}", "threads": threads, "solvers": solvers, "parcels": n, "cells": cells,
+           "setup_s": setup_s}
     engine = s.engine
     engine.run(20)
     t0 = time.perf_counter()
@@ -233,22 +256,27 @@ def write_outputs(out: Path, rows: list[dict], stream: dict):
              "STREAM-like copy of 256 MiB [GB/s, read + write]: " +
              ", ".join(f"{t} thread{'s' if t > 1 else ''}: numpy {v['numpy']:.2f}, numba {v['numba']:.2f}"
                        for t, v in stream.items()), "",
-             "| tiles | threads | parcels | cells | DEM step [ms] | DEM per parcel-step [us] | pair kernel [ms] | "
-             "pair kernel [GB/s] | pressure solve [s] | pressure solve [GB/s] | fluid step [s] | outer it. | "
-             "DEM per fluid step [s] | coupling [s] | peak RSS [MB] | RSS per parcel [kB] |", "|" + "---|" * 16]
+             "Fluid linear solvers (`solvers`): " + "; ".join(f"{k}: {', '.join(v) or 'the case scene as committed'}"
+                                                              for k, v in SOLVER_SETS.items()), "",
+             "| solvers | tiles | threads | parcels | cells | DEM step [ms] | DEM per parcel-step [us] | "
+             "pair kernel [ms] | pair kernel [GB/s] | pressure solve [s] | pressure solve [GB/s] | fluid step [s] | "
+             "outer it. | DEM per fluid step [s] | coupling [s] | peak RSS [MB] | RSS per parcel [kB] |",
+             "|" + "---|" * 17]
+    rows = sorted(rows, key=lambda r: (r.get("solvers", "case"), r["parcels"], r["threads"]))
     for r in rows:
         lines.append(
-            f"| {r['tiles']} | {r['threads']} | {r['parcels']} | {r['cells']} | {1e3 * r['dem_s_per_step']:.2f} | "
+            f"| {r.get('solvers', 'case')} | {r['tiles']} | {r['threads']} | {r['parcels']} | {r['cells']} | "
+            f"{1e3 * r['dem_s_per_step']:.2f} | "
             f"{1e6 * r['dem_s_per_particle_step']:.3f} | {1e3 * r['pair_kernel_s']:.2f} | {r['pair_kernel_GB_s']:.2f} | "
             f"{r.get('pressure_solve_s', math.nan):.4f} | {r.get('pressure_solve_GB_s', math.nan):.2g} | "
             f"{r.get('fluid_s_per_fluid_step', math.nan):.3f} | {r.get('outer_iterations_per_step', math.nan):.1f} | "
             f"{r.get('dem_s_per_fluid_step', math.nan):.2f} | {r.get('coupling_s_per_fluid_step', math.nan):.3f} | "
             f"{r['peak_rss_MB']:.0f} | {r['rss_per_parcel_kB']:.1f} |")
     lines += ["", "Fitted exponents of cost against size (1 = linear):", ""]
-    for t in sorted({r["threads"] for r in rows}):
-        sel = [r for r in rows if r["threads"] == t]
+    for solvers, t in sorted({(r.get("solvers", "case"), r["threads"]) for r in rows}):
+        sel = [r for r in rows if r["threads"] == t and r.get("solvers", "case") == solvers]
         fl = [r for r in sel if "fluid_s_per_fluid_step" in r]
-        lines.append(f"- {t} thread(s): DEM step against parcels "
+        lines.append(f"- {solvers} solvers, {t} thread(s): DEM step against parcels "
                      f"{fitted_exponent([r['parcels'] for r in sel], [r['dem_s_per_step'] for r in sel]):.3f}; "
                      f"fluid step against cells "
                      f"{fitted_exponent([r['cells'] for r in fl], [r['fluid_s_per_fluid_step'] for r in fl]):.3f}; "
@@ -258,7 +286,8 @@ def write_outputs(out: Path, rows: list[dict], stream: dict):
                      f"{fitted_exponent([r['parcels'] for r in fl], [r['coupling_s_per_fluid_step'] for r in fl]):.3f}")
     skipped = [r for r in rows if "fluid_skipped" in r]
     for r in skipped:
-        lines.append(f"- {r['tiles']}, {r['threads']} thread(s): fluid step not run ({r['fluid_skipped']})")
+        lines.append(f"- {r.get('solvers', 'case')} solvers, {r['tiles']}, {r['threads']} thread(s): fluid step not "
+                     f"run ({r['fluid_skipped']})")
     (out / "scaling.md").write_text("\n".join(lines) + "\n")
     _chart(out, rows)
 
@@ -267,22 +296,29 @@ def _chart(out: Path, rows: list[dict]):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
-    for t, mark in ((1, "o-"), (2, "s--")):
-        sel = [r for r in rows if r["threads"] == t]
-        if not sel:
-            continue
-        ax[0].loglog([r["parcels"] for r in sel], [r["dem_s_per_step"] for r in sel], mark, label=f"DEM step, {t} thr")
-        fl = [r for r in sel if "fluid_s_per_fluid_step" in r]
-        ax[1].loglog([r["cells"] for r in fl], [r["fluid_s_per_fluid_step"] for r in fl], mark,
-                     label=f"fluid step, {t} thr")
-        ax[1].loglog([r["cells"] for r in sel], [r["pressure_solve_s"] for r in sel], mark, alpha=0.6,
-                     label=f"one pressure solve, {t} thr")
-    for a, xl in zip(ax, ("parcels", "fluid cells")):
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.5))
+    colours = {"case": "tab:blue", "scalable": "tab:orange"}
+    for solvers in SOLVER_SETS:
+        for t, mark in ((1, "o-"), (2, "s--")):
+            sel = [r for r in rows if r["threads"] == t and r.get("solvers", "case") == solvers]
+            if not sel:
+                continue
+            c = colours[solvers]
+            ax[0].loglog([r["parcels"] for r in sel], [r["dem_s_per_step"] for r in sel], mark, color=c,
+                         label=f"DEM step, {solvers} run, {t} thr")
+            fl = [r for r in sel if "fluid_s_per_fluid_step" in r]
+            ax[1].loglog([r["cells"] for r in fl], [r["fluid_s_per_fluid_step"] for r in fl], mark, color=c,
+                         label=f"fluid step, {solvers} solvers, {t} thr")
+            ax[1].loglog([r["cells"] for r in sel], [r["pressure_solve_s"] for r in sel], mark, color=c, alpha=0.4,
+                         label=f"one pressure solve, {solvers}, {t} thr")
+    for a, xl, key in ((ax[0], "parcels", "parcels"), (ax[1], "fluid cells", "cells")):
+        sizes = np.array([min(r[key] for r in rows), max(r[key] for r in rows)], float)
+        lo = a.get_ylim()[0]
+        a.loglog(sizes, 3 * lo * sizes / sizes[0], "k:", lw=1, label="slope 1 (linear)")
         a.set_xlabel(xl)
         a.set_ylabel("seconds per step")
         a.grid(True, which="both", alpha=0.3)
-        a.legend()
+        a.legend(fontsize=7)
     fig.suptitle("wax layer tiled: cost per step against size")
     fig.tight_layout()
     fig.savefig(out / "scaling.png", dpi=120)
@@ -296,13 +332,16 @@ def main(argv=None):
     ap.add_argument("--dem-steps", type=int, default=200)
     ap.add_argument("--fluid-steps", type=int, default=2)
     ap.add_argument("--fluid-max-cells", type=int, default=200000)
+    ap.add_argument("--solvers", choices=tuple(SOLVER_SETS), default="case",
+                    help="the fluid's linear solvers: the case's own or the scalable set (SOLVER_SETS)")
     ap.add_argument("--report-only", action="store_true",
                     help="rewrite scaling.md/.csv/.png from OUT/scaling.jsonl and OUT/stream.json, measuring nothing")
     ap.add_argument("--child", nargs=2, metavar=("TILES", "THREADS"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
         kx, ky = (int(v) for v in args.child[0].split("x"))
-        print(json.dumps(child(kx, ky, int(args.child[1]), args.dem_steps, args.fluid_steps, args.fluid_max_cells)))
+        print(json.dumps(child(kx, ky, int(args.child[1]), args.dem_steps, args.fluid_steps, args.fluid_max_cells,
+                               args.solvers)))
         return
     args.out.mkdir(parents=True, exist_ok=True)
     done_path = args.out / "scaling.jsonl"   # one line per measured size and thread count; kept across runs
@@ -316,10 +355,12 @@ def main(argv=None):
     stream_path.write_text(json.dumps(stream))
     for tiles in args.tiles:
         for t in args.threads:
-            if any(r["tiles"] == tiles and r["threads"] == t for r in rows):
+            if any(r["tiles"] == tiles and r["threads"] == t and r.get("solvers", "case") == args.solvers
+                   for r in rows):
                 continue
             cmd = [sys.executable, __file__, str(args.out), "--child", tiles, str(t), "--dem-steps", str(args.dem_steps),
-                   "--fluid-steps", str(args.fluid_steps), "--fluid-max-cells", str(args.fluid_max_cells)]
+                   "--fluid-steps", str(args.fluid_steps), "--fluid-max-cells", str(args.fluid_max_cells),
+                   "--solvers", args.solvers]
             t0 = time.perf_counter()
             res = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ, "NUMBA_NUM_THREADS": "2"})
             if res.returncode != 0:

@@ -434,7 +434,7 @@ def solver_settings(scene, **more) -> SolverSettings:
     n = scene.numerics
     return SolverSettings(tol=n.fluid_tol, momentum_method=n.fluid_momentum_solver,
                           pressure_method=n.fluid_pressure_solver, fraction_method=n.fluid_fraction_solver,
-                          max_halvings=n.fluid_max_halvings, **more)
+                          energy_method=n.fluid_energy_solver, max_halvings=n.fluid_max_halvings, **more)
 
 
 def three_fluid_solver(scene, grid: Grid, inlet: str) -> FluidSolver:

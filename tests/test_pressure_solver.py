@@ -86,10 +86,12 @@ def test_a_matrix_far_from_the_kept_preconditioner_rebuilds_it():
     assert np.max(np.abs(new - direct)) <= AGREE * np.max(np.abs(direct))
 
 
-def test_a_sequence_of_volume_fractions_meets_the_direct_solution():
+@pytest.mark.parametrize("method", ["reused_lu", "jacobi"])
+def test_a_sequence_of_volume_fractions_meets_the_direct_solution(method):
     """The liquid fraction of a cylinder draining at up to 2 cm/s with a melt source, three systems of
     drifting velocities, the outlet cells emptied: BiCGSTAB preconditioned by the first system's factors
-    meets SuperLU's fractions."""
+    ('reused_lu', one factorisation) or by each system's own diagonal ('jacobi', one per system) meets
+    SuperLU's fractions."""
     g = GRIDS["cylinder with outlet"]
     rng = np.random.default_rng(5)
     alpha_old = np.where(g.fluid, 0.05 * rng.random(g.shape), 0.0)
@@ -97,7 +99,7 @@ def test_a_sequence_of_volume_fractions_meets_the_direct_solution():
     rate = np.zeros(g.shape)
     rate[:, :, 0] = np.inf
     base = [0.02 * (rng.random(g.face_shape(a)) - 0.5 - (a == 2)) * g.face_open(a) for a in range(3)]
-    solver = SequenceSolver("reused_lu", symmetric=False, what="volume fraction")
+    solver = SequenceSolver(method, symmetric=False, what="volume fraction")
     for k in range(3):
         vel = [v * (1.0 + 0.05 * k * rng.random(v.shape)) for v in base]
         kw = dict(alpha_old=alpha_old, vel=vel, S_vol_1_s=source, removal_rate_1_s=rate,
@@ -106,7 +108,7 @@ def test_a_sequence_of_volume_fractions_meets_the_direct_solution():
         new = solve_volume_fraction(g, **kw, solver=solver)
         assert np.all(new[:, :, 0] == 0.0)
         assert np.max(np.abs(new - direct)) <= AGREE * np.max(np.abs(direct))
-    assert solver.builds == 1
+    assert solver.builds == (1 if method == "reused_lu" else 3) and solver.direct_fallbacks == 0
 
 
 def test_bad_solver_names_are_refused():
@@ -120,14 +122,17 @@ def test_bad_solver_names_are_refused():
         parcel(1.0, "numerics.fluid_pressure_solver=multigrid")
 
 
-@pytest.mark.parametrize("pressure_solver", ["reused_lu", "amg"])
-def test_the_melting_parcel_runs_as_with_the_direct_solvers(pressure_solver):
-    """The melting wax parcel (three fluids) over 3 s with the pressure corrections by `pressure_solver`
-    and the liquid fraction by the reused factors: the same outer iterations, and the state of the direct
+@pytest.mark.parametrize("pressure_solver, fraction_solver, energy_solver", [
+    ("reused_lu", "reused_lu", "direct"), ("amg", "reused_lu", "direct"), ("amg", "jacobi", "scaled_bicgstab")])
+def test_the_melting_parcel_runs_as_with_the_direct_solvers(pressure_solver, fraction_solver, energy_solver):
+    """The melting wax parcel (three fluids) over 3 s with the pressure corrections, the liquid fraction and
+    the enthalpies by the named solvers: the same outer iterations, and the state of the direct
     solvers' run to the fluid tolerance's scale (velocities 1e-10 m/s, pressure 1e-9 Pa, temperatures and
     liquid fraction 1e-10 relative; measured: gas 4e-16 m/s, liquid 1.2e-12 m/s, pressure 9e-16 Pa)."""
     runs = []
-    for opts in ([], [f"numerics.fluid_pressure_solver={pressure_solver}", "numerics.fluid_fraction_solver=reused_lu"]):
+    for opts in ([], [f"numerics.fluid_pressure_solver={pressure_solver}",
+                      f"numerics.fluid_fraction_solver={fraction_solver}",
+                      f"numerics.fluid_energy_solver={energy_solver}"]):
         run = driver.FullRun(parcel(1.0, "solids.wax.T_initial_K=321", *opts), packing_cache=None)
         iterations = []
         for _ in range(3):
@@ -136,7 +141,8 @@ def test_the_melting_parcel_runs_as_with_the_direct_solvers(pressure_solver):
         runs.append((run, iterations))
     (a_run, a_its), (b_run, b_its) = runs
     assert b_run.s.solver.settings.pressure_method == pressure_solver
-    assert b_run.s.solver.settings.fraction_method == "reused_lu"
+    assert b_run.s.solver.settings.fraction_method == fraction_solver
+    assert b_run.s.solver.settings.energy_method == energy_solver
     assert b_its == a_its
     a, b = a_run.s.state, b_run.s.state
     assert b.fields[1].alpha.max() > 1e-4

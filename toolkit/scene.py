@@ -189,9 +189,15 @@ class Numerics:
                                        "iterative ones to |b - A x| <= 1e-12 |b| (fullmodel.fluids.sequence_solve)",
                                        choices=("direct", "reused_lu", "amg"))
     fluid_fraction_solver: str = param("direct", help="full model: linear solver of the volume fractions of a fluid "
-                                       "step's outer iterations: 'direct' (SuperLU each) or 'reused_lu' (BiCGSTAB "
-                                       "preconditioned with the factors of the step's first system, to |b - A x| <= "
-                                       "1e-12 |b|)", choices=("direct", "reused_lu"))
+                                       "step's outer iterations: 'direct' (SuperLU each), 'reused_lu' (BiCGSTAB "
+                                       "preconditioned with the factors of the step's first system) or 'jacobi' "
+                                       "(BiCGSTAB preconditioned with each system's diagonal: no factorisation, cost "
+                                       "linear in the cells), to |b - A x| <= 1e-12 |b|",
+                                       choices=("direct", "reused_lu", "jacobi"))
+    fluid_energy_solver: str = param("direct", help="full model: linear solver of the fluid enthalpies: 'direct' "
+                                     "(banded LU or SuperLU) or 'scaled_bicgstab' (Jacobi-scaled BiCGSTAB to 1e-14, "
+                                     "direct where it does not converge; no factorisation, for large grids)",
+                                     choices=("direct", "scaled_bicgstab"))
     fluid_max_halvings: int = param(0, help="full model: a fluid step that does not converge is redone as two "
                                     "half steps, each of which may halve again, at most this many times (0: it "
                                     "ends unconverged and is counted)", bounds=(0, 8))

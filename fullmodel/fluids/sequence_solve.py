@@ -10,7 +10,10 @@ the step's first system stays a good one for the later systems. `SequenceSolver`
   symmetric positive definite, else BiCGSTAB);
 - ``'amg'``: a smoothed-aggregation algebraic multigrid hierarchy (pyamg) of the first system, one
   V-cycle of it preconditioning conjugate gradients on every system of the step (symmetric positive
-  definite matrices only).
+  definite matrices only);
+- ``'jacobi'``: each system's own diagonal preconditioning conjugate gradients or BiCGSTAB: no
+  factorisation, so the cost of a solve grows linearly with the cells where the iterations stay bounded
+  (the volume fraction's diagonally dominant upwind systems).
 
 A Krylov solve stops where the residual of the system itself, |b - A x|, is at most ``rtol`` |b|
 (checked on the residual recomputed from x). Where it does not get there in ``maxiter`` iterations the
@@ -29,7 +32,7 @@ from cdmelt.toolkit.errors import ConfigError, SolverDivergedError
 
 from .linsolve import as_sparse, solve
 
-METHODS = ("direct", "reused_lu", "amg")
+METHODS = ("direct", "reused_lu", "amg", "jacobi")
 #: relative residual |b - A x| / |b| at which a Krylov solve of the sequence stops
 RTOL = 1e-12
 #: Krylov iterations before the preconditioner is rebuilt from the current system
@@ -44,7 +47,9 @@ SPLU_OPTIONS = dict(permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options=d
 #: a solve that took more Krylov iterations than this has the next system build a new preconditioner (the
 #: reused factors meet the wax layer's pressure corrections in 5-7 iterations once the first outer
 #: iteration's large change of the coefficients is past; multigrid takes 12-15 whatever the staleness)
-REFRESH_ITERATIONS = {"direct": 0, "reused_lu": 6, "amg": 30}
+REFRESH_ITERATIONS = {"direct": 0, "reused_lu": 6, "amg": 30, "jacobi": -1}
+#: Krylov iterations of the Jacobi-preconditioned solves (no preconditioner to rebuild: each system has its own)
+JACOBI_MAXITER = 400
 
 
 class SequenceSolver:
@@ -52,7 +57,7 @@ class SequenceSolver:
 
     Parameters
     ----------
-    method : 'direct', 'reused_lu' or 'amg'
+    method : 'direct', 'reused_lu', 'amg' or 'jacobi'
     symmetric : the matrices are symmetric positive definite (conjugate gradients); required for 'amg'
     what : name of the system for error messages
     rtol, maxiter : stopping tolerance and iteration limit of the Krylov solves
@@ -67,6 +72,8 @@ class SequenceSolver:
                               f"this system: ('direct', 'reused_lu')")
         if not 0.0 < rtol < 1.0:
             raise ConfigError(f"{what} solver rtol = {rtol}; must lie in (0, 1)")
+        if method == "jacobi" and maxiter == MAXITER:
+            maxiter = JACOBI_MAXITER
         self.method, self.symmetric, self.what, self.rtol, self.maxiter = method, symmetric, what, rtol, maxiter
         self.refresh_iterations = (REFRESH_ITERATIONS[method] if refresh_iterations is None
                                    else refresh_iterations)
@@ -82,10 +89,14 @@ class SequenceSolver:
         if self.method == "direct":
             return solve(A, b, method="direct", what=self.what)
         A = sp.csr_matrix(as_sparse(A))
-        if self._precondition is None:
-            self._build(A)
+        try:
+            if self._precondition is None:
+                self._build(A)
+        except _NoPreconditioner:  # a zero on the diagonal: no Jacobi preconditioner
+            self.direct_fallbacks += 1
+            return solve(A, b, method="direct", what=self.what)
         x = self._krylov(A, b)
-        if x is None:  # the kept preconditioner does not serve this matrix: rebuild it from this one
+        if x is None and self.method != "jacobi":  # the kept preconditioner does not serve this matrix: rebuild it
             self._build(A)
             x = self._krylov(A, b)
         if self.last_iterations > self.refresh_iterations:
@@ -101,6 +112,14 @@ class SequenceSolver:
         self.builds += 1
         if self.method == "reused_lu":
             self._precondition = spla.splu(sp.csc_matrix(A), **SPLU_OPTIONS).solve
+            return
+        if self.method == "jacobi":
+            d = A.diagonal()
+            if not np.all(d != 0.0):
+                self._precondition = None
+                raise _NoPreconditioner
+            inverse = 1.0 / d
+            self._precondition = lambda r: inverse * r
             return
         import pyamg  # only this method needs it
         self._precondition = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric").aspreconditioner(cycle="V")
@@ -120,6 +139,10 @@ class SequenceSolver:
         if x is None or not np.all(np.isfinite(x)) or np.linalg.norm(b - A @ x) > tol:
             return None
         return x
+
+
+class _NoPreconditioner(Exception):
+    """The system has no preconditioner of the method (a zero diagonal for 'jacobi')."""
 
 
 def _pcg(A, b, M, tol: float, maxiter: int):

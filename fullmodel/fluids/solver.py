@@ -109,7 +109,9 @@ class SolverSettings:
         'amg' (conjugate gradients preconditioned by the multigrid hierarchy of the step's first system);
         both to |b - A x| <= `sequence_solve.RTOL` |b|.
     fraction_method : the same for the volume fractions of the secondary phases (and the primary's own
-        continuity): 'direct' or 'reused_lu' (BiCGSTAB preconditioned by the first system's factors).
+        continuity): 'direct', 'reused_lu' (BiCGSTAB preconditioned by the first system's factors) or 'jacobi'
+        (BiCGSTAB preconditioned by each system's diagonal: no factorisation, linear in the cells).
+    energy_method : linear solver of the enthalpies (None: ``method``); 'scaled_bicgstab' as for the momentum.
     max_speed_m_s : a face speed above this stops the run (diverged).
     gravity_m_s2 : gravitational acceleration vector.
     alpha_floor : a phase thinner than this keeps a defined velocity and enthalpy through an
@@ -134,6 +136,7 @@ class SolverSettings:
     momentum_method: str | None = None
     pressure_method: str = "direct"
     fraction_method: str = "direct"
+    energy_method: str | None = None
     max_speed_m_s: float = 1e3
     gravity_m_s2: tuple[float, float, float] = (0.0, 0.0, 0.0)
     alpha_floor: float = 1e-8
@@ -149,12 +152,12 @@ class SolverSettings:
             raise ConfigError(f"algorithm = {self.algorithm!r}; allowed: ('simple', 'simplec')")
         if self.max_outer < 1:
             raise ConfigError(f"max_outer = {self.max_outer}; must be >= 1")
-        for key in ("method", "momentum_method"):
+        for key in ("method", "momentum_method", "energy_method"):
             v = getattr(self, key)
             if v is not None and v not in linsolve.METHODS:
                 raise ConfigError(f"{key} = {v!r}; allowed: {linsolve.METHODS}")
         for key, allowed in (("pressure_method", sequence_solve.METHODS),
-                             ("fraction_method", ("direct", "reused_lu"))):
+                             ("fraction_method", ("direct", "reused_lu", "jacobi"))):
             if getattr(self, key) not in allowed:
                 raise ConfigError(f"{key} = {getattr(self, key)!r}; allowed: {allowed}")
         if not 0.0 <= self.alpha_floor < 1e-3:
@@ -643,7 +646,8 @@ class FluidSolver:
             g, op, alpha=f.alpha, k_eff=self._gas_conductivity(ph, T_star, Y), h_old=fo.h_J_kg, T_star=T_star,
             h_star=h_star, cp_star=cp_star, coupling=coupling, boundary_h=h_b, inlet_T=inlet_T)
         if len(state.phases) == 1:
-            h = solve(A_h, b_h, method=self.settings.method, what=f"enthalpy of {ph.name}").reshape(g.shape)
+            h = solve(A_h, b_h, method=self.settings.energy_method or self.settings.method,
+                      what=f"enthalpy of {ph.name}").reshape(g.shape)
         else:
             h = self._gas_with_secondaries(state, old, couplings, views, removed, dt, A_h, b_h, T_star, h_star, cp_star)
         _check_finite(state, f"{ph.name} enthalpy [J/kg]", h, np.inf)
@@ -687,9 +691,10 @@ class FluidSolver:
                 b[q] = b[q] + np.ravel(sum(h * (offset[r] - offset[q]) for r, h in mine) * np.ones(g.shape))
         if H:
             links = {(q, r): -h / cp[r] * np.ones(g.shape) for (q, r), h in H.items()}
-            new = coupled.solve_block(A, links, b, method=s.method, what="coupled enthalpy")
+            new = coupled.solve_block(A, links, b, method=s.energy_method or s.method, what="coupled enthalpy")
         else:
-            new = [solve(Aq, bq, method=s.method, what=f"enthalpy of {ph.name}") for Aq, bq, ph in zip(A, b, state.phases)]
+            new = [solve(Aq, bq, method=s.energy_method or s.method, what=f"enthalpy of {ph.name}")
+                   for Aq, bq, ph in zip(A, b, state.phases)]
         for q in range(1, N):
             state.fields[q].h_J_kg = new[q].reshape(g.shape)
             _check_finite(state, f"{state.phases[q].name} enthalpy [J/kg]", state.fields[q].h_J_kg, np.inf)
@@ -1135,9 +1140,9 @@ class FluidSolver:
             b.append(bq)
         if H:
             links = {(q, r): -h / state.phases[r].cp_J_kgK for (q, r), h in H.items()}
-            new = coupled.solve_block(A, links, b, method=s.method, what="coupled enthalpy")
+            new = coupled.solve_block(A, links, b, method=s.energy_method or s.method, what="coupled enthalpy")
         else:
-            new = [solve(Aq, bq, method=s.method, what=f"enthalpy of {ph.name}")
+            new = [solve(Aq, bq, method=s.energy_method or s.method, what=f"enthalpy of {ph.name}")
                    for Aq, bq, ph in zip(A, b, state.phases)]
         for ph, f, hq in zip(state.phases, state.fields, new):
             f.h_J_kg = hq.reshape(g.shape)

@@ -181,7 +181,9 @@ def build_parts(scene, seed: int = 0) -> ReactingBedParts:
     solver = FluidSolver(grid, SolverSettings(gravity_m_s2=(0.0, 0.0, -scene.physics.gravity_m_s2), tol=n.fluid_tol,
                                               max_halvings=max(n.fluid_max_halvings, 2),
                                               pressure_method=n.fluid_pressure_solver,
-                                              fraction_method=n.fluid_fraction_solver),
+                                              fraction_method=n.fluid_fraction_solver,
+                                              momentum_method=n.fluid_momentum_solver,
+                                              energy_method=n.fluid_energy_solver),
                          MixtureTransport(), pairs=[PhasePair(0, 1, gas_liquid_drag(0, 1), gas_liquid_heat(0, 1))],
                          outlets=[tap], particle_drag={"slag": "gidaspow"})
     x, d_m, n_p, states = start_up_bed(scene, grid)

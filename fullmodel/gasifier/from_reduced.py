@@ -61,7 +61,7 @@ class FixedParcels:
 
 def column_from_shaft(shaft, dt_s: float = 0.01, hold_solids: bool = False, moving: bool = False,
                       solids_time_factor: float = 1.0, layer_interval_s: float | None = None,
-                      liquid_from_reduced: bool = False) -> tuple[ReactingBedParts, dict]:
+                      liquid_from_reduced: bool = False, relax_alpha: float = 0.5) -> tuple[ReactingBedParts, dict]:
     """The full model's column of a 1D ``shaft`` (`reduced.gasifier1d.transient.Shaft`) and what was left
     out building it ({'left_out_mass_kg', 'bed_mass_kg', 'parcels'}). ``hold_solids``: every parcel keeps
     its 1D state (`ReactingBedParts.hold_solids`); off by default, since a snapshot's cohort whose law acts
@@ -71,7 +71,9 @@ def column_from_shaft(shaft, dt_s: float = 0.01, hold_solids: bool = False, movi
     ``solids_time_factor`` (`ReactingBedParts.solids_time_factor`). ``liquid_from_reduced``: the slag phase
     starts with the 1D hold-up of each cell (its ash and char, at the 1D liquid's temperature, the gas's
     where a cell holds none), at rest; else it starts empty. The melt then relaxes from the 1D hold-up
-    instead of filling the column on the fluid's time (about holdup / melt rate: 15 min for the scene's)."""
+    instead of filling the column on the fluid's time (about holdup / melt rate: 15 min for the scene's).
+    ``relax_alpha``: the slag fraction's under-relaxation between outer iterations (`SolverSettings.relax_alpha`;
+    a converged step does not depend on it, the number of outer iterations does)."""
     if moving and hold_solids:
         raise ConfigError("moving = True with hold_solids = True: a held bed does not move (allowed: one of them)")
     prm, g1 = shaft.params, shaft.grid
@@ -93,7 +95,8 @@ def column_from_shaft(shaft, dt_s: float = 0.01, hold_solids: bool = False, movi
     slag = FluidPhase("slag", prm.liquid_slag_density_kg_m3, prm.liquid_slag_viscosity_Pa_s, SLAG_CP_J_KGK, SLAG_K_W_MK)
     tap = np.zeros(grid.shape, bool)
     tap[0, 0, 0] = True
-    solver = FluidSolver(grid, SolverSettings(gravity_m_s2=(0.0, 0.0, -9.81), tol=1e-9, max_halvings=3),
+    solver = FluidSolver(grid, SolverSettings(gravity_m_s2=(0.0, 0.0, -9.81), tol=1e-9, max_halvings=3,
+                                              relax_alpha=relax_alpha),
                          MixtureTransport(), pairs=[PhasePair(0, 1, gas_liquid_drag(0, 1), gas_liquid_heat(0, 1))],
                          outlets=[LiquidOutlet("slag", tap)], particle_drag={"slag": "gidaspow"})
     spread, _solid, _bulk = shaft.column.spread(g1, prm.bed_voidage)
