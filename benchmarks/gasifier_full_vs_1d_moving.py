@@ -168,7 +168,7 @@ def write_result(args, sh, steady, wall_1d, bed, info, rows, means, melt, steady
                       **{f"exit_X_{s}": float(X_1d[i]) for i, s in enumerate(SPECIES)}}
     result = {
         "shaft_diameter_m": args.diameter, "dt_s": args.dt, "solids_time_factor": args.solids_time_factor,
-        "liquid_start": args.liquid_start, "liquid_window_fluid_s": args.liquid_window,
+        "relax_alpha": args.relax_alpha, "liquid_start": args.liquid_start, "liquid_window_fluid_s": args.liquid_window,
         "liquid_tolerance": liquid_tolerance, "full_liquid_windows": melt,
         "window_s": args.window, "tolerance": TOLERANCE, "steady": steady_at is not None,
         "steady_at_solids_time_s": steady_at, "solids_time_s": bed.solids_time_s, "fluid_time_s": bed.parts.state.time_s,
@@ -234,6 +234,9 @@ def main(argv=None):
                     help="the melt's criterion: the tapped slag's temperature between the two windows [K]")
     ap.add_argument("--write-every", type=int, default=0,
                     help="also write OUT.json and the history every this many records (0: at the end only)")
+    ap.add_argument("--relax-alpha", type=float, default=0.5,
+                    help="under-relaxation of the slag fraction between outer iterations (the steps' solution does "
+                         "not depend on it; their outer iterations do)")
     ap.add_argument("--out", type=Path, default=RESULTS / "gasifier_full_vs_1d_moving")
     ap.add_argument("--plot", action="store_true", help="only draw OUT_melt.png from OUT.json and its history")
     args = ap.parse_args(argv)
@@ -243,7 +246,7 @@ def main(argv=None):
     liquid_tolerance = dict(LIQUID_TOLERANCE, tap_T_K=args.liquid_tap_tolerance)
     sh, steady, wall_1d = steady_1d_shaft(args.diameter)
     parts, info = column_from_shaft(sh, dt_s=args.dt, moving=True, solids_time_factor=args.solids_time_factor,
-                                    liquid_from_reduced=args.liquid_start == "reduced")
+                                    liquid_from_reduced=args.liquid_start == "reduced", relax_alpha=args.relax_alpha)
     bed = ReactingBed(parts, log=print)
     t1 = time.perf_counter()
     rows, steady_at, means, melt = [], None, None, None
