@@ -432,7 +432,7 @@ def solver_settings(scene, **more) -> SolverSettings:
     """The fluid solver's settings from the scene's ``numerics`` (tolerance, momentum, pressure and volume
     fraction solvers, halvings) and ``more``."""
     n = scene.numerics
-    return SolverSettings(tol=n.fluid_tol, momentum_method=n.fluid_momentum_solver,
+    return SolverSettings(algorithm=n.fluid_algorithm, tol=n.fluid_tol, momentum_method=n.fluid_momentum_solver,
                           pressure_method=n.fluid_pressure_solver, fraction_method=n.fluid_fraction_solver,
                           energy_method=n.fluid_energy_solver, max_halvings=n.fluid_max_halvings, **more)
 

@@ -177,6 +177,11 @@ class Numerics:
     fluid_tol: float = param(1e-9, help="full model: relative momentum residual at which a fluid step has converged "
                              "(how a looser one changes a run: benchmarks/results/fluid_tol_study.csv)",
                              bounds=(1e-14, 1e-2))
+    fluid_algorithm: str = param("simplec", help="full model: pressure-velocity coupling of the fluid's outer "
+                                 "iterations: 'simplec' (correction coefficient alpha A / (a_P - sum a_nb)) or "
+                                 "'simple' (alpha A / a_P); a converged step does not depend on it, the number of "
+                                 "outer iterations does (benchmarks/bench_fullmodel_ab.py --set)",
+                                 choices=("simplec", "simple"))
     fluid_momentum_solver: str = param("direct", help="full model: linear solver of the fluid's momentum "
                                        "predictor: 'direct' (SuperLU) or 'scaled_bicgstab' (Jacobi-scaled BiCGSTAB "
                                        "to 1e-14, direct where it does not converge; about 100x faster on three "

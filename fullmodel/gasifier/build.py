@@ -179,7 +179,7 @@ def build_parts(scene, seed: int = 0) -> ReactingBedParts:
     tap = slag_tap(grid, gz.slag_tap_side, gz.slag_tap_height_m, phase="slag")
     n = scene.numerics
     solver = FluidSolver(grid, SolverSettings(gravity_m_s2=(0.0, 0.0, -scene.physics.gravity_m_s2), tol=n.fluid_tol,
-                                              max_halvings=max(n.fluid_max_halvings, 2),
+                                              max_halvings=max(n.fluid_max_halvings, 2), algorithm=n.fluid_algorithm,
                                               pressure_method=n.fluid_pressure_solver,
                                               fraction_method=n.fluid_fraction_solver,
                                               momentum_method=n.fluid_momentum_solver,
