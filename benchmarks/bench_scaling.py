@@ -24,7 +24,8 @@ A STREAM-like copy (numpy, and a numba parallel loop on 1 and 2 threads) in the 
 memory bandwidth in the same run. Written: OUT/scaling.csv, OUT/scaling.md (with the fitted exponents of
 cost against size), OUT/scaling.png; OUT/scaling.jsonl keeps each measured (tiles, threads) row, and a
 rerun with the same OUT measures only the rows it lacks (the STREAM copy is measured again each run, into
-OUT/stream.json); ``--report-only`` rewrites the tables and chart from those two files.
+OUT/stream.json, and with every row it measures); ``--report-only`` rewrites the tables and chart from
+OUT/scaling.jsonl.
 
 Usage::
 
@@ -243,7 +244,7 @@ def fitted_exponent(sizes, costs) -> float:
     return float(np.polyfit(x, y, 1)[0]) if len(x) > 1 else math.nan
 
 
-def write_outputs(out: Path, rows: list[dict], stream: dict):
+def write_outputs(out: Path, rows: list[dict]):
     keys = sorted({k for r in rows for k in r}, key=lambda k: (k not in ("tiles", "threads", "parcels", "cells"), k))
     with open(out / "scaling.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=keys)
@@ -253,9 +254,14 @@ def write_outputs(out: Path, rows: list[dict], stream: dict):
              "Commands that measured the rows: " + "; ".join(f"`{c}`" for c in dict.fromkeys(r["command"] for r in rows))
              + " (each row's process time in scaling.csv, process_wall_s, where recorded). "
              "Machine: 2 cores; the figures depend on load.", "",
-             "STREAM-like copy of 256 MiB [GB/s, read + write]: " +
-             ", ".join(f"{t} thread{'s' if t > 1 else ''}: numpy {v['numpy']:.2f}, numba {v['numba']:.2f}"
-                       for t, v in stream.items()), "",
+             "STREAM-like copy of 256 MiB [GB/s, read + write], measured at the start of the run that measured the "
+             "rows (a row without one: not recorded):", ""]
+    for command in dict.fromkeys(r["command"] for r in rows):
+        measured = next((r["stream_GB_s"] for r in rows if r["command"] == command and "stream_GB_s" in r), None)
+        lines.append(f"- `{command}`: " + ("not recorded" if measured is None else ", ".join(
+            f"{t} thread{'s' if int(t) > 1 else ''}: numpy {v['numpy']:.2f}, numba {v['numba']:.2f}"
+            for t, v in measured.items())))
+    lines += ["",
              "Fluid linear solvers (`solvers`): " + "; ".join(f"{k}: {', '.join(v) or 'the case scene as committed'}"
                                                               for k, v in SOLVER_SETS.items()), "",
              "| solvers | tiles | threads | parcels | cells | DEM step [ms] | DEM per parcel-step [us] | "
@@ -348,8 +354,7 @@ def main(argv=None):
     rows = [json.loads(line) for line in done_path.read_text().splitlines()] if done_path.exists() else []
     stream_path = args.out / "stream.json"
     if args.report_only:
-        stream = {int(k): v for k, v in json.loads(stream_path.read_text()).items()}
-        write_outputs(args.out, rows, stream)
+        write_outputs(args.out, rows)
         return
     stream = {t: stream_copy_GB_s(t) for t in args.threads}
     stream_path.write_text(json.dumps(stream))
@@ -367,12 +372,12 @@ def main(argv=None):
                 print(f"{tiles} on {t} thread(s) failed:\n{res.stderr[-2000:]}", file=sys.stderr)
                 continue
             row = {**json.loads(res.stdout.strip().splitlines()[-1]), "process_wall_s": time.perf_counter() - t0,
-                   "command": "python benchmarks/bench_scaling.py " + " ".join(sys.argv[1:])}
+                   "command": "python benchmarks/bench_scaling.py " + " ".join(sys.argv[1:]), "stream_GB_s": stream}
             print(json.dumps(row), flush=True)
             rows.append(row)
             with open(done_path, "a") as f:
                 f.write(json.dumps(row) + "\n")
-    write_outputs(args.out, rows, stream)
+    write_outputs(args.out, rows)
     print((args.out / "scaling.md").read_text())
 
 
