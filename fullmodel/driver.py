@@ -64,6 +64,7 @@ import numba
 import numpy as np
 
 from cdmelt.toolkit import checkpoint, derived, melting, results
+from cdmelt.toolkit.blas import openblas_cores
 from cdmelt.toolkit.errors import CdmeltError, ConfigError, SolverDivergedError
 from cdmelt.toolkit.plan import make_plan
 
@@ -715,7 +716,7 @@ def run_scene(scene, out_dir, restart_from=None, progress=True, stop_when_melted
              "removal_handover": run.mode, "restarted": restart_from is not None,
              "unconverged_fluid_steps": run.unconverged, "halved_fluid_steps": run.halved,
              "fluid_scheme_defects": run.defects, "lifted_heat_J": run.lifted_heat_J(),
-             "threads": numba.get_num_threads()}
+             "threads": numba.get_num_threads(), "openblas_cores": openblas_cores()}
     output.write_summary(out_dir, scene, wall, run.s.state.time_s, ledger, _metrics(rows, run),
                          {**extra, "plan": make_plan(scene).text()})
     return output.results.read_summary(out_dir)

@@ -13,9 +13,11 @@ import math
 import time
 from pathlib import Path
 
+import numba
 import numpy as np
 
 from cdmelt.toolkit import results
+from cdmelt.toolkit.blas import openblas_cores
 from cdmelt.toolkit.errors import CdmeltError
 from cdmelt.toolkit.gasmix import SPECIES
 
@@ -108,7 +110,8 @@ def run_scene(scene, out: Path, progress: bool = False, log=None, restart_from: 
                  "gas_exit_T_K": float(rows[-1][COLUMNS.index("gas_exit_T_K")])},
         extra={"stopped": None if failure is None else str(failure), "counts": bed.counts, "timers_s": bed.timers,
                "explicit_exchange_worst": bed.worst, "cells": int(bed.parts.grid.fluid.sum()),
-               "dem_substeps": bed.parts.dem_substeps, "restarted": restart_from is not None})
+               "dem_substeps": bed.parts.dem_substeps, "restarted": restart_from is not None,
+               "threads": numba.get_num_threads(), "openblas_cores": openblas_cores()})
     if failure is not None:
         raise failure
     return results.read_summary(summary.parent)
