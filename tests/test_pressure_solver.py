@@ -165,3 +165,14 @@ def test_a_system_the_krylov_solves_miss_is_solved_directly():
     new = solve_correction_faces(g, C, residual, solver=solver)
     assert solver.direct_fallbacks == 1 and solver.builds == 2
     np.testing.assert_allclose(new, solve_correction_faces(g, C, residual), rtol=1e-12, atol=1e-14 * np.max(np.abs(new)))
+
+
+def test_a_system_without_a_jacobi_preconditioner_is_solved_directly():
+    """A zero on the diagonal leaves 'jacobi' no preconditioner: the system goes to the direct solve."""
+    import scipy.sparse as sp
+    A = sp.csr_matrix(np.array([[0.0, 2.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.5, 4.0]]))
+    b = np.array([2.0, 3.0, 1.0])
+    solver = SequenceSolver("jacobi", symmetric=False, what="volume fraction")
+    x = solver.solve(A, b)
+    assert solver.direct_fallbacks == 1
+    np.testing.assert_allclose(A @ x, b, rtol=0, atol=1e-14)

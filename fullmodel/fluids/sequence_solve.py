@@ -13,7 +13,8 @@ the step's first system stays a good one for the later systems. `SequenceSolver`
   definite matrices only);
 - ``'jacobi'``: each system's own diagonal preconditioning conjugate gradients or BiCGSTAB: no
   factorisation, so the cost of a solve grows linearly with the cells where the iterations stay bounded
-  (the volume fraction's diagonally dominant upwind systems).
+  (the volume fraction's diagonally dominant upwind systems); a system with a zero on its diagonal, or one
+  the Krylov solve misses, is solved directly.
 
 A Krylov solve stops where the residual of the system itself, |b - A x|, is at most ``rtol`` |b|
 (checked on the residual recomputed from x). Where it does not get there in ``maxiter`` iterations the
