@@ -70,7 +70,8 @@ def compare(root: Path) -> dict:
         raise SystemExit("the two runs' output times differ: not comparable")
     wax0 = old["wax_kg"][0]
     d_wax = float(np.max(np.abs(new["wax_kg"][:n] - old["wax_kg"][:n])) / wax0)
-    d_probe = float(np.max(np.abs(new["probe_Pa"][:n] - old["probe_Pa"][:n]) / np.abs(old["probe_Pa"][:n])))
+    flowing = np.abs(old["probe_Pa"][:n]) > 0  # the first row holds no flow yet
+    d_probe = float(np.max(np.abs(new["probe_Pa"][:n] - old["probe_Pa"][:n])[flowing] / np.abs(old["probe_Pa"][:n])[flowing]))
     d_half = new["half_melted_s"] - old["half_melted_s"]
     stepping = {k: sum(v["timers_s"].values()) for k, v in (("old", old), ("new", new))}
     result = {
@@ -95,19 +96,23 @@ def compare(root: Path) -> dict:
              f"{result['command_wall_ratio_old_over_new']:.2f} |",
              f"| the run's own timers, summed (stepping) [s] | {stepping['old']:.0f} | {stepping['new']:.0f} | "
              f"{result['stepping_ratio_old_over_new']:.2f} |"]
-    outside = {k: walls[k]["wall_s"] - result["run_wall_s"][k] for k in ("old", "new")}
-    result["outside_run_s"] = outside
-    lines.append(f"| outside the run: pour and compaction, the 1D reference, the figures [s] | {outside['old']:.0f} | "
-                 f"{outside['new']:.0f} | {outside['old'] / outside['new']:.2f} |")
+    setup = {k: result["run_wall_s"][k] - stepping[k] for k in ("old", "new")}
+    after = {k: walls[k]["wall_s"] - result["run_wall_s"][k] for k in ("old", "new")}
+    result["pour_compaction_and_setup_s"], result["after_run_s"] = setup, after
+    lines.append(f"| in the run before stepping: pour, compaction, setup [s] | {setup['old']:.0f} | {setup['new']:.0f} | "
+                 f"{setup['old'] / setup['new']:.2f} |")
+    lines.append(f"| after the run: the 1D reference, the figures [s] | {after['old']:.0f} | {after['new']:.0f} | "
+                 f"{after['old'] / after['new']:.2f} |")
     for k in ("fluid", "dem", "coupling", "melt", "output"):
         if k in t["old"] and k in t["new"]:
             lines.append(f"| {k} [s] | {t['old'][k]:.0f} | {t['new'][k]:.0f} | {t['old'][k] / t['new'][k]:.2f} |")
-    lines += [f"| threads | {old['threads']} | {new['threads']} | |", "",
+    lines += [f"| threads | {old['threads'] or 'not recorded'} | {new['threads'] or 'not recorded'} | |", "",
               f"Commands: old `{walls['old']['command']}`, new `{walls['new']['command']}`; each from empty packing "
               "and numba caches, one after the other.", "",
               f"Against the old tree at each of {n} outputs: solid wax within {100 * d_wax:.3f} % of the initial wax "
-              f"(tolerance 0.5 %), probe pressure within {100 * d_probe:.2f} % (tolerance 2 %); half the wax melted at "
-              f"{old['half_melted_s']:g} s (old) and {new['half_melted_s']:g} s (new), {d_half:+g} s (tolerance 5 s).",
+              f"(tolerance 0.5 %), probe pressure within {100 * d_probe:.2f} % at the {int(flowing.sum())} with flow "
+              f"(tolerance 2 %); half the wax melted at {old['half_melted_s']:g} s (old) and "
+              f"{new['half_melted_s']:g} s (new), {d_half:+g} s (tolerance 5 s).",
               ""]
     (root / "wax_layer_ab.json").write_text(json.dumps(result, indent=1, default=float))
     (root / "wax_layer_ab.md").write_text("\n".join(lines))
