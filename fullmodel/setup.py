@@ -429,8 +429,8 @@ def liquid_outlet_cells(scene, grid: Grid) -> np.ndarray:
 
 
 def solver_settings(scene, **more) -> SolverSettings:
-    """The fluid solver's settings from the scene's ``numerics`` (tolerance, momentum, pressure and volume
-    fraction solvers, halvings) and ``more``."""
+    """The fluid solver's settings from the scene's ``numerics`` (algorithm, tolerance, momentum, pressure, volume
+    fraction and enthalpy solvers, halvings) and ``more``."""
     n = scene.numerics
     return SolverSettings(algorithm=n.fluid_algorithm, tol=n.fluid_tol, momentum_method=n.fluid_momentum_solver,
                           pressure_method=n.fluid_pressure_solver, fraction_method=n.fluid_fraction_solver,
