@@ -22,8 +22,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from cdmelt.validation.uncertainty import (GEOMETRY_NAMES, OBSERVED_TAP_K, OBSERVED_TAP_UNC_K, OUTPUTS, chart, load,
-                                           ranking, summarise)
+from cdmelt.validation.uncertainty import GEOMETRY_NAMES, OUTPUTS, chart, load, observed_tap, ranking, summarise
 
 ROOT = Path(__file__).resolve().parents[1]
 SWEEP = ROOT / "validation" / "cases" / "sweeps" / "gasifier_uncertainty.toml"
@@ -129,10 +128,11 @@ def analyse(folders: list[Path], wall_s: float | None = None, command: str = "",
     for o in outs:
         b = bands[o]
         lines.append(f"| {o} | {b[0]:.4g} | {b[1]:.4g} | {b[2]:.4g} |")
-    lines += ["", (f"Observed slag tap temperature: {OBSERVED_TAP_K:.0f} +- {OBSERVED_TAP_UNC_K:.0f} K (thesis §6.4, "
+    obs = observed_tap()
+    lines += ["", (f"Observed slag tap temperature: {obs.value:.0f} +- {obs.uncertainty:.0f} K (thesis §6.4, "
               f"ref. 161); the model's 5-95 % band is {lo:.0f}-{hi:.0f} K. "
-              f"{(tap >= OBSERVED_TAP_K - OBSERVED_TAP_UNC_K).sum()} of {len(tap)} steady cases reach the "
-              f"observed band's lower edge {OBSERVED_TAP_K - OBSERVED_TAP_UNC_K:.0f} K."), "",
+              f"{(tap >= obs.value - obs.uncertainty).sum()} of {len(tap)} steady cases reach the "
+              f"observed band's lower edge {obs.value - obs.uncertainty:.0f} K."), "",
               "## Ranking by |Spearman rho| with the tap temperature", "",
               ("Last column: rank correlation of the input with the case having stopped (1) or not (0), over "
               "all cases that ran."), "",

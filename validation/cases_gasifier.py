@@ -348,7 +348,7 @@ def gasifier_uncertainty(out: Path, workers: int = 2) -> CaseResult:
     ASSUMED inputs) through the sweep engine into ``out`` on ``workers`` local Dask workers (a case done
     before with the same scene is not run again), then the 5-95 % bands over the steady cases, the
     Spearman ranking of the inputs and their chart (`validation.uncertainty`)."""
-    from .uncertainty import OBSERVED_TAP_K, OBSERVED_TAP_UNC_K, chart, load, ranking, summarise
+    from .uncertainty import chart, load, ranking, summarise
 
     res = CaseResult("gasifier_uncertainty", "Slagging gasifier: uncertainty of the assumed inputs")
     res.setup = (f"the sweep {UNCERTAINTY_SWEEP} (runner gasifier_steady, each case its steady state from the "
@@ -366,7 +366,8 @@ def gasifier_uncertainty(out: Path, workers: int = 2) -> CaseResult:
                              for i in ranking(s)]))
     lo, med, hi = s.bands["slag_tap_T_K"]
     source = f"{len(s.steady)} steady of {len(s.table)} cases; ranges ASSUMED ({UNCERTAINTY_SWEEP})"
-    observed = f"observed {OBSERVED_TAP_K:.0f} +- {OBSERVED_TAP_UNC_K:.0f} K (thesis §6.4, ref. 161)"
+    obs = refdata.stated("slag_outlet_temperature_observed_K")
+    observed = f"observed {obs.value:.0f} +- {obs.uncertainty:.0f} K (thesis §{obs.section}, ref. 161)"
     res.checks += [reported("slag tap T, 5 % of the steady cases [K]", MODEL, lo, source, note=observed),
                    reported("slag tap T, median [K]", MODEL, med, source, note=observed),
                    reported("slag tap T, 95 % of the steady cases [K]", MODEL, hi, source, note=observed),

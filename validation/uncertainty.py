@@ -11,15 +11,21 @@ from typing import NamedTuple
 import numpy as np
 import pandas as pd
 
+from cdmelt.toolkit import refdata
+
+from .cases_gasifier import SHAFT_SIZE_KEYS
+
 OUTPUTS = ("slag_tap_T_K", "bed_surface_m", "gas_T_exit_K", "gas_T_bottom_K", "slag_tap_kg_h",
            "holdup_liquid_kg", "X_exit_CO", "X_exit_H2", "X_exit_CO2", "X_exit_H2O", "X_exit_CH4", "X_exit_N2",
            "X_exit_O2")
 """Headline metrics of the gasifier_steady runner a sweep's table carries."""
-OBSERVED_TAP_K, OBSERVED_TAP_UNC_K = 1638.0, 43.0
-"""Observed slag outlet temperature, thesis §6.4 (its ref. 161) [K]."""
-GEOMETRY_NAMES = {"geometry.size_m.0": "geometry.bottom_diameter_m", "geometry.size_m.1": "geometry.top_diameter_m",
-                  "geometry.size_m.2": "geometry.height_m"}
+GEOMETRY_NAMES = {key: f"geometry.{field}" for key, field in SHAFT_SIZE_KEYS.items()}
 """The shaft's array elements under the names of what they are."""
+
+
+def observed_tap() -> refdata.StatedValue:
+    """The slag outlet temperature observed at the plant (thesis §6.4, its ref. 161), from data/."""
+    return refdata.stated("slag_outlet_temperature_observed_K")
 
 
 class Summary(NamedTuple):
@@ -75,8 +81,9 @@ def chart(s: Summary, folder: Path, name: str) -> Path:
     ax1.hist(s.steady["slag_tap_T_K"].astype(float), bins=16, color="0.5")
     lo, _med, hi = s.bands["slag_tap_T_K"]
     ax1.axvspan(lo, hi, color="C0", alpha=0.25, label=f"model 5-95 %: {lo:.0f}-{hi:.0f} K")
-    ax1.axvspan(OBSERVED_TAP_K - OBSERVED_TAP_UNC_K, OBSERVED_TAP_K + OBSERVED_TAP_UNC_K, color="C3", alpha=0.25,
-                label=f"observed {OBSERVED_TAP_K:.0f} +- {OBSERVED_TAP_UNC_K:.0f} K")
+    obs = observed_tap()
+    ax1.axvspan(obs.value - obs.uncertainty, obs.value + obs.uncertainty, color="C3", alpha=0.25,
+                label=f"observed {obs.value:.0f} +- {obs.uncertainty:.0f} K")
     ax1.set_xlabel("slag tap temperature [K]"), ax1.set_ylabel("cases"), ax1.legend(fontsize=7)
     show = [o for o in ("slag_tap_T_K", "bed_surface_m", "X_exit_CO", "X_exit_H2", "gas_T_exit_K") if o in s.rho]
     im = ax2.imshow(s.rho[show].to_numpy(dtype=float), cmap="RdBu_r", vmin=-1, vmax=1, aspect="auto")
@@ -96,5 +103,5 @@ def ranking(s: Summary) -> list[str]:
     return list(s.rho["slag_tap_T_K"].abs().sort_values(ascending=False).index)
 
 
-__all__ = ["OUTPUTS", "OBSERVED_TAP_K", "OBSERVED_TAP_UNC_K", "GEOMETRY_NAMES", "Summary", "load", "summarise",
+__all__ = ["OUTPUTS", "observed_tap", "GEOMETRY_NAMES", "Summary", "load", "summarise",
            "chart", "ranking"]

@@ -36,8 +36,9 @@ from .linsolve import as_sparse, solve
 METHODS = ("direct", "reused_lu", "amg", "jacobi")
 #: relative residual |b - A x| / |b| at which a Krylov solve of the sequence stops
 RTOL = 1e-12
-#: Krylov iterations before the preconditioner is rebuilt from the current system
-MAXITER = 60
+#: Krylov iterations of a solve before the preconditioner is rebuilt from the current system (Jacobi: before
+#: the system goes to the direct solve; it has no better preconditioner to build)
+MAXITER = {"direct": 0, "reused_lu": 60, "amg": 60, "jacobi": 400}
 #: SuperLU in its symmetric mode: minimum degree ordering of A^T + A and diagonal pivots. On the 7-point
 #: systems of the wax layer it has about half the fill of scipy's default column ordering with partial
 #: pivoting (benchmarks/results/pressure_solver.md). Without pivoting
@@ -48,9 +49,7 @@ SPLU_OPTIONS = dict(permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options=d
 #: a solve that took more Krylov iterations than this has the next system build a new preconditioner (the
 #: reused factors meet the wax layer's pressure corrections in 5-7 iterations once the first outer
 #: iteration's large change of the coefficients is past; multigrid takes 12-15 whatever the staleness)
-REFRESH_ITERATIONS = {"direct": 0, "reused_lu": 6, "amg": 30, "jacobi": -1}
-#: Krylov iterations of the Jacobi-preconditioned solves (no preconditioner to rebuild: each system has its own)
-JACOBI_MAXITER = 400
+REFRESH_ITERATIONS = {"direct": 0, "reused_lu": 6, "amg": 30, "jacobi": -1}  # Jacobi: each system its own diagonal
 
 
 class SequenceSolver:
@@ -61,11 +60,11 @@ class SequenceSolver:
     method : 'direct', 'reused_lu', 'amg' or 'jacobi'
     symmetric : the matrices are symmetric positive definite (conjugate gradients); required for 'amg'
     what : name of the system for error messages
-    rtol, maxiter : stopping tolerance and iteration limit of the Krylov solves
+    rtol, maxiter : stopping tolerance and iteration limit of the Krylov solves (None: `MAXITER` of the method)
     """
 
     def __init__(self, method: str = "direct", *, symmetric: bool, what: str, rtol: float = RTOL,
-                 maxiter: int = MAXITER, refresh_iterations: int | None = None):
+                 maxiter: int | None = None, refresh_iterations: int | None = None):
         if method not in METHODS:
             raise ConfigError(f"{what} solver = {method!r}; allowed: {METHODS}")
         if method == "amg" and not symmetric:
@@ -73,8 +72,7 @@ class SequenceSolver:
                               f"this system: ('direct', 'reused_lu')")
         if not 0.0 < rtol < 1.0:
             raise ConfigError(f"{what} solver rtol = {rtol}; must lie in (0, 1)")
-        if method == "jacobi" and maxiter == MAXITER:
-            maxiter = JACOBI_MAXITER
+        maxiter = MAXITER[method] if maxiter is None else maxiter
         self.method, self.symmetric, self.what, self.rtol, self.maxiter = method, symmetric, what, rtol, maxiter
         self.refresh_iterations = (REFRESH_ITERATIONS[method] if refresh_iterations is None
                                    else refresh_iterations)
@@ -90,10 +88,7 @@ class SequenceSolver:
         if self.method == "direct":
             return solve(A, b, method="direct", what=self.what)
         A = sp.csr_matrix(as_sparse(A))
-        try:
-            if self._precondition is None:
-                self._build(A)
-        except _NoPreconditioner:  # a zero on the diagonal: no Jacobi preconditioner
+        if self._precondition is None and not self._build(A):  # a zero on the diagonal: no Jacobi preconditioner
             self.direct_fallbacks += 1
             return solve(A, b, method="direct", what=self.what)
         x = self._krylov(A, b)
@@ -108,22 +103,23 @@ class SequenceSolver:
             return solve(A, b, method="direct", what=self.what)
         return x
 
-    def _build(self, A: sp.csr_matrix) -> None:
-        """Build and keep the preconditioner of ``A`` (its LU factors, or its multigrid hierarchy)."""
+    def _build(self, A: sp.csr_matrix) -> bool:
+        """Build and keep the preconditioner of ``A`` (its LU factors, its multigrid hierarchy or its inverse
+        diagonal); False where it has none (a zero on the diagonal for 'jacobi')."""
         self.builds += 1
         if self.method == "reused_lu":
             self._precondition = spla.splu(sp.csc_matrix(A), **SPLU_OPTIONS).solve
-            return
-        if self.method == "jacobi":
+        elif self.method == "jacobi":
             d = A.diagonal()
             if not np.all(d != 0.0):
-                self._precondition = None
-                raise _NoPreconditioner
+                return False
             inverse = 1.0 / d
             self._precondition = lambda r: inverse * r
-            return
-        import pyamg  # only this method needs it
-        self._precondition = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric").aspreconditioner(cycle="V")
+        else:
+            import pyamg  # only this method needs it
+            self._precondition = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric").aspreconditioner(
+                cycle="V")
+        return True
 
     def _krylov(self, A: sp.csr_matrix, b: np.ndarray) -> np.ndarray | None:
         """Preconditioned CG or BiCGSTAB from x = 0 to |b - A x| <= rtol |b|; None where it does not get there."""
@@ -140,10 +136,6 @@ class SequenceSolver:
         if x is None or not np.all(np.isfinite(x)) or np.linalg.norm(b - A @ x) > tol:
             return None
         return x
-
-
-class _NoPreconditioner(Exception):
-    """The system has no preconditioner of the method (a zero diagonal for 'jacobi')."""
 
 
 def _pcg(A, b, M, tol: float, maxiter: int):
