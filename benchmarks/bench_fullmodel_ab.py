@@ -45,6 +45,11 @@ def child(t_end_s: float, out: Path, overrides: tuple[str, ...] = ()) -> None:
     from cdmelt import fullmodel
     from cdmelt.fullmodel.driver import run_scene
     from cdmelt.toolkit.scene import load_scene
+    try:
+        from cdmelt.toolkit.blas import openblas_cores
+    except ImportError:  # an old tree without it
+        def openblas_cores():
+            return None
 
     bed = Path("validation/cases/ice_bed_floating.toml")
     run_scene(load_scene(bed, ["numerics.t_end_s=1"]), out / "warm", progress=False)
@@ -57,6 +62,7 @@ def child(t_end_s: float, out: Path, overrides: tuple[str, ...] = ()) -> None:
     print(json.dumps({"fullmodel_from": str(Path(fullmodel.__file__).resolve().parent), "wall_s": wall, "cpu_s": cpu,
                       "timers_s": summary["timers_s"], "overrides": list(overrides),
                       "packed_bed_mass_final_kg": summary["metrics"]["packed_bed_mass_final_kg"],
+                      "particles_final": summary["metrics"]["particles_final"], "openblas_cores": openblas_cores(),
                       "series_sha256": hashlib.sha256(json.dumps(rows).encode()).hexdigest()}))
 
 

@@ -1,9 +1,9 @@
 """Are the full model's results the same on another machine? The floating ice bed under each OpenBLAS kernel set.
 
-Runs of ``fullmodel.driver.run_scene`` on validation/cases/ice_bed_floating.toml to ``--t-end`` (60 s), one
-thread, each in its own process with one environment: as this process has it, with ``OPENBLAS_CORETYPE``
-unset (the kernels OpenBLAS picks for this CPU), forced to each of ``--cores``, and with numba compiling for a
-generic x86-64 CPU (``NUMBA_CPU_NAME=generic``, its own cache). Each reports the OpenBLAS cores it ran
+Runs of the floating ice bed to ``--t-end`` (60 s) as ``bench_fullmodel_ab.child`` makes them (a 1 s warm-up,
+then the timed run), one thread, each in its own process with one environment: as this process has it, with
+``OPENBLAS_CORETYPE`` unset (the kernels OpenBLAS picks for this CPU), forced to each of ``--cores``, and with
+numba compiling for a generic x86-64 CPU (``NUMBA_CPU_NAME=generic``, its own cache). Each reports the OpenBLAS cores it ran
 (`toolkit.blas.openblas_cores`), the packed-bed mass and parcels at the end and the SHA-256 of its time series
 without the wall-time columns. Runs whose hashes agree repeat each other bit for bit.
 
@@ -23,34 +23,23 @@ import sys
 import tempfile
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
 RESULTS = ROOT / "benchmarks" / "results"
-CHILD = r"""
-import csv, hashlib, json, sys, tempfile, time
-from pathlib import Path
-import numba
-from cdmelt.fullmodel.driver import run_scene
-from cdmelt.toolkit.blas import openblas_cores
-from cdmelt.toolkit.scene import load_scene
-numba.set_num_threads(1)
-with tempfile.TemporaryDirectory() as tmp:
-    t0 = time.perf_counter()
-    s = run_scene(load_scene(Path("validation/cases/ice_bed_floating.toml"), [f"numerics.t_end_s={sys.argv[1]}"]),
-                  Path(tmp) / "run", progress=False)
-    wall = time.perf_counter() - t0
-    rows = [[v for k, v in r.items() if not k.startswith("wall") and k != "dem_time_fraction"]
-            for r in csv.DictReader(open(Path(tmp) / "run" / "timeseries.csv"))]
-print(json.dumps({"openblas_cores": openblas_cores(), "mass_kg": s["metrics"]["packed_bed_mass_final_kg"],
-                  "parcels": s["metrics"]["particles_final"], "wall_s": wall,
-                  "series_sha256": hashlib.sha256(json.dumps(rows).encode()).hexdigest()}))
-"""
 
 
 def run(label: str, env: dict, t_end_s: float) -> dict:
-    res = subprocess.run([sys.executable, "-c", CHILD, str(t_end_s)], cwd=ROOT, env=env, capture_output=True,
-                         text=True, check=True)
+    """One run of `bench_fullmodel_ab.child` (1 s warm-up, then the timed run) in its own process with ``env``."""
+    with tempfile.TemporaryDirectory() as tmp:
+        code = (f"import sys, pathlib; sys.path.insert(0, {str(HERE)!r}); import bench_fullmodel_ab as b; "
+                f"b.child({t_end_s!r}, pathlib.Path({tmp!r}))")
+        res = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env={**env, "NUMBA_NUM_THREADS": "1"},
+                             capture_output=True, text=True, check=True)
+    child = json.loads(res.stdout.strip().splitlines()[-1])
     out = {"label": label, "OPENBLAS_CORETYPE": env.get("OPENBLAS_CORETYPE"),
-           "NUMBA_CPU_NAME": env.get("NUMBA_CPU_NAME"), **json.loads(res.stdout.strip().splitlines()[-1])}
+           "NUMBA_CPU_NAME": env.get("NUMBA_CPU_NAME"), "openblas_cores": child["openblas_cores"],
+           "mass_kg": child["packed_bed_mass_final_kg"], "parcels": child["particles_final"],
+           "wall_s": child["wall_s"], "series_sha256": child["series_sha256"]}
     print(json.dumps(out), flush=True)
     return out
 
@@ -84,7 +73,8 @@ def main(argv=None):
         lines.append(f"| {r['label']} | {c['numpy']} / {c['scipy']} | {r['mass_kg']:.17g} | {r['parcels']} | "
                      f"{names[r['series_sha256']]} ({r['series_sha256'][:12]}) | {r['wall_s']:.1f} |")
     lines += ["", "Runs with the same series letter have byte-identical time series (every column but the wall "
-              "times). The generic-CPU run compiles its kernels into a fresh cache within its wall time.", ""]
+              "times). Each wall time is of the timed run, after the 1 s warm-up in which "
+              "numba compiles (the generic-CPU run, into a fresh cache) or loads its kernels.", ""]
     (RESULTS / "reproducibility_openblas.md").write_text("\n".join(lines))
     print("\n".join(lines))
 
